@@ -1,0 +1,3 @@
+"""aerial-print-env: collaborative aerial 3D printing, from a mesh to a fleet print in MuJoCo."""
+
+__version__ = "0.1.0"

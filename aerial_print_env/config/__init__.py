@@ -1,0 +1,58 @@
+"""Validated configuration: YAML files in ``configs/`` load into frozen dataclasses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from .fleet import LITRE, ArmConfig, ExtruderConfig, FleetConfig, UAVConfig
+from .flight import FlightConfig
+from .schema import ConfigError, from_mapping, merge, nested, read_yaml, to_mapping
+from .search import SearchConfig
+from .slicer import SlicerConfig
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole pipeline's configuration: mesh, fleet, search, slicer, flight."""
+
+    mesh: str = "dome"
+    mesh_units: str = "m"
+    fleet: FleetConfig = nested(FleetConfig)
+    search: SearchConfig = nested(SearchConfig)
+    slicer: SlicerConfig = nested(SlicerConfig)
+    flight: FlightConfig = nested(FlightConfig)
+
+    def __post_init__(self) -> None:
+        if self.mesh_units not in ("m", "mm"):
+            raise ConfigError(f"config key 'mesh_units' must be 'm' or 'mm', got {self.mesh_units!r}")
+
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
+
+
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
+    """Load a YAML config (defaults when ``path`` is None) with optional nested overrides."""
+    data: dict[str, Any] = read_yaml(path) if path is not None else {}
+    if overrides:
+        data = merge(data, overrides)
+    return from_mapping(Config, data)
+
+
+__all__ = [
+    "LITRE",
+    "ArmConfig",
+    "Config",
+    "ConfigError",
+    "ExtruderConfig",
+    "FleetConfig",
+    "FlightConfig",
+    "SearchConfig",
+    "SlicerConfig",
+    "UAVConfig",
+    "from_mapping",
+    "load_config",
+    "read_yaml",
+    "to_mapping",
+]
