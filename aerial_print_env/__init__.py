@@ -1,3 +1,7 @@
 """aerial-print-env: collaborative aerial 3D printing, from a mesh to a fleet print in MuJoCo."""
 
 __version__ = "0.1.0"
+
+from .envs import parallel_env  # noqa: E402  registers AerialPrint-v0; the env itself loads lazily
+
+__all__ = ["__version__", "parallel_env"]

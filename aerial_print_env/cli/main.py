@@ -15,16 +15,20 @@ from typing import Sequence
 from ..config import ConfigError
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every registered subcommand."""
+def _command_modules() -> list[str]:
+    """Names of the subcommand modules of this package (found without importing them)."""
     from . import __path__ as pkg_path
 
+    return sorted(m.name for m in pkgutil.iter_modules(pkg_path) if m.name not in ("main", "common"))
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand, or just ``only`` (faster start-up)."""
     parser = argparse.ArgumentParser(prog="aerial-print", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    for info in sorted(pkgutil.iter_modules(pkg_path), key=lambda m: m.name):
-        if info.name in ("main", "common"):
-            continue
-        module = importlib.import_module(f"{__package__}.{info.name}")
+    names = _command_modules()
+    for name in [only] if only in names else names:
+        module = importlib.import_module(f"{__package__}.{name}")
         if hasattr(module, "register"):
             module.register(sub)
     return parser
@@ -32,7 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script."""
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(argv[0] if argv else None).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except (ConfigError, ValueError, FileNotFoundError) as exc:

@@ -11,6 +11,9 @@ from .flight import FlightConfig
 from .schema import ConfigError, from_mapping, merge, nested, read_yaml, to_mapping
 from .search import SearchConfig
 from .slicer import SlicerConfig
+from .scenario import FailureConfig, NoiseConfig, ScenarioConfig, WindConfig
+from .env import EnvConfig
+from .schedule import ScheduleConfig
 
 
 @dataclass(frozen=True)
@@ -23,6 +26,9 @@ class Config:
     search: SearchConfig = nested(SearchConfig)
     slicer: SlicerConfig = nested(SlicerConfig)
     flight: FlightConfig = nested(FlightConfig)
+    scenario: ScenarioConfig = nested(ScenarioConfig)
+    env: EnvConfig = nested(EnvConfig)
+    schedule: ScheduleConfig = nested(ScheduleConfig)
 
     def __post_init__(self) -> None:
         if self.mesh_units not in ("m", "mm"):
@@ -45,6 +51,12 @@ __all__ = [
     "ArmConfig",
     "Config",
     "ConfigError",
+    "EnvConfig",
+    "FailureConfig",
+    "NoiseConfig",
+    "ScenarioConfig",
+    "ScheduleConfig",
+    "WindConfig",
     "ExtruderConfig",
     "FleetConfig",
     "FlightConfig",

@@ -40,7 +40,17 @@ class ArmConfig:
 
 @dataclass(frozen=True)
 class UAVConfig:
-    """A quadrotor airframe in X configuration."""
+    """A quadrotor airframe in X configuration.
+
+    Defaults, checked: at full tank (4 L at 1000 kg/m^3) the UAV weighs 2.5 + 0.3 tank + 4.0
+    material + 0.3 arm = 7.1 kg (69.7 N) against 4 x 35 N, a thrust-to-weight ratio of 2.0 (hover
+    at half throttle; 4.6 with the tank empty), the usual minimum for agile control; the flight
+    stack refuses a fleet below 1.1 (it could not hover with its tank full). The inertia is
+    consistent with four 0.2 kg motors on 0.30 m arms plus the core (within 20 %). Caveat: 35 N
+    is beyond a 12-inch (r = 0.15 m) multirotor propeller (about 20 N at its rated ~8,500 rpm);
+    a physical build needs about 13.5-inch propellers (r = 0.17 m). The radius is kept at 0.15 m
+    here because the planner's separation distance is derived from it.
+    """
 
     mass: float = bounded(2.5, lo=0.0, lo_open=True, doc="body mass without arm, tank or material, kg")
     inertia: tuple[float, float, float] = bounded((0.06, 0.06, 0.1), lo=0.0, lo_open=True, doc="kg m^2")

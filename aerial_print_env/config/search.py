@@ -14,20 +14,22 @@ class SearchConfig:
 
     phi_conn_deg: float = bounded(45.0, lo=0.0, hi=90.0, hi_open=True,
                                   doc="connectivity limit on the cut normal's angle to +z, degrees")
-    n_normals: int = bounded(61, lo=1, hi=5000, doc="M: number of sampled cut normals")
-    offsets_per_normal: int = bounded(64, lo=1, hi=10000, doc="planes kept per normal after thinning")
+    n_normals: int = bounded(25, lo=1, hi=5000, doc="M: number of sampled cut normals")
+    offsets_per_normal: int = bounded(8, lo=1, hi=10000, doc="planes kept per normal after thinning")
     offset_tolerance: float = bounded(1e-4, lo=0.0, doc="projections closer than this are one offset, m")
     cuts_per_extension: int = bounded(24, lo=1, hi=10000,
                                       doc="candidates actually cut per tree, after ranking by the volume sweep")
-    w_inner: int = bounded(4, lo=1, hi=1000, doc="best extensions kept per tree")
-    w_outer: int = bounded(8, lo=1, hi=1000, doc="best trees kept per round")
-    max_rounds: int = bounded(40, lo=1, hi=10000)
+    w_inner: int = bounded(2, lo=1, hi=1000, doc="best extensions kept per tree")
+    w_outer: int = bounded(3, lo=1, hi=1000, doc="best trees kept per round")
+    max_rounds: int = bounded(500, lo=1, hi=100000, doc="each round adds one cut to every open tree")
     time_limit_s: float = bounded(120.0, lo=0.0, lo_open=True)
     cost: str = choice("lookahead", ("lookahead", "cv"))
     weight_chunks: float = bounded(0.0, lo=0.0, doc="weight of the number of chunks in the cost")
     weight_cut_area: float = bounded(0.0, lo=0.0, doc="weight of the total cut area (m^2) in the cost")
     material_factor: float = bounded(1.0, lo=0.0, lo_open=True, doc="material needed per m^3 of chunk")
     min_piece_volume: float = bounded(1e-9, lo=0.0, doc="pieces below this volume are dropped as slivers, m^3")
+    target_offsets: bool = True
+    tie_tolerance: float = bounded(1e-4, lo=0.0, doc="candidates whose costs differ by less are ranked by cut area")
     seed: int = bounded(0, lo=0)
 
     def phi_max(self, phi_extr: float) -> float:

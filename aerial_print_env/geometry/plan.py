@@ -98,6 +98,7 @@ class Chunk:
     uav: int = -1
     base_plane: Plane | None = None
     bounds: tuple[tuple[Plane, int], ...] = field(default=())
+    on_ground: bool = False  # also touches the ground (a chunk above a tilted cut can reach z = 0 too)
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,68 @@
+"""``aerial-print chunk``: split a mesh into chunks the fleet can print; write the plan and its pictures."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .common import add_config_args, add_mesh_args, config_from_args, mesh_from_args
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``chunk`` subcommand."""
+    p = subparsers.add_parser("chunk", help="chunk a mesh for a fleet (beam search over planar cuts)",
+                              description=__doc__)
+    add_mesh_args(p)
+    add_config_args(p)
+    p.add_argument("--out", type=Path, required=True, help="output folder (plan.json, chunks/, PNGs)")
+    p.add_argument("--no-pictures", action="store_true", help="skip chunks.png and tree.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=handler)
+
+
+def format_table(plan) -> str:
+    """The plan as a text table: chunk, volume in litres, UAV, print order."""
+    lines = [f"{'chunk':>5}  {'volume [L]':>10}  {'UAV':>3}  {'order':>5}  base"]
+    for c in plan.chunks:
+        base = "ground" if c.base_plane is None else f"cut n=({', '.join(f'{x:.2f}' for x in c.base_plane.normal)})"
+        lines.append(f"{c.id:>5}  {c.volume_m3 / 1e-3:>10.3f}  {c.uav:>3}  {c.order:>5}  {base}")
+    lines.append(
+        f"{len(plan.chunks)} chunks, total {plan.volumes_m3.sum() / 1e-3:.3f} L of {plan.mesh_volume_m3 / 1e-3:.3f} L,"
+        f" CV {plan.cv:.3g}, cost {plan.cost:.3g}, phi_max {plan.phi_max * 57.29577951308232:.1f} deg"
+    )
+    return "\n".join(lines)
+
+
+def handler(args: argparse.Namespace) -> int:
+    """Run the chunker and write ``plan.json``, ``chunks/*.stl``, ``chunks.png`` and ``tree.png``."""
+    from ..geometry import chunk_mesh, save_plan
+
+    config = config_from_args(args)
+    mesh = mesh_from_args(args, config)
+    from ..geometry.cost import fewest_equal_chunks
+
+    material = float(mesh.volume) * config.search.material_factor
+    expected = fewest_equal_chunks(material, config.fleet.capacities_m3) if material <= config.fleet.total_capacity_m3 else 1
+    bar = tqdm(total=max(1, expected - 1), desc="chunking (cuts)", unit="round", disable=args.quiet, leave=False)
+
+    def on_round(i: int, tree) -> None:
+        if bar.n >= bar.total:
+            bar.total = bar.n + 1
+        bar.update(1)
+        bar.set_postfix_str(f"{len(tree.leaves)} chunks, cost {tree.cost:.2g}")
+
+    try:
+        plan = chunk_mesh(mesh, config, on_round=on_round)
+    finally:
+        bar.close()
+    save_plan(plan, args.out)
+    print(format_table(plan))
+    written = [args.out / "plan.json", args.out / "chunks"]
+    if not args.no_pictures:
+        from ..geometry.render import render_chunks, render_tree
+
+        written += [render_chunks(plan, args.out / "chunks.png"), render_tree(plan, args.out / "tree.png")]
+    print("wrote " + ", ".join(str(w) for w in written))
+    return 0

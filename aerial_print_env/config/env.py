@@ -1,0 +1,39 @@
+"""Settings of the learning environments: control mode, policy rate, residual scales, reward, episodes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .schema import bounded, choice
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """How agents act on the simulator and how they are rewarded.
+
+    Residual actions are a Box in [-1, 1]^6 per agent: the first three scale by
+    ``residual_acceleration`` into an acceleration added to the SE(3) controller's desired one
+    (world frame), the last three scale by ``residual_position`` into an offset of its position
+    setpoint (world frame). A zero action reproduces the classical controller exactly.
+    """
+
+    control_mode: str = choice("classical", ("classical", "residual"))
+    policy_rate_hz: float = bounded(50.0, lo=0.1, hi=10000.0)
+    residual_acceleration: float = bounded(2.0, lo=0.0, hi=50.0, doc="m/s^2 at action +-1")
+    residual_position: float = bounded(0.02, lo=0.0, hi=1.0, doc="m at action +-1")
+    action_out_of_bounds: str = choice("raise", ("raise", "clip"),
+                                       doc="actions outside [-1, 1]: error, or clip; NaN always raises")
+    lookahead_points: int = bounded(5, lo=0, hi=100, doc="future reference points in the observation")
+    lookahead_dt: float = bounded(0.1, lo=0.0, lo_open=True, doc="time between them, s")
+    reward_deviation: float = bounded(1.0, lo=0.0, doc="weight of the mean bead deviation / bead width")
+    reward_progress: float = bounded(1.0, lo=0.0, doc="weight of the planned extrusion length done / bead width")
+    crash_penalty: float = bounded(100.0, lo=0.0)
+    bead_spacing: float = bounded(0.5, lo=0.05, hi=2.0, doc="distance between bead centres / bead width")
+    max_episode_s: float = bounded(0.0, lo=0.0, doc="cap on simulated seconds per episode (0: none)")
+    time_limit_factor: float = bounded(1.5, lo=1.0, doc="truncate at this factor times the planned makespan")
+    start: str = choice("beginning", ("beginning", "layer", "segment"),
+                        doc="single-UAV env: start at the first move, a random layer or a random extrusion segment")
+    chunk: int = bounded(-1, lo=-1, doc="single-UAV env: chunk to print (-1: drawn per reset)")
+    cache_dir: str = bounded("", doc="planning/slicing cache; '' means $AERIAL_PRINT_CACHE or ~/.cache/aerial_print_env")
+    render_width: int = bounded(640, lo=16, hi=4096)
+    render_height: int = bounded(480, lo=16, hi=4096)

@@ -1,0 +1,92 @@
+"""The simulated world's disturbances and failure limits: wind, sensor noise, arm, payload, motors.
+
+A scenario is what changes between a ``nominal`` and a ``disturbed`` run of the same plan; every
+random part of it is drawn from the generator seeded by the environment's ``reset(seed)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .schema import ConfigError, bounded, choice, nested
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    """Steady wind plus gusts, turned into an aerodynamic drag force on each UAV.
+
+    The gust velocity is a first-order Gauss-Markov (Ornstein-Uhlenbeck) process per axis with
+    standard deviation ``gust_std`` and correlation time ``gust_time_constant`` (``ou``), or the
+    same process with the time constant of the first-order Dryden form, L / V with V the mean wind
+    speed (at least 1 m/s) (``dryden``). ``gust_shared`` is the share of gust variance common to the
+    whole fleet (1: one gust field for all UAVs, 0: independent gusts per UAV).
+    """
+
+    mean: tuple[float, float, float] = bounded((0.0, 0.0, 0.0), lo=-50.0, hi=50.0,
+                                               doc="steady wind velocity in the world frame, m/s")
+    gust_model: str = choice("none", ("none", "ou", "dryden"))
+    gust_std: tuple[float, float, float] = bounded((0.0, 0.0, 0.0), lo=0.0, hi=30.0,
+                                                   doc="gust standard deviation per world axis, m/s")
+    gust_time_constant: float = bounded(2.0, lo=0.0, lo_open=True, doc="OU correlation time, s")
+    gust_length_scale: float = bounded(20.0, lo=0.0, lo_open=True, doc="Dryden turbulence scale L, m")
+    gust_shared: float = bounded(0.5, lo=0.0, hi=1.0, doc="share of gust variance common to the fleet")
+    drag_area: float = bounded(0.08, lo=0.0, doc="C_d * A of one UAV with its arm, m^2")
+    air_density: float = bounded(1.225, lo=0.0, doc="kg/m^3")
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """White Gaussian noise on the state that the controller and the agents measure (not on physics)."""
+
+    position_std: float = bounded(0.0, lo=0.0, hi=1.0, doc="body position, m")
+    velocity_std: float = bounded(0.0, lo=0.0, hi=10.0, doc="body velocity, m/s")
+    attitude_std: float = bounded(0.0, lo=0.0, hi=1.0, doc="small rotation about a random axis, rad")
+    angular_velocity_std: float = bounded(0.0, lo=0.0, hi=10.0, doc="body rates, rad/s")
+    arm_angle_std: float = bounded(0.0, lo=0.0, hi=1.0, doc="arm joint angle, rad")
+
+
+@dataclass(frozen=True)
+class FailureConfig:
+    """When a UAV counts as failed: the limits of the site and of its attitude."""
+
+    site_radius: float = bounded(8.0, lo=0.0, lo_open=True, doc="horizontal distance from the origin, m")
+    ceiling: float = bounded(8.0, lo=0.0, lo_open=True, doc="highest allowed body altitude, m")
+    max_tilt_deg: float = bounded(75.0, lo=0.0, hi=180.0, lo_open=True, doc="body z axis to world z, deg")
+    ground_penetration: float = bounded(0.01, lo=0.0, doc="how far the nozzle tip may sink below the ground, m")
+    ground_drop: float = bounded(0.02, lo=0.0,
+                                 doc="a nozzle on the ground this far below its reference has fallen, m")
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """Everything that perturbs the nominal print: wind, noise, arm, payload, motor lag, failure limits."""
+
+    name: str = "nominal"
+    wind: WindConfig = nested(WindConfig)
+    noise: NoiseConfig = nested(NoiseConfig)
+    failure: FailureConfig = nested(FailureConfig)
+    arm_mode: str = choice("fleet", ("fleet", "rigid", "passive", "actuated"),
+                           doc="'fleet' keeps fleet.arm.mode; otherwise it overrides it")
+    payload_mass_falls: bool = True
+    motor_time_constant: float = bounded(0.0, lo=0.0, hi=1.0,
+                                         doc="first-order lag on rotor thrust, s (0: fleet.uav's value)")
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ConfigError("config key 'scenario.name' must not be empty, got ''")
+        if self.wind.gust_model != "none" and not any(s > 0 for s in self.wind.gust_std):
+            raise ConfigError(
+                f"config key 'scenario.wind.gust_std' must be positive on some axis when"
+                f" gust_model={self.wind.gust_model!r}, got {self.wind.gust_std!r}"
+            )
+        if not math.isfinite(sum(self.wind.mean)):
+            raise ConfigError(f"config key 'scenario.wind.mean' must be finite, got {self.wind.mean!r}")
+
+    def effective_arm_mode(self, fleet_mode: str) -> str:
+        """The arm mode to simulate: the scenario's override, or the fleet's own."""
+        return fleet_mode if self.arm_mode == "fleet" else self.arm_mode
+
+    def effective_motor_time_constant(self, fleet_value: float) -> float:
+        """The motor lag to simulate: the scenario's value when set, otherwise the airframe's."""
+        return self.motor_time_constant if self.motor_time_constant > 0 else fleet_value

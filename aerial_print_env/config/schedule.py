@@ -1,0 +1,37 @@
+"""Settings of the fleet scheduler: parallel or the paper's sequential order, transits, tolerances."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .schema import bounded, choice
+
+
+@dataclass(frozen=True)
+class ScheduleConfig:
+    """How the task graph is scheduled on the fleet.
+
+    The clearance between concurrently printing UAVs is ``fleet.safety_margin``; the separation
+    distance itself is derived from the airframe and arm (see ``planning.separation``).
+    """
+
+    mode: str = choice("parallel", ("parallel", "sequential"),
+                       doc="parallel: list scheduling on the DAG; sequential: the paper's in-order, one at a time")
+    transit_speed: float = bounded(0.5, lo=0.0, lo_open=True, doc="cruise speed between home pad and chunk, m/s")
+    max_body_tilt_deg: float = bounded(10.0, lo=0.0, hi=45.0,
+                                       doc="largest body tilt while printing, widens the arm's reach, degrees")
+    ignore_separation: bool = False  # studies only: any two chunks may print at once (unsafe)
+    plane_tol: float = bounded(1e-6, lo=0.0, lo_open=True,
+                               doc="a face lies on a cut plane when its vertices are this close to it, m"
+                                   " (at least 1e-6 of the part's size)")
+    contact_area_tol: float = bounded(1e-6, lo=0.0,
+                                      doc="two chunks rest on each other when their cut faces overlap by more, m^2")
+    pack_time_limit_s: float = bounded(10.0, lo=0.0, lo_open=True, doc="time limit of the exact bin packing")
+    search_evaluations: int = bounded(3000, lo=0, hi=10_000_000,
+                                      doc="schedules the assignment local search may evaluate (0: no search)")
+    priority_passes: int = bounded(200, lo=0, hi=1_000_000,
+                                   doc="seeded random perturbations of the critical-path priority tried (0: none)")
+    seed: int = bounded(0, lo=0, doc="seed of the priority perturbations")
+    search_time_limit_s: float = bounded(60.0, lo=0.0, lo_open=True,
+                                         doc="safety cap on the local search; reaching it makes results"
+                                             " speed-dependent")

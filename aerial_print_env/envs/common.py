@@ -1,0 +1,238 @@
+"""What both environments share: keyword-argument configuration, observations, actions and rewards.
+
+Observation of one agent (float32, ``OBS_DIM = 28 + 3 L`` with L = ``env.lookahead_points``),
+vectors in the agent's measured body frame (R^T times the world vector), all from the measured
+(possibly noisy) state:
+
+===========  ======================================================================  =======
+index        element                                                                 unit
+===========  ======================================================================  =======
+0:3          nozzle position error: measured nozzle - reference nozzle               m
+3:6          body position error: measured body origin - reference body origin       m
+6:9          body velocity                                                           m/s
+9:12         body velocity error: measured - reference                               m/s
+12:21        attitude: rotation matrix body -> world, row-major                      -
+21:24        angular velocity (body frame)                                           rad/s
+24           arm joint angle minus its set tilt                                      rad
+25           arm joint rate                                                          rad/s
+26:26+3L     reference nozzle at t + j * lookahead_dt (j = 1..L) - measured nozzle   m
+26+3L        extrusion on (1) or off (0) in the reference now                        -
+27+3L        material left in the tank / tank capacity                               -
+===========  ======================================================================  =======
+
+Action of one agent (residual mode): Box [-1, 1]^6 (see :class:`~aerial_print_env.config.env.EnvConfig`):
+``a[0:3] * residual_acceleration`` is added to the controller's desired acceleration and
+``a[3:6] * residual_position`` to its position setpoint (world frame). NaN always raises;
+values outside [-1, 1] raise or are clipped, as ``env.action_out_of_bounds`` says.
+
+Reward of agent i for one step (w: bead width; B_i: beads laid by UAV i this step; d_b: bead b's
+distance to the nearest planned extrusion segment of its chunk; dL_i: planned extrusion length
+newly covered, within w/2, by those beads):
+
+    r_i = - reward_deviation * mean_{b in B_i}(d_b) / w   (0 when B_i is empty)
+          + reward_progress * dL_i / w
+          - crash_penalty * [UAV i failed this step]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..config import CONFIG_DIR, Config, ConfigError, load_config
+from ..config.env import EnvConfig
+from ..config.schema import merge
+from ..sim.metrics import PathDistance
+from ..sim.references import BODY, BODY_VEL, EXTRUDING, NOZZLE
+from ..sim.world import FleetSim
+
+ACTION_DIM = 6
+_SECTIONS = {f.name for f in dataclasses.fields(Config)}
+_ENV_KEYS = {f.name for f in dataclasses.fields(EnvConfig)}
+
+
+def obs_dim(cfg: EnvConfig) -> int:
+    return 28 + 3 * cfg.lookahead_points
+
+
+def scenario_overrides(scenario: str) -> dict:
+    """The ``scenario`` section of ``configs/<name>.yaml`` (or of a YAML file path)."""
+    from ..config.schema import read_yaml
+
+    p = Path(scenario)
+    path = p if p.suffix in (".yaml", ".yml") else CONFIG_DIR / f"{scenario}.yaml"
+    if not path.is_file():
+        known = sorted(f.stem for f in CONFIG_DIR.glob("*.yaml")) if CONFIG_DIR.is_dir() else []
+        raise ConfigError(f"unknown scenario {scenario!r}: no {path} (known: {', '.join(known)})")
+    data = read_yaml(path)
+    return {"scenario": data.get("scenario", {})}
+
+
+def resolve_config(kwargs: Mapping[str, Any], extra_keys: tuple[str, ...] = ()) -> tuple[Config, dict]:
+    """A Config from env keyword arguments, and the non-config keywords (``extra_keys``).
+
+    Accepted: ``config`` (YAML path, mapping or Config), ``overrides`` (nested mapping), any
+    top-level config section by name (``fleet={...}``; ``scenario`` may also be a name such as
+    ``"disturbed"`` or a YAML path), and any ``env`` setting by its own name (``control_mode=``).
+    Anything else is refused with a ConfigError naming it.
+    """
+    kwargs = dict(kwargs)
+    extras = {k: kwargs.pop(k) for k in extra_keys if k in kwargs}
+    base = kwargs.pop("config", None)
+    overrides: dict = {}
+    if "overrides" in kwargs:
+        ov = kwargs.pop("overrides")
+        if ov is not None and not isinstance(ov, Mapping):
+            raise ConfigError(f"keyword 'overrides' must be a mapping, got {ov!r}")
+        overrides = merge(overrides, ov or {})
+    if isinstance(kwargs.get("scenario"), str):
+        overrides = merge(overrides, scenario_overrides(kwargs.pop("scenario")))
+    for key in list(kwargs):
+        if key in _SECTIONS:
+            overrides = merge(overrides, {key: kwargs.pop(key)})
+        elif key in _ENV_KEYS:
+            overrides = merge(overrides, {"env": {key: kwargs.pop(key)}})
+    if kwargs:
+        known = sorted({"config", "overrides", *extra_keys, *_SECTIONS, *_ENV_KEYS})
+        raise ConfigError(f"unknown keyword {sorted(kwargs)[0]!r} (known: {', '.join(known)})")
+    if isinstance(base, Config):
+        from ..config.schema import from_mapping, to_mapping
+
+        cfg = from_mapping(Config, merge(to_mapping(base), overrides)) if overrides else base
+    elif isinstance(base, Mapping):
+        cfg = load_config(None, merge(dict(base), overrides))
+    elif base is None:
+        cfg = load_config(None, overrides)
+    else:
+        cfg = load_config(base, overrides)
+    return cfg, extras
+
+
+def check_action(action: Any, cfg: EnvConfig, agent: str) -> np.ndarray:
+    """A validated (6,) float64 action: NaN and wrong shapes raise; out-of-range raises or clips."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (ACTION_DIM,):
+        raise ValueError(f"action of {agent} must have shape ({ACTION_DIM},), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action of {agent} holds a non-finite value: {a.tolist()}")
+    if np.any(np.abs(a) > 1.0):
+        if cfg.action_out_of_bounds == "raise":
+            raise ValueError(f"action of {agent} is outside [-1, 1]: {a.tolist()}"
+                             " (set env.action_out_of_bounds='clip' to clip instead)")
+        a = np.clip(a, -1.0, 1.0)
+    return a
+
+
+def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray) -> np.ndarray:
+    """Observations (len(uavs), OBS_DIM) float32 of the given UAVs (see the module docstring)."""
+    meas = sim.measured
+    rows = sim.reference_rows()
+    rt = np.swapaxes(meas.rotation[uavs], 1, 2)
+    L = cfg.lookahead_points
+    stride = max(1, int(round(cfg.lookahead_dt / sim.dt)))
+    ahead = sim.reference_nozzle(np.arange(1, L + 1) * stride)[uavs] if L else np.zeros((len(uavs), 0, 3))
+    noz = meas.nozzle[uavs]
+    world = np.concatenate([
+        (noz - rows[uavs, NOZZLE])[:, None, :],
+        (meas.position[uavs] - rows[uavs, BODY])[:, None, :],
+        meas.velocity[uavs][:, None, :],
+        (meas.velocity[uavs] - rows[uavs, BODY_VEL])[:, None, :],
+        ahead - noz[:, None, :],
+    ], axis=1)
+    body = np.einsum("nij,nkj->nki", rt, world)
+    tilt = sim.config.fleet.arm.tilt
+    out = np.concatenate([
+        body[:, 0:4].reshape(len(uavs), 12),
+        meas.rotation[uavs].reshape(len(uavs), 9),
+        meas.angular_velocity[uavs],
+        (meas.arm_angle[uavs] - tilt)[:, None],
+        meas.arm_rate[uavs][:, None],
+        body[:, 4:].reshape(len(uavs), 3 * L),
+        (rows[uavs, EXTRUDING] > 0.5)[:, None].astype(float),
+        (sim.material[uavs] / sim.capacity[uavs])[:, None],
+    ], axis=1)
+    return out.astype(np.float32)
+
+
+class RewardTracker:
+    """Per-UAV step rewards from the beads laid, and the covered share of each chunk's plan."""
+
+    def __init__(self, sim: FleetSim, paths: dict[int, PathDistance], cfg: EnvConfig) -> None:
+        self.sim, self.paths, self.cfg = sim, paths, cfg
+        self.w = sim.bead_width
+        self.reset()
+
+    def reset(self) -> None:
+        self.covered = {cid: np.zeros(len(p.samples), dtype=bool) for cid, p in self.paths.items()}
+        self.deviation_sum = np.zeros(self.sim.n)
+        self.bead_count = np.zeros(self.sim.n, dtype=np.int64)
+
+    def step(self, new_beads: np.ndarray, failed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rewards (N,) and mean normalised deviation (N,) (NaN: no bead) of this step."""
+        n, w, cfg = self.sim.n, self.w, self.cfg
+        reward = np.zeros(n)
+        mean_dev = np.full(n, np.nan)
+        if len(new_beads):
+            dep = self.sim.deposition
+            centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
+            dist = np.full(len(new_beads), np.nan)
+            gained = np.zeros(n)
+            for cid in np.unique(chunk):
+                sel = chunk == cid
+                path = self.paths.get(int(cid))
+                if path is None:
+                    continue
+                dist[sel] = path.distance(centre[sel])
+                for u in np.unique(uav[sel]):
+                    mine = sel & (uav == u)
+                    hit = path.samples_near(centre[mine])
+                    fresh = hit[~self.covered[int(cid)][hit]]
+                    self.covered[int(cid)][fresh] = True
+                    gained[u] += path.sample_weight[fresh].sum()
+            ok = np.isfinite(dist)
+            sums = np.bincount(uav[ok], weights=dist[ok] / w, minlength=n)
+            counts = np.bincount(uav[ok], minlength=n)
+            self.deviation_sum += sums * w
+            self.bead_count += counts
+            has = counts > 0
+            mean_dev[has] = sums[has] / counts[has]
+            reward -= cfg.reward_deviation * np.where(has, mean_dev, 0.0)
+            reward += cfg.reward_progress * gained / w
+        reward[failed] -= cfg.crash_penalty
+        return reward, mean_dev
+
+
+def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[int] | None = None
+                    ) -> tuple[dict, dict]:
+    """Whole-print metrics (with crashes and chunk counts) and per-chunk metrics of the episode."""
+    from ..sim.failures import Failure
+    from ..sim.metrics import print_metrics
+
+    dep = sim.deposition
+    use = paths if chunks is None else {c: paths[c] for c in chunks}
+    per, total = print_metrics(use, dep.centre, dep.volume, dep.time, dep.chunk, sim.bead_width)
+    states = sim.chunk_states()
+    crashes = [
+        {"uav": int(u), "reason": Failure(int(sim.failure[u])).reason, "time_s": float(sim.failure_time[u]),
+         "chunk": int(sim.failure_chunk[u])}
+        for u in np.flatnonzero(sim.failure != Failure.NONE)
+    ]
+    whole = {
+        **total.to_json(),
+        "crashes": len(crashes),
+        "crash_events": crashes,
+        "chunks_done": int(sum(s == "done" for s in states.values())),
+        "chunks_total": len(states),
+        "sim_time_s": float(sim.time),
+        "nan_reason": sim.nan_reason,
+    }
+    per_chunk = {}
+    for cid, m in per.items():
+        log = sim.mission.log[cid]
+        per_chunk[int(cid)] = {**m.to_json(), "uav": log.uav, "state": states[cid],
+                               "start_s": None if np.isnan(log.start_s) else log.start_s,
+                               "end_s": None if np.isnan(log.end_s) else log.end_s}
+    return whole, per_chunk

@@ -1,0 +1,245 @@
+"""The PettingZoo ParallelEnv of the fleet: one agent per UAV, printing a whole task graph together.
+
+``aerial_print_env.parallel_env(**kwargs)`` makes an :class:`AerialPrintParallelEnv`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from ..config import Config
+from ..sim.failures import Failure
+from ..sim.mission import Phase
+from ..sim.world import FleetSim
+from . import common
+from .assets import WorldAssets, build_assets, load_plan_dir
+from .common import ACTION_DIM, RewardTracker, check_action, episode_metrics, obs_dim, observations
+
+_EXTRA = ("plan", "toolpaths", "graph", "render_mode")
+PHASE_NAMES = [p.name.lower() for p in Phase]
+FAILURE_NAMES = ["" if f == Failure.NONE else f.reason for f in Failure]
+_FINISHED = int(Phase.FINISHED)
+
+
+class AerialPrintParallelEnv(ParallelEnv):
+    """A fleet of printing UAVs in one MuJoCo world, one PettingZoo agent per UAV (``uav_0`` ...).
+
+    With no arguments it is the paper's case: the built-in dome, its plan and schedule, 8 UAVs
+    of 4 L. Keywords: ``config`` (YAML path, mapping or Config), ``overrides`` (nested mapping),
+    any config section (``fleet={...}``, ``scenario="disturbed"``), any ``env`` setting by name
+    (``control_mode="residual"``), ``plan`` (a ChunkPlan or a plan folder), ``toolpaths``
+    (chunk id -> Toolpath), ``graph`` (a TaskGraph), ``render_mode`` (``"rgb_array"`` or
+    ``"human"``); an unknown keyword raises ConfigError. Planning, slicing and reference
+    generation run once and are cached (:mod:`aerial_print_env.envs.assets`).
+
+    **Control modes.** ``classical``: the SE(3) controller flies every UAV and actions are ignored
+    (pass ``{}``); the environment is the baseline. ``residual``: each agent's action (Box
+    [-1, 1]^6) corrects its UAV's controller: ``a[0:3] * env.residual_acceleration`` is added to
+    the desired acceleration, ``a[3:6] * env.residual_position`` to the position setpoint (world
+    frame, m/s^2 and m); a zero action reproduces the classical rollout exactly. Every live agent
+    must act; NaN raises, out-of-range raises or is clipped (``env.action_out_of_bounds``).
+
+    **Rates.** One ``step`` is ``dt = 1 / env.policy_rate_hz`` s (50 Hz); the controller runs at
+    ``flight.controller_rate_hz`` (100 Hz) and the physics at ``flight.physics_rate_hz`` (500 Hz).
+
+    **Observation** (Box, float32, ``28 + 3 L`` values; L = ``env.lookahead_points``, 5): see
+    :mod:`aerial_print_env.envs.common` for the table: nozzle and body position errors, velocity
+    and velocity error in the body frame, the attitude matrix, body rates, arm angle and rate,
+    the next L reference nozzle points relative to the nozzle, the extrusion flag, the material
+    left.
+
+    **Reward** of agent i per step, w the bead width::
+
+        r_i = - env.reward_deviation * mean over UAV i's new beads of (distance to the plan / w)
+              + env.reward_progress * (planned extrusion length newly covered within w/2) / w
+              - env.crash_penalty * [UAV i failed this step]
+
+    **Termination and truncation.** An agent terminates when its UAV fails (``info["failure"]``:
+    hit_ground, hit_uav, hit_part, flip, left_site) or when it has printed its chunks and is back
+    on its pad (``"finished"``); the other agents go on. A non-finite state terminates everyone
+    (``"nan_state"``). All agents are truncated at ``env.max_episode_s`` (when > 0) or at
+    ``env.time_limit_factor`` times the schedule's makespan plus a minute. On the last step
+    every agent's info holds ``metrics`` (the whole print: ``rms_mm``, ``max_mm``, ``coverage``,
+    ``precision``, ``material_used_l``, ``material_planned_l``, ``material_ratio``,
+    ``print_time_s``, ``crashes``, ...) and ``chunk_metrics`` (the same per chunk).
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "name": "aerial_print_v0", "is_parallelizable": True,
+                "render_fps": 25}
+
+    def __init__(self, **kwargs: Any) -> None:
+        cfg, extra = common.resolve_config(kwargs, _EXTRA)
+        self.render_mode = extra.get("render_mode")
+        if self.render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None,"
+                             f" got {self.render_mode!r}")
+        self.assets = make_assets(cfg, extra)
+        self.config = cfg
+        self.sim = FleetSim(cfg, self.assets.graph, self.assets.tracks, {c.id: c.mesh for c in self.assets.plan.chunks})
+        self.paths = self.assets.paths(cfg.slicer.bead_width)
+        self.rewards_of = RewardTracker(self.sim, self.paths, cfg.env)
+        n = self.sim.n
+        self.possible_agents = [f"uav_{i}" for i in range(n)]
+        self.agent_index = {a: i for i, a in enumerate(self.possible_agents)}
+        d = obs_dim(cfg.env)
+        self._obs_space = spaces.Box(-np.inf, np.inf, (d,), np.float32)
+        self._act_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.action_spaces = {a: self._act_space for a in self.possible_agents}
+        self.dt = self.sim.step_dt
+        env = cfg.env
+        self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
+            env.time_limit_factor * self.assets.graph.makespan_s + 60.0
+        self.agents: list[str] = []
+        self._viewer = None
+
+    # -- spaces ----------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    # -- episode ---------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        self.sim.reset(seed)
+        self.rewards_of.reset()
+        self.agents = [a for a in self.possible_agents]
+        self._finished: set[str] = set()
+        obs = self._observe()
+        return obs, {a: self._info(self.agent_index[a]) for a in self.agents}
+
+    def _observe(self) -> dict:
+        idx = np.array([self.agent_index[a] for a in self.agents], dtype=np.int64)
+        if len(idx) == 0:
+            return {}
+        o = observations(self.sim, self.config.env, idx)
+        return {a: o[j] for j, a in enumerate(self.agents)}
+
+    def _info(self, u: int) -> dict:
+        sim = self.sim
+        return {"phase": PHASE_NAMES[int(sim.mission.phase[u])], "chunk": int(sim.mission.chunk[u]),
+                "failure": FAILURE_NAMES[int(sim.failure[u])], "time_s": sim.time,
+                "material_left_l": float(sim.material[u] * 1e3)}
+
+    def _residuals(self, actions: dict) -> tuple[np.ndarray | None, np.ndarray | None]:
+        env = self.config.env
+        if env.control_mode == "classical":
+            return None, None
+        unknown = sorted(set(actions) - set(self.agents))
+        if unknown:
+            raise ValueError(f"actions given for agents that are not live: {unknown} (live: {self.agents})")
+        missing = sorted(set(self.agents) - set(actions))
+        if missing:
+            raise ValueError(f"no action for live agents {missing}")
+        n = self.sim.n
+        a = np.zeros((n, ACTION_DIM))
+        names = list(actions)
+        try:
+            stacked = np.asarray([actions[k] for k in names], dtype=np.float64)
+        except (ValueError, TypeError):
+            stacked = None
+        if stacked is not None and stacked.shape == (len(names), ACTION_DIM) and np.all(np.isfinite(stacked)) \
+                and (np.all(np.abs(stacked) <= 1.0) or env.action_out_of_bounds == "clip"):
+            a[[self.agent_index[k] for k in names]] = np.clip(stacked, -1.0, 1.0)
+        else:  # something is wrong: find and name it
+            for agent, act in actions.items():
+                a[self.agent_index[agent]] = check_action(act, env, agent)
+        return a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position
+
+    def step(self, actions: dict) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset()")
+        acc, pos = self._residuals(actions or {})
+        info = self.sim.step(acc, pos)
+        failed = np.zeros(self.sim.n, bool)
+        failed[info["failed"]] = True
+        reward, mean_dev = self.rewards_of.step(info["beads"], failed)
+        sim = self.sim
+        nan = bool(sim.nan_reason)
+        truncate = sim.time >= self.time_limit - 1e-9
+        rewards, terms, truncs, infos = {}, {}, {}, {}
+        for a in self.agents:
+            u = self.agent_index[a]
+            rewards[a] = float(reward[u])
+            finished = sim.mission.phase[u] == _FINISHED
+            done = nan or failed[u] or finished or sim.failure[u] != 0
+            terms[a] = bool(done)
+            truncs[a] = bool(truncate and not done)
+            infos[a] = self._info(u)
+            if nan:
+                infos[a]["failure"] = "nan_state"
+                infos[a]["nan_reason"] = sim.nan_reason
+            elif finished:
+                infos[a]["failure"] = ""
+                infos[a]["finished"] = True
+            infos[a]["deviation"] = float(mean_dev[u]) if np.isfinite(mean_dev[u]) else 0.0
+        live = [a for a in self.agents if not (terms[a] or truncs[a])]
+        obs = self._observe()
+        if not live:
+            self.sim.deposition.finish()
+            whole, per = episode_metrics(sim, self.paths)
+            for a in infos:
+                infos[a]["metrics"] = whole
+                infos[a]["chunk_metrics"] = per
+        self.agents = live
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terms, truncs, infos
+
+    # -- rendering -------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        if self.render_mode == "rgb_array":
+            env = self.config.env
+            return self.sim.render(env.render_width, env.render_height)
+        return self._render_human()
+
+    def _render_human(self) -> None:
+        import mujoco.viewer
+
+        if self._viewer is None:
+            self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
+        from ..sim.render import add_beads
+
+        with self._viewer.lock():
+            scn = self._viewer.user_scn
+            scn.ngeom = 0
+            dep = self.sim.deposition
+            add_beads(scn, dep.centre, dep.chunk, 0.5 * self.sim.bead_width, scn.maxgeom)
+        self._viewer.sync()
+        return None
+
+    def state(self) -> np.ndarray:
+        """The global state: MuJoCo's qpos and qvel, the tank contents and the time."""
+        s = self.sim
+        return np.concatenate([s.data.qpos, s.data.qvel, s.material, [s.time]]).astype(np.float32)
+
+    def close(self) -> None:
+        self.sim.close()
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+
+def make_assets(cfg: Config, extra: dict) -> WorldAssets:
+    """Assets from the ``plan``/``toolpaths``/``graph`` keywords, or from the config's mesh."""
+    plan = extra.get("plan")
+    toolpaths = extra.get("toolpaths")
+    graph = extra.get("graph")
+    if isinstance(plan, (str, Path)):
+        plan, tp_dir, graph_dir = load_plan_dir(plan, cfg)
+        toolpaths = toolpaths if toolpaths is not None else tp_dir
+        graph = graph if graph is not None else graph_dir
+    return build_assets(cfg, plan, toolpaths, graph)
+
+
+def parallel_env(**kwargs: Any) -> AerialPrintParallelEnv:
+    """The fleet environment (see :class:`AerialPrintParallelEnv`)."""
+    return AerialPrintParallelEnv(**kwargs)

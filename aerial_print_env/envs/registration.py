@@ -1,0 +1,19 @@
+"""Gymnasium registration of the single-UAV environment, done when ``aerial_print_env`` is imported.
+
+``gym.make("AerialPrint-v0")`` works after ``import aerial_print_env``, and
+``gym.make("aerial_print_env:AerialPrint-v0")`` works with no import of ours (Gymnasium imports
+the module named before the colon, which registers the id).
+"""
+
+from __future__ import annotations
+
+ENV_ID = "AerialPrint-v0"
+ENTRY_POINT = "aerial_print_env.envs.single:AerialPrintEnv"
+
+
+def register_envs() -> None:
+    """Register ``AerialPrint-v0`` with Gymnasium (idempotent)."""
+    from gymnasium.envs.registration import register, registry
+
+    if ENV_ID not in registry:
+        register(id=ENV_ID, entry_point=ENTRY_POINT, disable_env_checker=False)

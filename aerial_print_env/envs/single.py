@@ -1,0 +1,209 @@
+"""``AerialPrint-v0``: the single-agent view, one UAV printing one chunk in residual mode.
+
+Each episode picks a chunk of the plan (``env.chunk``, or one drawn from the reset's seed when
+it is -1) and starts its UAV already printing it: at the start of the chunk's print track
+(``env.start="beginning"``: at rest above the first point), at the first move of a random layer
+(``"layer"``) or of a random extrusion segment (``"segment"``). The UAV is put exactly on its
+reference state there, and the part below that point (the chunks the chunk rests on and the
+chunk's own earlier moves) is laid as printed beforehand, so the arm can collide with it. The
+simulated world holds that UAV alone: in the fleet print the separation rule keeps the other
+UAVs away from it. ``env.max_episode_s`` caps an episode (truncation); it terminates when the
+chunk's print track ends or the UAV fails.
+
+Observation, action (Box [-1, 1]^6, residual on the SE(3) controller) and reward are those of
+one agent of the ParallelEnv (:mod:`aerial_print_env.envs.common`). ``control_mode`` is
+``residual`` unless set; with ``classical`` the action is ignored. ``info`` holds the phase, the
+chunk, the failure reason, and on the last step ``metrics``: the episode's beads against the
+stretch of G-code its reference covered.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..config import Config
+from ..config.schema import from_mapping, merge, to_mapping
+from ..planning.taskgraph import Schedule, Slot, TaskGraph
+from ..sim.failures import Failure
+from ..sim.metrics import PathDistance, print_metrics
+from ..sim.mission import Phase
+from ..sim.references import SEGMENT
+from ..sim.world import FleetSim
+from . import common
+from .common import ACTION_DIM, RewardTracker, check_action, obs_dim, observations
+from .parallel import make_assets
+
+_EXTRA = ("plan", "toolpaths", "graph", "render_mode")
+
+
+def single_chunk_graph(graph: TaskGraph, cid: int) -> tuple[TaskGraph, int]:
+    """The task graph of chunk ``cid`` alone, printed by its UAV (renumbered 0); and that UAV."""
+    slot = graph.schedule.slot(cid)
+    task = graph.task(cid)
+    one = Slot(cid, 0, slot.depart_s, slot.start_s, slot.end_s, slot.return_s)
+    sub = replace(graph, tasks=(replace(task, depends_on=(), transit_s=(task.transit_s[slot.uav],)),),
+                  edges=(), conflicts=(), schedule=Schedule(graph.schedule.mode, (one,)),
+                  sequential=Schedule("sequential", (one,)), capacities_m3=(graph.capacities_m3[slot.uav],),
+                  pads=(graph.pads[slot.uav],))
+    return sub, slot.uav
+
+
+class AerialPrintEnv(gym.Env):
+    """One UAV printing one chunk; the agent's action is a residual on its SE(3) controller."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs = dict(kwargs)
+        if not any(k in kwargs for k in ("control_mode",)) and "env" not in kwargs:
+            kwargs.setdefault("overrides", {})
+            kwargs["overrides"] = merge({"env": {"control_mode": "residual"}}, kwargs["overrides"] or {})
+        cfg, extra = common.resolve_config(kwargs, _EXTRA)
+        self.render_mode = extra.get("render_mode")
+        if self.render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got {self.render_mode!r}")
+        self.config = cfg
+        self.assets = make_assets(cfg, extra)
+        self.chunk_ids = [t.id for t in self.assets.graph.tasks]
+        if cfg.env.chunk >= 0 and cfg.env.chunk not in self.chunk_ids:
+            raise ValueError(f"env.chunk={cfg.env.chunk} is not a chunk of the plan (ids: {self.chunk_ids})")
+        self.observation_space = spaces.Box(-np.inf, np.inf, (obs_dim(cfg.env),), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        self._sims: dict[int, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] = {}
+        self.sim: FleetSim | None = None
+        self.dt = 1.0 / cfg.env.policy_rate_hz
+        self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
+
+    def _sim_for(self, cid: int) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
+        if cid not in self._sims:
+            graph, uav = single_chunk_graph(self.assets.graph, cid)
+            cap_l = graph.capacities_m3[0] * 1e3
+            fleet = to_mapping(self.config.fleet)
+            fleet.update(count=1, capacity_l=[cap_l])
+            cfg = from_mapping(Config, merge(to_mapping(self.config), {"fleet": fleet}))
+            meshes = {c.id: c.mesh for c in self.assets.plan.chunks}
+            sim = FleetSim(cfg, graph, {cid: self.assets.tracks[cid]}, meshes)
+            paths = {cid: PathDistance(self.assets.toolpaths[cid], cfg.slicer.bead_width)}
+            self._sims[cid] = (sim, paths, RewardTracker(sim, paths, cfg.env))
+        return self._sims[cid]
+
+    def _start_row(self, cid: int, rng: np.random.Generator) -> int:
+        """The track row where the episode starts (per ``env.start``)."""
+        mode = self.config.env.start
+        if mode == "beginning":
+            return 0
+        tp = self.assets.toolpaths[cid]
+        seg = self.assets.tracks[cid].rows[:, SEGMENT].astype(np.int64)
+        ext = np.flatnonzero(tp.extruding)
+        if mode == "layer":
+            layers = np.unique(tp.layer[ext])
+            layer = rng.choice(layers)
+            first = int(np.flatnonzero(tp.layer == layer)[0])
+        else:
+            first = int(rng.choice(ext))
+        rows = np.flatnonzero(seg >= first)
+        return int(rows[0]) if len(rows) else 0
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        rng = self.np_random
+        options = options or {}
+        cid = int(options.get("chunk", self.config.env.chunk))
+        if cid < 0:
+            cid = int(rng.choice(self.chunk_ids))
+        if cid not in self.chunk_ids:
+            raise ValueError(f"chunk {cid} is not a chunk of the plan (ids: {self.chunk_ids})")
+        sim, paths, tracker = self._sim_for(cid)
+        self.sim, self.paths, self.tracker, self.cid = sim, paths, tracker, cid
+        row = int(options.get("row", self._start_row(cid, rng)))
+        tp = self.assets.toolpaths[cid]
+        seg = int(self.assets.tracks[cid].rows[row, SEGMENT])
+        before = {c: self.assets.toolpaths[c] for c in self._below(cid)}
+        if seg > 0:
+            before[cid] = tp.select(np.arange(len(tp)) < seg)
+        sim.reset(int(rng.integers(2**31)), print_start={0: (cid, row)}, prelaid=before)
+        tracker.reset()
+        if cid in before:
+            hit = paths[cid].samples_near(sim.deposition.centre[sim.deposition.chunk == cid])
+            tracker.covered[cid][hit] = True
+        self.first_segment = max(seg, 0)
+        self._t0 = sim.time
+        return self._obs(), self._info()
+
+    def _below(self, cid: int) -> list[int]:
+        import networkx as nx
+
+        return sorted(nx.ancestors(self.assets.graph.graph(), cid))
+
+    def _obs(self) -> np.ndarray:
+        return observations(self.sim, self.config.env, np.array([0]))[0]
+
+    def _info(self) -> dict:
+        sim = self.sim
+        code = Failure(int(sim.failure[0]))
+        return {"phase": Phase(int(sim.mission.phase[0])).name.lower(), "chunk": self.cid,
+                "failure": code.reason if code != Failure.NONE else "", "time_s": sim.time,
+                "segment": int(sim.segment()[0])}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if self.sim is None:
+            raise RuntimeError("step() called before reset()")
+        env = self.config.env
+        if env.control_mode == "residual":
+            a = check_action(action, env, "the agent")[None, :]
+            out = self.sim.step(a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position)
+        else:
+            out = self.sim.step()
+        failed = np.zeros(1, bool)
+        failed[out["failed"]] = True
+        reward, dev = self.tracker.step(out["beads"], failed)
+        sim = self.sim
+        terminated = bool(failed[0] or sim.nan_reason or sim.mission.phase[0] != Phase.PRINT)
+        truncated = bool(not terminated and sim.time - self._t0 >= self.time_limit - 1e-9)
+        info = self._info()
+        info["deviation"] = float(dev[0]) if np.isfinite(dev[0]) else 0.0
+        if sim.nan_reason:
+            info["failure"], info["nan_reason"] = "nan_state", sim.nan_reason
+        if terminated or truncated:
+            info["metrics"] = self.metrics()
+        return self._obs(), float(reward[0]), terminated, truncated, info
+
+    def metrics(self) -> dict:
+        """The episode's beads against the G-code moves its reference went through."""
+        sim = self.sim
+        sim.deposition.finish()
+        dep = sim.deposition
+        tp = self.assets.toolpaths[self.cid]
+        last = max(int(sim.segment()[0]), self.first_segment)
+        if sim.mission.phase[0] != Phase.PRINT and not sim.failure[0]:
+            last = len(tp) - 1
+        idx = np.arange(len(tp))
+        part = tp.select((idx >= self.first_segment) & (idx <= last))
+        mine = dep.uav >= 0
+        w = self.config.slicer.bead_width
+        if part.extruding.any():
+            per, total = print_metrics({self.cid: PathDistance(part, w)}, dep.centre[mine], dep.volume[mine],
+                                       dep.time[mine], dep.chunk[mine], w)
+            out = total.to_json()
+        else:
+            out = {k: 0.0 for k in ("rms_mm", "max_mm", "mean_normalised", "precision", "coverage",
+                                    "material_used_l", "material_planned_l", "material_ratio", "print_time_s")}
+            out["beads"] = int(mine.sum())
+        out["crashes"] = int(sim.failure[0] != Failure.NONE)
+        out["sim_time_s"] = float(sim.time - self._t0)
+        return out
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None or self.sim is None:
+            return None
+        env = self.config.env
+        return self.sim.render(env.render_width, env.render_height)
+
+    def close(self) -> None:
+        for sim, _, _ in self._sims.values():
+            sim.close()

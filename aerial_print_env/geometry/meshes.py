@@ -1,0 +1,105 @@
+"""Loading, validating and safely repairing the meshes the chunker accepts.
+
+The chunker only works on closed volumes: a mesh must have finite coordinates, be watertight,
+have consistently wound faces and a positive volume. What is safe to repair is repaired (merging
+duplicate vertices, dropping degenerate and duplicate faces, making the winding consistent and the
+normals point outwards); a mesh that is still not a closed volume is refused with a
+:class:`MeshError` that names the defect.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import manifold3d
+import numpy as np
+import trimesh
+
+__all__ = ["MeshError", "load_mesh", "validate_mesh", "to_manifold", "from_manifold", "UNITS"]
+
+UNITS = {"m": 1.0, "mm": 1e-3}
+_FORMATS = (".stl", ".obj", ".ply")
+
+
+class MeshError(ValueError):
+    """A mesh is not a closed, consistently wound volume of positive size (and could not be repaired)."""
+
+
+def load_mesh(path: str | Path, units: str = "m") -> trimesh.Trimesh:
+    """Read an STL, OBJ or PLY file in ``units`` (m or mm) into a validated mesh in metres."""
+    path = Path(path)
+    if units not in UNITS:
+        raise MeshError(f"mesh units must be one of {list(UNITS)}, got {units!r}")
+    if path.suffix.lower() not in _FORMATS:
+        raise MeshError(f"mesh file {path} has format {path.suffix!r}; supported: {', '.join(_FORMATS)}")
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file not found: {path}")
+    loaded = trimesh.load(path, force="mesh", process=False)
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise MeshError(f"mesh file {path} holds no triangles")
+    mesh = trimesh.Trimesh(np.asarray(loaded.vertices, dtype=float) * UNITS[units], loaded.faces, process=False)
+    return validate_mesh(mesh, name=str(path))
+
+
+def _open_edges(mesh: trimesh.Trimesh) -> int:
+    """Number of edges not shared by exactly two faces."""
+    edges = mesh.edges_sorted
+    if len(edges) == 0:
+        return 0
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int(np.count_nonzero(counts != 2))
+
+
+def validate_mesh(mesh: trimesh.Trimesh, name: str = "mesh", repair: bool = True) -> trimesh.Trimesh:
+    """Check (and with ``repair`` safely fix) that ``mesh`` is a closed volume; a new mesh is returned."""
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    faces = np.asarray(mesh.faces)
+    if len(faces) == 0:
+        raise MeshError(f"{name}: the mesh has no faces")
+    bad = ~np.isfinite(vertices).all(axis=1)
+    if bad.any():
+        raise MeshError(f"{name}: {int(bad.sum())} vertices have non-finite coordinates (NaN or inf)")
+    out = trimesh.Trimesh(vertices.copy(), faces.copy(), process=False)
+    if repair:
+        out.merge_vertices(merge_tex=True, merge_norm=True)
+        out.update_faces(out.nondegenerate_faces(height=1e-12))
+        out.update_faces(out.unique_faces())
+        out.remove_unreferenced_vertices()
+    open_edges = _open_edges(out)
+    if open_edges:
+        raise MeshError(
+            f"{name}: not a closed volume: {open_edges} open or non-manifold edges"
+            " (edges not shared by exactly two faces); close the holes before chunking"
+        )
+    if repair and not out.is_winding_consistent:
+        trimesh.repair.fix_winding(out)
+    if not out.is_winding_consistent:
+        raise MeshError(f"{name}: the faces' winding is inconsistent and could not be repaired")
+    if repair:
+        trimesh.repair.fix_inversion(out, multibody=True)
+    volume = float(out.volume)
+    if not volume > 0:
+        raise MeshError(f"{name}: the mesh encloses no positive volume (volume {volume:.6g} m^3)")
+    return out
+
+
+def to_manifold(mesh: trimesh.Trimesh) -> manifold3d.Manifold:
+    """The manifold3d solid of a closed trimesh (double precision)."""
+    m = manifold3d.Manifold(
+        manifold3d.Mesh64(
+            vert_properties=np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+            tri_verts=np.ascontiguousarray(mesh.faces, dtype=np.uint64),
+        )
+    )
+    status = m.status()
+    if status != manifold3d.Error.NoError:
+        raise MeshError(f"manifold3d refused the mesh: {status.name}")
+    return m
+
+
+def from_manifold(solid: manifold3d.Manifold) -> trimesh.Trimesh:
+    """A trimesh of a manifold3d solid (vertices in double precision)."""
+    mesh = solid.to_mesh64()
+    vertices = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+    faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    return trimesh.Trimesh(vertices, faces, process=False)

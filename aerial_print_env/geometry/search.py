@@ -1,0 +1,460 @@
+"""The chunker's beam search over BSP trees (the paper's Algorithms 1 and 2).
+
+Each round, every open (not yet feasible) tree of the beam is extended by one cut: all
+(leaf, normal, offset) candidates are ranked by the exact volume sweep (no cutting), which
+predicts each extended tree's cost exactly as long as the cut leaves both sides connected. The
+candidates of all trees are then taken best-first and only then cut with manifold3d (at most
+``cuts_per_extension`` per tree); a cut that leaves a side in several pieces is re-ranked by its
+true cost. The first ``w_outer`` distinct trees, at most ``w_inner`` per parent, form the next
+beam, so trees that would be dropped are never cut. The search ends when the best
+tree is feasible (its chunks can be shared among the UAVs, by exact bin packing), and fails with
+:class:`SearchBoundError`, naming the best tree it found, if it reaches its round or time bound
+first.
+
+Trees are persistent: extending one rebuilds only the path from the root to the cut leaf and
+shares every other subtree (and each leaf's solid and cached candidates) with its parent tree.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterator
+
+import manifold3d
+import numpy as np
+
+from ..config import FleetConfig, SearchConfig
+from .binpack import pack
+from .cost import CostModel, fewest_equal_chunks, leaf_counts
+from .cut import Piece, cut_solid
+from .normals import plane_offsets, sample_normals
+from .plan import Plane
+from .sweep import Sweep
+
+__all__ = ["SearchBoundError", "InsufficientFleetError", "SearchResult", "Tree", "TreeNode", "beam_search"]
+
+Path = tuple[tuple[int, int], ...]  # (side: 0 negative / 1 positive, index among that side's pieces)
+
+
+class SearchBoundError(ValueError):
+    """The search reached its round or time bound without a feasible tree."""
+
+
+class InsufficientFleetError(ValueError):
+    """The fleet carries less material than the mesh needs (the paper's primal condition)."""
+
+
+@dataclass(frozen=True, eq=False)
+class TreeNode:
+    """A persistent BSP node: a cut plane with its two sides' subtrees, or a leaf holding a piece."""
+
+    plane: Plane | None = None
+    negative: tuple["TreeNode", ...] = ()
+    positive: tuple["TreeNode", ...] = ()
+    piece: Piece | None = None
+
+    def replaced(self, path: Path, subtree: "TreeNode") -> "TreeNode":
+        """This tree with the node at ``path`` replaced by ``subtree`` (path copying)."""
+        if not path:
+            return subtree
+        (side, index), rest = path[0], path[1:]
+        children = list(self.positive if side else self.negative)
+        children[index] = children[index].replaced(rest, subtree)
+        if side:
+            return TreeNode(self.plane, self.negative, tuple(children))
+        return TreeNode(self.plane, tuple(children), self.positive)
+
+
+@dataclass(frozen=True, eq=False)
+class Tree:
+    """A search state: the root, its leaves in print order (with paths), the cuts' total area, its cost."""
+
+    root: TreeNode
+    leaves: tuple[tuple[Path, Piece], ...]
+    cut_area: float
+    cost: float
+    cuts: int = 0
+
+    @property
+    def volumes(self) -> np.ndarray:
+        return np.array([p.volume for _, p in self.leaves])
+
+    def describe(self) -> str:
+        vols = ", ".join(f"{v / 1e-3:.3f}" for v in sorted(self.volumes, reverse=True))
+        return f"{len(self.leaves)} chunks after {self.cuts} cuts, cost {self.cost:.4g}, volumes [{vols}] L"
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The best feasible tree, the UAV of each of its leaves, and how the search went."""
+
+    tree: Tree
+    assignment: tuple[int, ...]
+    rounds: int
+    elapsed_s: float
+    normals: np.ndarray
+    phi_max: float
+    target_chunks: int
+    cuts_made: int = 0
+    leaves_swept: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidates:
+    """A leaf's ranked-by-sweep cut candidates: normal index, world offset, volume below, cut area."""
+
+    normal: np.ndarray
+    offset: np.ndarray
+    below: np.ndarray
+    area: np.ndarray
+
+
+@dataclass(eq=False)
+class _Context:
+    config: SearchConfig
+    normals: np.ndarray
+    cost: CostModel
+    capacities: tuple[float, ...]
+    material_factor: float
+    cache: dict = field(default_factory=dict)
+    cuts_made: int = 0
+
+    def candidates(self, piece: Piece, levels: np.ndarray) -> _Candidates:
+        key = (piece, tuple(np.round(levels, 15)))
+        if key not in self.cache:
+            self.cache[key] = _leaf_candidates(piece, self.normals, self.config, levels)
+        return self.cache[key]
+
+
+_PAIRS_PER_BATCH = 2_000_000  # (triangle, normal) pairs per sweep batch: bounds memory on big meshes
+
+
+def _leaf_candidates(piece: Piece, normals: np.ndarray, cfg: SearchConfig, levels: np.ndarray) -> _Candidates:
+    """Exact sweep over the paper's plane families and (optionally) offsets aimed at volume levels."""
+    mesh = piece.solid.to_mesh64()
+    verts = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+    faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    per_batch = max(1, _PAIRS_PER_BATCH // max(1, len(faces)))
+    parts = [
+        _batch_candidates(verts, faces, normals[i:i + per_batch], i, cfg, levels, piece.volume)
+        for i in range(0, normals.shape[0], per_batch)
+    ]
+    return _Candidates(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("normal", "offset", "below", "area")))
+
+
+def _batch_candidates(verts, faces, normals, first, cfg, levels, volume) -> _Candidates:
+    sweep = Sweep.prepare(verts, faces, normals)
+    m = normals.shape[0]
+    fam = [plane_offsets(verts, n, cfg.offsets_per_normal, cfg.offset_tolerance) for n in normals]
+    width = max(1, max(len(f) for f in fam))
+    lo, hi = sweep.height_range()
+    world_lo, world_hi = sweep.world_offsets(lo[:, None])[:, 0], sweep.world_offsets(hi[:, None])[:, 0]
+    offsets = np.empty((m, width))
+    valid = np.zeros((m, width), dtype=bool)
+    for i, f in enumerate(fam):
+        if len(f):
+            offsets[i, : len(f)] = f
+            offsets[i, len(f):] = f[-1]
+            valid[i, : len(f)] = True
+        else:
+            offsets[i] = 0.5 * (world_lo[i] + world_hi[i])
+    vol, area = sweep.evaluate(offsets)
+    rows = np.arange(first, first + m)[:, None]
+    normal_idx = [np.broadcast_to(rows, offsets.shape)[valid]]
+    off_list, vol_list, area_list = [offsets[valid]], [vol[valid]], [area[valid]]
+    if levels.size:
+        guess = _aim(offsets, vol, area, valid, world_lo, world_hi, volume, np.sort(levels))
+        lv, la = sweep.evaluate(guess)
+        normal_idx.append(np.broadcast_to(rows, guess.shape).ravel())
+        off_list.append(guess.ravel())
+        vol_list.append(lv.ravel())
+        area_list.append(la.ravel())
+    return _Candidates(
+        np.concatenate(normal_idx).astype(np.int64),
+        np.concatenate(off_list),
+        np.concatenate(vol_list),
+        np.concatenate(area_list),
+    )
+
+
+def _aim(offsets, vol, area, valid, d_lo, d_hi, total, levels) -> np.ndarray:
+    """Offsets (M, L) where the volume below should equal each level: cubic Hermite interpolation of
+    the exact sweep between its bracketing samples (V and dV/dd = cut area), then Newton on it."""
+    m = offsets.shape[0]
+    d = np.concatenate([d_lo[:, None], np.where(valid, offsets, d_hi[:, None]), d_hi[:, None]], axis=1)
+    v = np.concatenate([np.zeros((m, 1)), np.where(valid, vol, total), np.full((m, 1), total)], axis=1)
+    a = np.concatenate([np.zeros((m, 1)), np.where(valid, area, 0.0), np.zeros((m, 1))], axis=1)
+    order = np.argsort(d, axis=1, kind="stable")
+    d, v, a = (np.take_along_axis(x, order, axis=1) for x in (d, v, a))
+    v = np.maximum.accumulate(v, axis=1)
+    lv = np.broadcast_to(levels, (m, levels.size))
+    j = np.clip((v[:, None, :] <= lv[:, :, None]).sum(axis=2) - 1, 0, d.shape[1] - 2)
+    d0, d1 = np.take_along_axis(d, j, axis=1), np.take_along_axis(d, j + 1, axis=1)
+    v0, v1 = np.take_along_axis(v, j, axis=1), np.take_along_axis(v, j + 1, axis=1)
+    a0, a1 = np.take_along_axis(a, j, axis=1), np.take_along_axis(a, j + 1, axis=1)
+    h = np.maximum(d1 - d0, 1e-15)
+    x = np.where(v1 > v0, (lv - v0) / np.maximum(v1 - v0, 1e-300), 0.5).clip(0, 1)
+    for _ in range(8):
+        x2, x3 = x * x, x * x * x
+        f = (2 * x3 - 3 * x2 + 1) * v0 + (x3 - 2 * x2 + x) * h * a0 + (3 * x2 - 2 * x3) * v1 + (x3 - x2) * h * a1 - lv
+        df = (6 * x2 - 6 * x) * (v0 - v1) + (3 * x2 - 4 * x + 1) * h * a0 + (3 * x2 - 2 * x) * h * a1
+        x = np.where(df > 0, x - f / np.where(df > 0, df, 1.0), x).clip(0, 1)
+    return np.sort(d0 + x * h, axis=1)
+
+
+def _levels(ctx: _Context, piece: Piece) -> np.ndarray:
+    """Volumes below worth aiming at: splits of the leaf's k expected chunks into j and k - j, for j
+    peeling one chunk off either end or halving, both as j k-ths of the leaf and as j target chunks."""
+    if ctx.cost.kind != "lookahead" or not ctx.config.target_offsets:
+        return np.zeros(0)
+    k = int(leaf_counts(np.array([piece.volume]), ctx.cost.target, ctx.cost.max_piece)[0])
+    if k < 2:
+        return np.zeros(0)
+    j = np.unique([1, k // 2, (k + 1) // 2, k - 1])
+    j = j[(j >= 1) & (j < k)]
+    lv = np.concatenate([j * piece.volume / k, j * ctx.cost.target, piece.volume - j * ctx.cost.target])
+    lv = lv[(lv > 0) & (lv < piece.volume)]
+    return np.unique(np.round(lv / piece.volume, 9)) * piece.volume
+
+
+def _feasible(ctx: _Context, tree: Tree) -> tuple[int, ...] | None:
+    material = tree.volumes * ctx.material_factor
+    if material.max() > max(ctx.capacities) * (1 + 1e-9):
+        return None
+    return pack(material, ctx.capacities, time_limit_s=max(1.0, ctx.config.time_limit_s / 10))
+
+
+def _split_leaves(ctx: _Context, tree: Tree) -> list[int]:
+    """Which leaves are worth cutting: those the look-ahead expects to become several chunks."""
+    if ctx.cost.kind == "lookahead":
+        k = leaf_counts(tree.volumes, ctx.cost.target, ctx.cost.max_piece)
+        chosen = [i for i in range(len(tree.leaves)) if k[i] >= 2]
+        if chosen:
+            return chosen
+    return list(range(len(tree.leaves)))
+
+
+@dataclass(frozen=True, eq=False)
+class _Proposal:
+    """A cut not made yet: its tree, leaf, plane, and the cost the exact sweep predicts for it."""
+
+    tree: Tree
+    leaf: int
+    normal: np.ndarray
+    offset: float
+    cost: float
+    cut_area: float
+    below: float
+
+
+def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
+    """Algorithm 2 without cutting: rank every (leaf, normal, offset) of ``tree`` by the exact sweep.
+
+    The sweep gives each candidate's volumes below and above and its cut area, hence the extended
+    tree's cost whenever both sides stay connected; they are yielded best first, at most
+    ``cuts_per_extension`` distinct ones (candidates with the same volumes and cut area, e.g.
+    rotated copies on a symmetric mesh, count once).
+    """
+    cfg = ctx.config
+    vols = tree.volumes
+    rows = []
+    for li in _split_leaves(ctx, tree):
+        path, piece = tree.leaves[li]
+        cand = ctx.candidates(piece, _levels(ctx, piece))
+        below = cand.below
+        above = piece.volume - below
+        floor = max(cfg.min_piece_volume, 1e-6 * piece.volume)
+        ok = (below >= floor) & (above >= floor)
+        if not ok.any():
+            continue
+        others = np.delete(vols, li)
+        area = tree.cut_area + cand.area[ok]
+        score = ctx.cost.score_split(others, below[ok], above[ok], area)
+        rows.append((li, np.nonzero(ok)[0], score, below[ok], area, cand))
+    if not rows:
+        return
+    leaf = np.concatenate([np.full(r[1].size, r[0]) for r in rows])
+    which = np.concatenate([np.full(r[1].size, k) for k, r in enumerate(rows)])
+    cidx = np.concatenate([r[1] for r in rows])
+    score = np.concatenate([r[2] for r in rows])
+    below = np.concatenate([r[3] for r in rows])
+    area = np.concatenate([r[4] for r in rows])
+    order = np.lexsort((cidx, leaf, area, np.floor(score / max(cfg.tie_tolerance, 1e-15))))
+    seen: set = set()
+    vscale = 1e-7 * float(vols.sum())
+    for o in order:
+        key = (int(leaf[o]), round(float(below[o]) / vscale), round(float(area[o]) / 1e-6))
+        if key in seen:
+            continue
+        seen.add(key)
+        cand = rows[which[o]][5]
+        yield _Proposal(tree, int(leaf[o]), ctx.normals[cand.normal[cidx[o]]], float(cand.offset[cidx[o]]),
+                        float(score[o]), float(area[o]), float(below[o]))
+        if len(seen) >= cfg.cuts_per_extension:
+            return
+
+
+def _materialise(ctx: _Context, prop: _Proposal) -> Tree | None:
+    """Make the proposed cut with manifold3d; the new tree shares every other subtree with its parent."""
+    tree = prop.tree
+    path, piece = tree.leaves[prop.leaf]
+    res = cut_solid(piece.solid, prop.normal, prop.offset, ctx.config.min_piece_volume, piece.area)
+    ctx.cuts_made += 1
+    if not res.ok:
+        return None
+    n = prop.normal
+    plane = Plane(tuple(map(float, n)), tuple(map(float, prop.offset * n)))
+    node = TreeNode(
+        plane,
+        tuple(TreeNode(piece=p) for p in res.negative),
+        tuple(TreeNode(piece=p) for p in res.positive),
+    )
+    li = prop.leaf
+    new_leaves = (
+        tree.leaves[:li]
+        + tuple((path + ((0, j),), p) for j, p in enumerate(res.negative))
+        + tuple((path + ((1, j),), p) for j, p in enumerate(res.positive))
+        + tree.leaves[li + 1:]
+    )
+    cut_area = tree.cut_area + res.cut_area
+    cost = ctx.cost.score([p.volume for _, p in new_leaves], cut_area)
+    return Tree(tree.root.replaced(path, node), new_leaves, cut_area, cost, tree.cuts + 1)
+
+
+def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
+    """One round of Algorithm 1, evaluated lazily: the ``w_outer`` best extensions, at most ``w_inner``
+    per tree. Proposals are taken best-first by predicted cost and only then cut; a cut whose sides
+    fall apart into several pieces gets its true cost and goes back into the queue, so trees that
+    would be dropped are never cut."""
+    cfg = ctx.config
+    tie = max(cfg.tie_tolerance, 1e-15)
+    scale = 1e-9 * ctx.cost.total_volume
+    heap: list = []
+    seq = 0
+    streams: dict[int, Iterator[_Proposal]] = {}
+
+    def feed(tree: Tree) -> None:
+        # Each tree has one proposal in the queue at a time: its next best, pushed when the last is taken.
+        nonlocal seq
+        prop = next(streams[id(tree)], None)
+        if prop is not None:
+            heapq.heappush(heap, (math.floor(prop.cost / tie), prop.cut_area, seq, prop))
+            seq += 1
+
+    for tree in beam:
+        streams[id(tree)] = _propose(ctx, tree)
+        feed(tree)
+        if time.monotonic() > deadline:
+            break
+    kept: list[Tree] = []
+    per_parent: dict[int, int] = {}
+    seen: set = set()
+    while heap and len(kept) < cfg.w_outer:
+        _, _, _, item = heapq.heappop(heap)
+        if isinstance(item, _Proposal):
+            if per_parent.get(id(item.tree), 0) >= cfg.w_inner:
+                continue
+            feed(item.tree)
+            vols = np.delete(item.tree.volumes, item.leaf)
+            predicted = np.concatenate([vols, [item.below, item.tree.leaves[item.leaf][1].volume - item.below]])
+            if tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist())) in seen:
+                continue  # the same volumes as a tree already kept (a symmetric copy): not worth a cut
+            new = _materialise(ctx, item)
+            if new is None:
+                continue
+            heapq.heappush(heap, (math.floor(new.cost / tie), new.cut_area, seq, (item.tree, new)))
+            seq += 1
+            continue
+        parent, new = item
+        if per_parent.get(id(parent), 0) >= cfg.w_inner:
+            continue
+        sig = _signature(new, scale)
+        if sig in seen:
+            continue
+        seen.add(sig)
+        per_parent[id(parent)] = per_parent.get(id(parent), 0) + 1
+        kept.append(new)
+    return kept
+
+
+def _signature(tree: Tree, scale: float) -> tuple:
+    return tuple(sorted(np.round(tree.volumes / scale).astype(np.int64).tolist()))
+
+
+def beam_search(
+    solid: manifold3d.Manifold,
+    fleet: FleetConfig,
+    config: SearchConfig,
+    *,
+    on_round: Callable[[int, Tree], None] | None = None,
+) -> SearchResult:
+    """Algorithm 1: the best feasible BSP tree of ``solid`` for ``fleet``, or :class:`SearchBoundError`."""
+    start = time.monotonic()
+    volume = float(solid.volume())
+    capacities = fleet.capacities_m3
+    material = volume * config.material_factor
+    if material > sum(capacities) * (1 + 1e-9):
+        raise InsufficientFleetError(
+            f"the fleet carries {sum(capacities) / 1e-3:.4g} L in total but the mesh needs"
+            f" {material / 1e-3:.4g} L of material ({volume / 1e-3:.4g} L x material_factor"
+            f" {config.material_factor:g}); add UAVs or capacity"
+        )
+    phi_max = config.phi_max(fleet.extruder.phi_extr)
+    phase = 0.0 if config.seed == 0 else float(np.random.default_rng(config.seed).uniform(0, 2 * math.pi))
+    normals = sample_normals(config.n_normals, phi_max, phase)
+    k_target = fewest_equal_chunks(material, capacities)
+    max_piece = max(capacities) / config.material_factor
+    cost = CostModel(
+        config.cost, volume, volume / k_target, max_piece, config.weight_chunks, config.weight_cut_area
+    )
+    ctx = _Context(config, normals, cost, capacities, config.material_factor)
+    root_piece = Piece.of(solid)
+    root = Tree(TreeNode(piece=root_piece), (((), root_piece),), 0.0, cost.score([volume], 0.0))
+    assign = _feasible(ctx, root)
+    if assign is not None:
+        return SearchResult(root, assign, 0, time.monotonic() - start, normals, phi_max, k_target, 0, 0)
+    beam = [root]
+    best_open = root
+    best_feasible: tuple[Tree, tuple[int, ...]] | None = None
+    rounds = 0
+    stop_reason = ""
+    while True:
+        if rounds >= config.max_rounds:
+            stop_reason = f"the round bound max_rounds={config.max_rounds}"
+            break
+        if time.monotonic() - start > config.time_limit_s:
+            stop_reason = f"the time bound time_limit_s={config.time_limit_s:g}"
+            break
+        rounds += 1
+        kept = _next_beam(ctx, beam, start + config.time_limit_s)
+        beam = []
+        for t in kept:
+            a = _feasible(ctx, t)
+            if a is not None:
+                if best_feasible is None or t.cost < best_feasible[0].cost:
+                    best_feasible = (t, a)
+            else:
+                beam.append(t)
+        if beam:
+            best_open = beam[0]
+        if on_round is not None:
+            on_round(rounds, best_feasible[0] if best_feasible else (beam[0] if beam else best_open))
+        if best_feasible is not None and (not beam or best_feasible[0].cost <= beam[0].cost):
+            break
+        if not beam:
+            stop_reason = "no tree could be extended further"
+            break
+    if best_feasible is None:
+        best = best_open
+        raise SearchBoundError(
+            f"the chunker reached {stop_reason} after {rounds} rounds and"
+            f" {time.monotonic() - start:.1f} s without a feasible tree; best tree found: {best.describe()}"
+            f"; the largest UAV carries {max(capacities) / 1e-3:.4g} L"
+        )
+    tree, assign = best_feasible
+    return SearchResult(
+        tree, assign, rounds, time.monotonic() - start, normals, phi_max, k_target, ctx.cuts_made, len(ctx.cache)
+    )

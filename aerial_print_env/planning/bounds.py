@@ -1,0 +1,132 @@
+"""Lower bounds on the makespan of any schedule of a problem, whatever the assignment.
+
+The critical path, the total work over the number of UAVs, and a one-machine bound: chunks in
+pairwise conflict print one after another, between the earliest any of them can start (its head:
+the chain below it) and the least time that must follow (its tail: the chain above it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from .problem import Problem
+
+_EXACT_CLIQUE_MAX = 64  # chunks up to which the heaviest conflict clique is found exactly
+
+
+@dataclass(frozen=True)
+class LowerBound:
+    """Lower bounds on any schedule's makespan (s), whatever the assignment."""
+
+    critical_path_s: float
+    work_s: float
+    conflict_s: float
+
+    @property
+    def value(self) -> float:
+        return max(self.critical_path_s, self.work_s, self.conflict_s)
+
+    def to_json(self) -> dict:
+        return {"lower_bound_s": self.value, "critical_path_s": self.critical_path_s,
+                "work_per_uav_s": self.work_s, "conflict_clique_s": self.conflict_s}
+
+
+def heads_and_tails(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Earliest print start of each chunk (shortest flight in, prints of the chain below) and the
+    least time from its print end to the last landing (prints of the chain above, shortest flight back)."""
+    n, P, f = problem.n, problem.print_s, problem.min_transit_s
+    head, tail = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        head[i] = max(f[i], max((head[j] + P[j] for j in problem.preds[i]), default=0.0))
+    for i in reversed(range(n)):
+        tail[i] = max(f[i], max((P[j] + tail[j] for j in problem.succs[i]), default=0.0))
+    return head, tail
+
+
+def _one_machine_bound(clique: list[int], head: np.ndarray, P: np.ndarray, tail: np.ndarray) -> float:
+    """Chunks in pairwise conflict print one after another: for every subset picked by a head and
+    a tail threshold, (smallest head) + (sum of prints) + (smallest tail) bounds the makespan."""
+    best = 0.0
+    for h in {head[i] for i in clique}:
+        for t in {tail[i] for i in clique}:
+            members = [i for i in clique if head[i] >= h and tail[i] >= t]
+            if members:
+                best = max(best, h + float(P[members].sum()) + t)
+    return best
+
+
+def _greedy_clique(problem: Problem, seed: int, order: list[int]) -> list[int]:
+    clique = [seed]
+    for j in order:
+        if j != seed and all(j in problem.conflicts[i] for i in clique):
+            clique.append(j)
+    return clique
+
+
+def _serial_release(members: list[int], ready: np.ndarray, P: np.ndarray) -> float:
+    """Chunks in pairwise conflict that must all end before some time: the last of them ends no
+    earlier than max over h of (h + prints of those ready at h or later)."""
+    acc, best = 0.0, 0.0
+    for i in sorted(members, key=lambda i: ready[i], reverse=True):
+        acc += P[i]
+        best = max(best, ready[i] + acc)
+    return best
+
+
+def _strengthen(problem: Problem, head: np.ndarray, tail: np.ndarray, cliques: list[list[int]]) -> None:
+    """Raise heads (tails) in place: a chunk starts only after all its ancestors (descendants) in a
+    conflict clique have been printed one after another."""
+    n, P = problem.n, problem.print_s
+    anc: list[set[int]] = [set() for _ in range(n)]
+    for i in range(n):
+        for j in problem.preds[i]:
+            anc[i] |= anc[j] | {j}
+    desc: list[set[int]] = [set() for _ in range(n)]
+    for i in reversed(range(n)):
+        for j in problem.succs[i]:
+            desc[i] |= desc[j] | {j}
+    for i in range(n):
+        h = max((head[j] + P[j] for j in problem.preds[i]), default=head[i])
+        for c in cliques:
+            members = [j for j in c if j in anc[i]]
+            if len(members) > 1:
+                h = max(h, _serial_release(members, head, P))
+        head[i] = max(head[i], h)
+    for i in reversed(range(n)):
+        t = max((P[j] + tail[j] for j in problem.succs[i]), default=tail[i])
+        for c in cliques:
+            members = [j for j in c if j in desc[i]]
+            if len(members) > 1:
+                t = max(t, _serial_release(members, tail, P))
+        tail[i] = max(tail[i], t)
+
+
+def lower_bound(problem: Problem) -> LowerBound:
+    """Three bounds: the critical path (shortest flight in and out, prints along the longest chain);
+    the total work (prints plus shortest round trips) over the number of UAVs; and sets of pairwise
+    conflicting chunks, whose prints run one after another between their earliest possible start
+    and the chains that must follow them (a one-machine bound with heads and tails, the heads and
+    tails themselves raised by the conflict sets among each chunk's ancestors and descendants)."""
+    n, P, f = problem.n, problem.print_s, problem.min_transit_s
+    if n == 0:
+        return LowerBound(0.0, 0.0, 0.0)
+    head, tail = heads_and_tails(problem)
+    critical = float(np.max(head + P + tail))
+    work = float(np.sum(P + 2 * f) / problem.k)
+    g = nx.Graph()
+    g.add_nodes_from(range(n))
+    g.add_edges_from((i, j) for i in range(n) for j in problem.conflicts[i] if i < j)
+    scale = 1e3  # integer weights in ms, rounded down
+    for i in range(n):
+        g.nodes[i]["w"] = int(np.floor(P[i] * scale))
+    by_print = [int(i) for i in np.argsort(-P, kind="stable")]
+    found = [_greedy_clique(problem, i, by_print) for i in range(n)]
+    if n <= _EXACT_CLIQUE_MAX:  # exact search is exponential in the worst case; greedy cliques stay valid
+        found.append(nx.max_weight_clique(g, weight="w")[0])
+    cliques = [list(c) for c in sorted({tuple(sorted(c)) for c in found if len(c) > 1})]
+    _strengthen(problem, head, tail, cliques)
+    conflict = max([_one_machine_bound(c, head, P, tail) for c in cliques] + [float(np.max(head + P + tail))])
+    return LowerBound(critical, work, float(conflict))

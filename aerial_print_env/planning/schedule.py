@@ -1,0 +1,181 @@
+"""Fleet schedules: list scheduling with critical-path priority, and the paper's sequential order.
+
+A chunk's job on its UAV is: fly from the home pad to the chunk, print it, fly back. Its print
+starts only after every chunk it rests on has been printed; a UAV does one job at a time; and
+two chunks in conflict (too close for the separation rule) are never printed at the same time.
+Transits are not bound by the separation rule: they are flown at approach height and
+deconflicted by the flight stage.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .problem import Problem
+
+_EPS = 1e-9
+
+Packable = Callable[[list[int], np.ndarray], bool]
+
+
+@dataclass(frozen=True, eq=False)
+class Timing:
+    """Per chunk index: UAV, departure from the pad, print start and end, return to the pad (s)."""
+
+    uav: np.ndarray
+    depart: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    ret: np.ndarray
+
+    @property
+    def makespan(self) -> float:
+        """When the last UAV is back on its pad, s."""
+        return float(self.ret.max()) if len(self.ret) else 0.0
+
+
+def _earliest(t0: float, forbidden: list[tuple[float, float]]) -> float:
+    """The earliest t >= t0 outside every open interval of ``forbidden``."""
+    candidates = sorted({t0, *(hi for lo, hi in forbidden if hi > t0)})
+    for t in candidates:
+        if all(not (lo + _EPS < t < hi - _EPS) for lo, hi in forbidden):
+            return t
+    raise AssertionError("no feasible start time")  # the largest interval end is always feasible
+
+
+def list_schedule(
+    problem: Problem,
+    assignment: tuple[int, ...] | None = None,
+    priority: np.ndarray | None = None,
+    packable: Packable | None = None,
+) -> Timing:
+    """Serial list scheduling: take the ready chunk of highest priority (default: critical path) and
+    start it as early as its dependencies, its UAV and its conflicts allow (gaps are filled).
+
+    With ``assignment`` None, each chunk goes to the UAV that can start it first among those whose
+    remaining material covers it, such that ``packable(remaining chunks, remaining material)``
+    still holds (so later chunks keep a UAV).
+    """
+    n, k = problem.n, problem.k
+    prio = problem.bottom_level if priority is None else np.asarray(priority, dtype=float)
+    P, T = problem.print_s, problem.transit_s
+    uav = np.full(n, -1, dtype=int)
+    depart, start, end, ret = (np.zeros(n) for _ in range(4))
+    done = np.zeros(n, dtype=bool)
+    busy: list[list[tuple[float, float]]] = [[] for _ in range(k)]
+    left = problem.capacities_m3.astype(float).copy()
+    waiting = [len(p) for p in problem.preds]
+    ready = [(-prio[i], i) for i in range(n) if waiting[i] == 0]
+    heapq.heapify(ready)
+    while ready:
+        _, i = heapq.heappop(ready)
+        p = P[i]
+        t_dep = max((end[j] for j in problem.preds[i]), default=0.0)
+        clash = [(start[j] - p, end[j]) for j in problem.conflicts[i] if done[j]]
+        if assignment is not None:
+            choices = [int(assignment[i])]
+        else:
+            choices = [q for q in range(k) if left[q] >= problem.material_m3[i] * (1 - 1e-9)]
+        best: tuple[float, float, int] | None = None
+        options = []
+        for q in choices:
+            f, b = T[i, q], T[i, q]
+            forbidden = clash + [(lo - p - b, hi + f) for lo, hi in busy[q]]
+            s = _earliest(max(t_dep, f), forbidden)
+            options.append((s, s + p + b, q))
+        options.sort()
+        for s, r, q in options:
+            if assignment is None and packable is not None:
+                rest = [j for j in range(n) if not done[j] and j != i]
+                left_after = left.copy()
+                left_after[q] -= problem.material_m3[i]
+                if rest and not packable(rest, left_after):
+                    continue
+            best = (s, r, q)
+            break
+        if best is None:
+            raise ValueError(
+                f"no UAV can take chunk index {i} ({problem.material_m3[i] * 1e3:.3f} L) and leave the"
+                " remaining chunks packable"
+            )
+        s, r, q = best
+        uav[i], start[i], end[i] = q, s, s + p
+        depart[i], ret[i] = s - T[i, q], s + p + T[i, q]
+        busy[q].append((depart[i], ret[i]))
+        left[q] -= problem.material_m3[i]
+        done[i] = True
+        for j in problem.succs[i]:
+            waiting[j] -= 1
+            if waiting[j] == 0:
+                heapq.heappush(ready, (-prio[j], j))
+    if not done.all():
+        raise ValueError("the precedence graph is not acyclic")
+    return Timing(uav, depart, start, end, ret)
+
+
+def reversed_problem(problem: Problem) -> Problem:
+    """The same problem with time running backwards: successors become predecessors (indices mirrored)."""
+    n = problem.n
+    flip = lambda i: n - 1 - i  # noqa: E731
+    return Problem(
+        print_s=problem.print_s[::-1].copy(), transit_s=problem.transit_s[::-1].copy(),
+        material_m3=problem.material_m3[::-1].copy(), capacities_m3=problem.capacities_m3,
+        preds=tuple(tuple(sorted(flip(j) for j in problem.succs[flip(i)])) for i in range(n)),
+        conflicts=tuple(frozenset(flip(j) for j in problem.conflicts[flip(i)]) for i in range(n)),
+    )
+
+
+def justified_schedule(problem: Problem, assignment: tuple[int, ...], passes: int = 3,
+                       priority: np.ndarray | None = None) -> Timing:
+    """List scheduling improved by forward-backward passes (justification): schedule backwards in
+    order of the last forward end times, then forwards in order of the backward start times; keep
+    the shortest forward schedule."""
+    best = list_schedule(problem, assignment, priority)
+    back = reversed_problem(problem)
+    rev_assignment = tuple(assignment[::-1])
+    current = best
+    for _ in range(passes):
+        r = list_schedule(back, rev_assignment, priority=current.end[::-1].copy())
+        current = list_schedule(problem, assignment, priority=r.end[::-1].copy())
+        if current.makespan < best.makespan - _EPS:
+            best = current
+        else:
+            break
+    return best
+
+
+def perturbed_schedule(problem: Problem, assignment: tuple[int, ...], passes: int, seed: int,
+                       spreads: tuple[float, ...] = (0.2, 0.5, 1.0),
+                       on_pass: Callable[[], None] | None = None) -> Timing:
+    """The best of list scheduling with the critical-path priority and ``passes`` seeded random
+    perturbations of it (pass k scales each priority by a factor drawn from
+    [1 - w, 1 + w], w = spreads[k % len(spreads)]), each followed by forward-backward justification."""
+    best = justified_schedule(problem, assignment)
+    rng = np.random.default_rng(seed)
+    for k in range(passes):
+        w = spreads[k % len(spreads)]
+        prio = problem.bottom_level * rng.uniform(1 - w, 1 + w, problem.n)
+        t = justified_schedule(problem, assignment, priority=prio)
+        if t.makespan < best.makespan - _EPS:
+            best = t
+        if on_pass is not None:
+            on_pass()
+    return best
+
+
+def sequential_schedule(problem: Problem, assignment: tuple[int, ...]) -> Timing:
+    """The paper's schedule: chunks in print order, one job (fly in, print, fly back) at a time."""
+    n = problem.n
+    uav = np.asarray(assignment, dtype=int)
+    depart, start, end, ret = (np.zeros(n) for _ in range(4))
+    t = 0.0
+    for i in range(n):
+        f = problem.transit_s[i, uav[i]]
+        depart[i], start[i] = t, t + f
+        end[i] = start[i] + problem.print_s[i]
+        ret[i] = t = end[i] + f
+    return Timing(uav.copy(), depart, start, end, ret)

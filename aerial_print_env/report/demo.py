@@ -1,0 +1,178 @@
+"""The end-to-end demo: the built-in dome and its 8-UAV fleet, from mesh to printed result and report.
+
+Stages, each through its own stage's public API, each writing into ``out``:
+
+1. chunk: ``chunk_mesh`` -> ``plan/plan.json`` (``save_plan``), ``chunks.png``, ``tree.png``;
+2. slice: ``slice_plan`` -> ``plan/gcode/chunk_<id>.gcode``, ``plan/layers_<id>.png``;
+3. schedule: ``build_task_graph`` (G-code print times) -> ``plan/schedule.json``, ``gantt.png``, ``taskgraph.png``;
+4. fleet print in MuJoCo, classical SE(3) and the shipped residual policy, on the same seed ->
+   ``print_<controller>/`` (metrics.json, beads.ply, final.png), ``final.png``, ``tracking.png``;
+5. metrics: ``results.json/csv/md`` (one fleet print per controller) and ``rms.png``;
+6. ``report.md`` linking all of it.
+
+``quick`` keeps every stage but prints only the first ``quick_print_s`` simulated seconds (the
+whole dome is about 75 simulated minutes of printing).
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..config import Config, load_config
+from ..evaluation.results import Results
+from ..evaluation.tables import write_tables
+from .index import ReportIndex, write_report
+
+SHIPPED_POLICY = Path(__file__).resolve().parents[2] / "baselines" / "policies" / "residual_ppo_disturbed.zip"
+STAGES = ("chunk", "slice", "schedule", "print se3", "print residual", "report")
+
+
+@dataclass
+class DemoResult:
+    """Where the report is and the headline figures."""
+
+    out_dir: Path
+    report: Path
+    headline: dict[str, str]
+    stage_seconds: dict[str, float] = field(default_factory=dict)
+
+
+def demo_config(scenario: str, quick: bool, quick_print_s: float, seed: int,
+                overrides: Mapping[str, Any] | None = None) -> Config:
+    """The default config (dome, 8 UAVs of 4 L) in ``scenario``, capped in quick mode, plus ``overrides``."""
+    from ..config.schema import merge
+    from ..envs.common import scenario_overrides
+
+    over: dict[str, Any] = dict(scenario_overrides(scenario))
+    over["search"] = {"seed": seed}
+    if quick:
+        over["env"] = {"max_episode_s": float(quick_print_s)}
+    return load_config(None, merge(over, overrides or {}))
+
+
+def _load_policy(path: Path | None) -> Callable[[np.ndarray], np.ndarray] | None:
+    if path is None:
+        return None
+    from ..training.policy import load_policy
+
+    return load_policy(path)
+
+
+def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = SHIPPED_POLICY,
+             scenario: str = "disturbed", seed: int = 0, quick_print_s: float = 90.0,
+             progress: bool = True, overrides: Mapping[str, Any] | None = None) -> DemoResult:
+    """Run the whole pipeline into ``out`` and write ``out/report.md`` (``overrides``: config sections)."""
+    from ..geometry import chunk_mesh, save_plan
+    from ..geometry.builtins import dome_mesh
+    from ..geometry.render import render_chunks, render_tree
+    from ..planning import build_task_graph
+    from ..planning.render import render_gantt, render_taskgraph
+    from ..slicing import read_gcode, slice_plan
+    from .fleet_print import run_fleet_print
+    from .plots import plot_controller_bars, plot_tracking
+
+    root = Path(out)
+    plan_dir = root / "plan"
+    root.mkdir(parents=True, exist_ok=True)
+    policy_path = Path(policy) if policy is not None else None
+    if policy_path is not None and not policy_path.is_file():
+        raise FileNotFoundError(f"no residual policy at {policy_path} (train one with baselines/train_residual.py)")
+    cfg = demo_config(scenario, quick, quick_print_s, seed, overrides)
+    index = ReportIndex(f"aerial-print demo: the dome, {cfg.fleet.count} UAVs, `{cfg.scenario.name}` scenario"
+                        + (" (quick)" if quick else ""))
+    times: dict[str, float] = {}
+    stages = tqdm(total=len(STAGES), desc="demo", unit="stage", disable=not progress, dynamic_ncols=True)
+
+    def stage(name: str) -> float:
+        stages.set_description(f"demo: {name}")
+        return time.perf_counter()
+
+    def done(name: str, t0: float) -> None:
+        times[name] = time.perf_counter() - t0
+        stages.update(1)
+
+    try:
+        t0 = stage("chunk")
+        plan = chunk_mesh(dome_mesh(), cfg)
+        save_plan(plan, plan_dir)
+        render_chunks(plan, root / "chunks.png")
+        render_tree(plan, root / "tree.png")
+        done("chunk", t0)
+
+        t0 = stage("slice")
+        files = slice_plan(plan, cfg.slicer, plan_dir, preview=True, progress=progress)
+        toolpaths = {cid: read_gcode(p) for cid, p in files.items()}
+        done("slice", t0)
+
+        t0 = stage("schedule")
+        tg = build_task_graph(plan, cfg, toolpaths)
+        tg.save(plan_dir / "schedule.json")
+        render_gantt(tg, root / "gantt.png")
+        render_taskgraph(tg, root / "taskgraph.png")
+        done("schedule", t0)
+
+        index.headline.update({
+            "chunks": str(len(plan.chunks)),
+            "CV of chunk volumes": f"{plan.cv:.2e}",
+            "material": f"{sum(c.volume_m3 for c in plan.chunks) * 1e3:.2f} L",
+            "makespan (planned)": f"{tg.makespan_s / 60:.1f} min",
+        })
+        index.add("chunks.png", "Decomposition", f"{len(plan.chunks)} chunks, CV {plan.cv:.2e} (`plan/plan.json`).")
+        index.add("tree.png", "BSP tree")
+        index.add("gantt.png", "Schedule", f"Makespan {tg.makespan_s / 60:.1f} min (`plan/schedule.json`).")
+        index.add("taskgraph.png", "Rests-on graph")
+        first = plan.chunks[0].id
+        index.add(f"plan/layers_{first}.png", f"Layer previews (chunk {first})",
+                  "Every chunk's G-code is in `plan/gcode/`, its layer previews in `plan/layers_<id>.png`.")
+
+        results = Results(meta={"demo": True, "scenario": cfg.scenario.name, "seed": seed, "quick": quick})
+        prints = {}
+        controllers = [("se3", None)] + ([("residual", policy_path)] if policy_path is not None else [])
+        for name, ppath in controllers:
+            t0 = stage(f"print {name}")
+            fp = run_fleet_print(cfg, plan_dir, root / f"print_{name}", name, _load_policy(ppath), seed=seed,
+                                 progress=progress)
+            prints[name] = fp
+            whole = fp.metrics["whole"]
+            results.add(name, cfg.scenario.name, seed, {**whole, "crashes": float(whole["crashes"])})
+            done(f"print {name}", t0)
+        if policy_path is None:
+            stages.update(1)
+            index.skip("residual fleet print", "no policy given")
+
+        t0 = stage("report")
+        write_tables(results, root, reference="se3")
+        plot_controller_bars(results, root / "rms.png")
+        shown = "residual" if "residual" in prints else "se3"
+        shutil.copyfile(prints[shown].out_dir / "final.png", root / "final.png")
+        track_chunk = int(plan.chunks[0].id)
+        traces = {}
+        for name, fp in prints.items():
+            sel = (fp.bead_chunk == track_chunk) & np.isfinite(fp.bead_deviation)
+            traces[name] = (fp.bead_time[sel], fp.bead_deviation[sel])
+        if any(len(t) for t, _ in traces.values()):
+            plot_tracking(traces, root / "tracking.png", bead_width_m=cfg.slicer.bead_width,
+                          title=f"bead deviation from the G-code, chunk {track_chunk}, {cfg.scenario.name}")
+        for name, fp in prints.items():
+            index.headline[f"RMS deviation, {name}"] = f"{fp.metrics['whole']['rms_mm']:.2f} mm"
+        index.headline["simulated print"] = f"{prints['se3'].sim_seconds / 60:.1f} min" + (" (quick: capped)" if quick else "")
+        index.add("final.png", "Printed result", f"Beads coloured by chunk ({shown} controller); the beads are in"
+                  f" `print_{shown}/beads.ply`.")
+        index.add("tracking.png", "Tracking", "Deviation of each bead from the planned extrusion against time.")
+        index.add("results.md", "Metrics", "Whole-print metrics of each fleet print (`results.json`, `results.csv`).")
+        index.add("rms.png", "RMS deviation by controller")
+        for name in prints:
+            index.add(f"print_{name}/final.png", f"Printed result, {name}")
+        done("report", t0)
+    finally:
+        stages.close()
+        index.notes.append("Stage wall times: " + ", ".join(f"{k} {v:.0f} s" for k, v in times.items()))
+        report = write_report(root, index)
+    return DemoResult(out_dir=root, report=report, headline=dict(index.headline), stage_seconds=times)

@@ -1,0 +1,98 @@
+"""One fleet print in the ParallelEnv with a given controller, keeping what the report needs.
+
+The classical controller runs the env in ``classical`` mode; a residual policy runs it in
+``residual`` mode and acts only for UAVs that are printing (the phase it was trained in), with
+the zero residual (exactly the classical controller) while they take off, wait, transit or land.
+The files of ``aerial-print simulate`` (metrics.json, beads.ply, final.png) are written by that
+command's own writer; the bead deviations against time feed the tracking plot.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..config import Config
+from ..config.schema import from_mapping, merge, to_mapping
+
+
+@dataclass
+class FleetPrint:
+    """What one fleet print produced."""
+
+    controller: str
+    out_dir: Path
+    metrics: dict
+    bead_time: np.ndarray
+    bead_deviation: np.ndarray
+    bead_chunk: np.ndarray
+    sim_seconds: float
+    wall_seconds: float
+    interrupted: bool
+
+
+def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, controller: str,
+                    policy: Callable[[np.ndarray], np.ndarray] | None = None, seed: int = 0,
+                    progress: bool = True) -> FleetPrint:
+    """Print the plan in ``plan_dir`` with the fleet; ``policy`` None means the classical controller."""
+    from ..cli.simulate import write_results
+    from ..envs.parallel import AerialPrintParallelEnv
+
+    mode = "classical" if policy is None else "residual"
+    cfg = from_mapping(Config, merge(to_mapping(config), {"env": {"control_mode": mode}}))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_setup = time.perf_counter()
+    env = AerialPrintParallelEnv(config=cfg, plan=Path(plan_dir))
+    setup_s = time.perf_counter() - t_setup
+    obs, infos = env.reset(seed=seed)
+    sim = env.sim
+    zero = np.zeros(env.action_space(env.possible_agents[0]).shape, dtype=np.float32)
+    bar = tqdm(total=round(env.time_limit), unit="sim s", desc=f"fleet print ({controller})",
+               disable=not progress, dynamic_ncols=True, leave=False)
+    steps, interrupted, info = 0, False, {}
+    t0 = time.perf_counter()
+    try:
+        while env.agents:
+            actions: dict[str, Any] = {}
+            if policy is not None:
+                printing = [a for a in env.agents if infos.get(a, {}).get("phase") == "print"]
+                actions = {a: zero for a in env.agents}
+                if printing:
+                    acts = policy(np.stack([obs[a] for a in printing]))
+                    actions.update({a: np.clip(acts[j], -1.0, 1.0) for j, a in enumerate(printing)})
+            obs, _, _, _, infos = env.step(actions)
+            info = infos
+            steps += 1
+            if steps % 100 == 0:
+                bar.n = min(round(sim.time), bar.total)
+                bar.set_postfix(beads=sim.deposition.count, refresh=False)
+                bar.refresh()
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall, setup_s, steps)
+    import json
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    dep = sim.deposition
+    n = dep.count
+    dev = np.full(n, np.nan)
+    for cid, path in env.paths.items():
+        sel = dep.chunk[:n] == cid
+        if sel.any():
+            dev[sel] = path.distance(dep.centre[:n][sel])
+    result = FleetPrint(controller=controller, out_dir=out, metrics=metrics, bead_time=dep.time[:n].copy(),
+                        bead_deviation=dev, bead_chunk=dep.chunk[:n].copy(), sim_seconds=float(sim.time),
+                        wall_seconds=wall, interrupted=interrupted)
+    env.close()
+    if interrupted:
+        raise KeyboardInterrupt
+    return result

@@ -1,0 +1,138 @@
+"""Pictures of the baselines: the controllers' deviations, the training curve, the nozzle tracking."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..evaluation.results import Results  # noqa: E402
+
+
+def plot_controller_bars(results: Results, path: str | Path, metric: str = "rms_mm",
+                         label: str = "RMS bead deviation (mm)") -> Path:
+    """Mean ± std of ``metric`` per controller, grouped by scenario."""
+    scenarios, controllers = results.scenarios, results.controllers
+    if not scenarios:
+        raise ValueError("no evaluated episode to plot")
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(scenarios) * max(len(controllers), 1) / 2, 3.6))
+    width = 0.8 / len(controllers)
+    for j, ctrl in enumerate(controllers):
+        means, stds = [], []
+        for s in scenarios:
+            cell = results.cells.get((ctrl, s))
+            summ = cell.summary()[metric] if cell is not None and cell.episodes else {"mean": math.nan, "std": 0}
+            means.append(summ["mean"])
+            stds.append(summ["std"])
+        x = np.arange(len(scenarios)) + (j - (len(controllers) - 1) / 2) * width
+        ax.bar(x, means, width, yerr=stds, capsize=3, label=ctrl)
+    ax.set_xticks(np.arange(len(scenarios)), scenarios)
+    ax.set_ylabel(label)
+    ax.legend(frameon=False, fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def read_progress(csv_path: str | Path) -> dict[str, np.ndarray]:
+    """SB3's progress.csv as columns of floats (missing entries NaN)."""
+    with Path(csv_path).open() as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise ValueError(f"{csv_path} holds no logged row")
+    keys = rows[0].keys()
+    return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else math.nan for r in rows]) for k in keys}
+
+
+def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
+    """Mean training-episode return, and the periodic evaluation's, against environment steps."""
+    run = Path(run_dir)
+    cols = read_progress(run / "progress.csv")
+    fig, ax = plt.subplots(figsize=(5.5, 3.4))
+    steps = cols.get("time/total_timesteps")
+    if steps is not None and "rollout/ep_rew_mean" in cols:
+        ok = np.isfinite(cols["rollout/ep_rew_mean"]) & np.isfinite(steps)
+        ax.plot(steps[ok], cols["rollout/ep_rew_mean"][ok], label="training episodes")
+    evals = run / "eval" / "evaluations.npz"
+    if evals.is_file():
+        data = np.load(evals)
+        r = data["results"]
+        ax.errorbar(data["timesteps"], r.mean(axis=1), yerr=r.std(axis=1), fmt="o-", ms=3, capsize=2,
+                    label="periodic evaluation")
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("episode return")
+    ax.grid(alpha=0.3)
+    ax.legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_tracking(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
+                  bead_width_m: float | None = None, title: str = "") -> Path:
+    """Nozzle deviation from its reference (mm) against time, one line per controller.
+
+    ``traces[name] = (t, error)`` with ``error`` of shape (T,) in metres, or (T, 3) vectors.
+    """
+    if not traces:
+        raise ValueError("no trace to plot")
+    fig, ax = plt.subplots(figsize=(6.5, 3.2))
+    for name, (t, err) in traces.items():
+        e = np.asarray(err, dtype=float)
+        e = np.linalg.norm(e, axis=1) if e.ndim == 2 else np.abs(e)
+        rms = float(np.sqrt(np.mean(e**2))) * 1e3 if len(e) else math.nan
+        ax.plot(np.asarray(t), e * 1e3, lw=0.9, label=f"{name} (RMS {rms:.2f} mm)")
+    if bead_width_m:
+        ax.axhline(0.5 * bead_width_m * 1e3, color="k", ls=":", lw=0.8, label="half bead width")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("nozzle tracking error (mm)")
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_layer_previews(layers: Sequence[tuple[str, np.ndarray]], path: str | Path, cols: int = 3) -> Path:
+    """Top views of a few layers: ``layers[i] = (title, segments (M, 2, 2 or 3))`` in metres."""
+    if not layers:
+        raise ValueError("no layer to preview")
+    from matplotlib.collections import LineCollection
+
+    rows = math.ceil(len(layers) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 3.0 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.set_axis_off()
+    for ax, (name, seg) in zip(axes.flat, layers):
+        seg = np.asarray(seg, dtype=float)[..., :2]
+        ax.add_collection(LineCollection(seg, lw=0.6, color="tab:blue"))
+        if len(seg):
+            lo, hi = seg.reshape(-1, 2).min(0), seg.reshape(-1, 2).max(0)
+            pad = 0.05 * max(float((hi - lo).max()), 1e-3)
+            ax.set_xlim(lo[0] - pad, hi[0] + pad)
+            ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        ax.set_title(name, fontsize=8)
+        ax.set_axis_on()
+        ax.tick_params(labelsize=6)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

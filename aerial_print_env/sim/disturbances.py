@@ -1,0 +1,130 @@
+"""Disturbances acting on the fleet: wind drag with seeded gusts, sensor noise and motor lag.
+
+Everything is vectorised over the N UAVs and draws from one ``numpy.random.Generator`` handed
+in by the simulator, so that an episode is reproduced exactly by its seed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config.scenario import NoiseConfig, WindConfig
+
+
+class Wind:
+    """Steady wind plus first-order Gauss-Markov gusts per UAV; gives the drag force on each body."""
+
+    def __init__(self, cfg: WindConfig, n: int, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.n = n
+        self.rng = rng
+        self.mean = np.asarray(cfg.mean, dtype=float)
+        self.std = np.asarray(cfg.gust_std, dtype=float)
+        self.enabled_gusts = cfg.gust_model != "none" and bool(np.any(self.std > 0))
+        self.shared = np.zeros(3)
+        self.own = np.zeros((n, 3))
+        if self.enabled_gusts:
+            self.shared = rng.standard_normal(3)
+            self.own = rng.standard_normal((n, 3))
+
+    @property
+    def time_constant(self) -> float:
+        """Correlation time of the gusts, s (Dryden: L / V with V at least 1 m/s)."""
+        if self.cfg.gust_model == "dryden":
+            return self.cfg.gust_length_scale / max(float(np.linalg.norm(self.mean)), 1.0)
+        return self.cfg.gust_time_constant
+
+    def step(self, dt: float) -> None:
+        """Advance the gust processes by ``dt`` seconds (exact discretisation of the OU process)."""
+        if not self.enabled_gusts:
+            return
+        a = math.exp(-dt / self.time_constant)
+        b = math.sqrt(1.0 - a * a)
+        self.shared = a * self.shared + b * self.rng.standard_normal(3)
+        self.own = a * self.own + b * self.rng.standard_normal((self.n, 3))
+
+    def velocity(self) -> np.ndarray:
+        """Wind velocity at each UAV, (N, 3) m/s: mean plus unit-variance gusts scaled by gust_std."""
+        if not self.enabled_gusts:
+            return np.broadcast_to(self.mean, (self.n, 3)).copy()
+        c = self.cfg.gust_shared
+        gust = math.sqrt(c) * self.shared[None, :] + math.sqrt(1.0 - c) * self.own
+        return self.mean[None, :] + gust * self.std[None, :]
+
+    def force(self, body_velocity: np.ndarray) -> np.ndarray:
+        """Quadratic drag 0.5 rho CdA |w - v| (w - v) on each UAV, (N, 3) N."""
+        rel = self.velocity() - body_velocity
+        k = 0.5 * self.cfg.air_density * self.cfg.drag_area
+        return k * np.linalg.norm(rel, axis=1, keepdims=True) * rel
+
+
+def small_rotations(rotvec: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of rotation vectors (N, 3) by Rodrigues' formula."""
+    theta = np.linalg.norm(rotvec, axis=1)
+    safe = np.where(theta > 1e-12, theta, 1.0)
+    k = rotvec / safe[:, None]
+    kx = np.zeros((len(rotvec), 3, 3))
+    kx[:, 0, 1], kx[:, 0, 2] = -k[:, 2], k[:, 1]
+    kx[:, 1, 0], kx[:, 1, 2] = k[:, 2], -k[:, 0]
+    kx[:, 2, 0], kx[:, 2, 1] = -k[:, 1], k[:, 0]
+    s = np.sin(theta)[:, None, None]
+    c = (1.0 - np.cos(theta))[:, None, None]
+    return np.eye(3)[None] + s * kx + c * (kx @ kx)
+
+
+class SensorNoise:
+    """White Gaussian noise on measured position, velocity, attitude, body rates and arm angle."""
+
+    def __init__(self, cfg: NoiseConfig, n: int, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.n = n
+        self.rng = rng
+        self.enabled = any(
+            v > 0 for v in (cfg.position_std, cfg.velocity_std, cfg.attitude_std,
+                            cfg.angular_velocity_std, cfg.arm_angle_std)
+        )
+
+    def apply(
+        self, pos: np.ndarray, vel: np.ndarray, rot: np.ndarray, omega: np.ndarray, arm: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Noisy copies of (pos (N,3), vel (N,3), rot (N,3,3), omega (N,3), arm (N,)); exact when disabled."""
+        if not self.enabled:
+            return pos, vel, rot, omega, arm
+        c, n, g = self.cfg, self.n, self.rng
+        pos = pos + c.position_std * g.standard_normal((n, 3))
+        vel = vel + c.velocity_std * g.standard_normal((n, 3))
+        rot = rot @ small_rotations(c.attitude_std * g.standard_normal((n, 3)))
+        omega = omega + c.angular_velocity_std * g.standard_normal((n, 3))
+        arm = arm + c.arm_angle_std * g.standard_normal(n)
+        return pos, vel, rot, omega, arm
+
+
+class MotorLag:
+    """First-order lag tau * dT/dt = u - T on the rotor thrusts, exact for commands held per period.
+
+    MuJoCo holds a control constant over a period, so the lag returns the thrust averaged over the
+    period (which gives the exact impulse) and keeps the thrust reached at its end as its state.
+    """
+
+    def __init__(self, time_constant: float, initial: np.ndarray) -> None:
+        if not time_constant >= 0:
+            raise ValueError(f"motor time constant must be >= 0, got {time_constant!r}")
+        self.tau = float(time_constant)
+        self.thrust = np.array(initial, dtype=float)
+
+    def reset(self, initial: np.ndarray) -> None:
+        """Start from these thrusts (e.g. hover or zero)."""
+        self.thrust = np.array(initial, dtype=float)
+
+    def __call__(self, command: np.ndarray, dt: float) -> np.ndarray:
+        """The thrust to apply while ``command`` is held for ``dt`` (the command itself when tau is 0)."""
+        command = np.asarray(command, dtype=float)
+        if self.tau == 0.0:
+            self.thrust = command.copy()
+            return self.thrust
+        a = math.exp(-dt / self.tau)
+        mean = command + (self.thrust - command) * (self.tau / dt) * (1.0 - a)
+        self.thrust = a * self.thrust + (1.0 - a) * command
+        return mean

@@ -1,0 +1,311 @@
+"""The fleet's mission: which track each UAV follows, and when it moves on, from the task graph.
+
+Each UAV works through its chunks in the schedule's order. For one chunk it is docked on its pad
+(the nozzle ``TAKEOFF_CLEARANCE`` above the ground) until its departure time, climbs to its own
+cruise altitude above the pad (cruise altitudes are staggered by more than a UAV's height, so
+crossing transits keep clear), and hovers there, the safe point, until the chunk may start:
+every chunk it rests on is done, and no chunk in conflict with it (too close to print at the
+same time, from the task graph) is claimed, printing, or scheduled earlier and not yet done.
+It then claims the chunk, flies over the chunk's first point, descends, prints the chunk's
+track, climbs back to cruise altitude (only then is the chunk done, so that nobody descends into
+its path), flies over its pad and lands. A chunk whose UAV failed is abandoned, and so is every
+chunk that rests on it, directly or not; their UAVs skip them.
+
+Everything per tick is vectorised (one gather of pool rows for the whole fleet); the Python loop
+runs only over the UAVs that change phase, at policy-step boundaries.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from ..config import Config
+from ..planning.taskgraph import TaskGraph
+from .legs import leg_duration
+from .references import Track, TrackPool, leg_track
+
+
+class Phase(enum.IntEnum):
+    """What a UAV is doing."""
+
+    DOCKED = 0
+    TAKEOFF = 1
+    HOLD = 2
+    APPROACH = 3
+    PRINT = 4
+    CLIMB_OUT = 5
+    RETURN = 6
+    FINISHED = 7
+    FAILED = 8
+
+
+(_DOCKED, _TAKEOFF, _HOLD, _APPROACH, _PRINT, _CLIMB_OUT, _RETURN, _FINISHED,
+ _FAILED) = (int(p) for p in Phase)
+
+
+class ChunkState(enum.IntEnum):
+    PENDING = 0
+    CLAIMED = 1
+    PRINTING = 2
+    CLIMBING = 3
+    DONE = 4
+    ABANDONED = 5
+
+
+@dataclass
+class ChunkLog:
+    """When a chunk was printed in the episode (s; NaN: not yet)."""
+
+    uav: int
+    claim_s: float = float("nan")
+    start_s: float = float("nan")
+    end_s: float = float("nan")
+    done_s: float = float("nan")
+    state: ChunkState = ChunkState.PENDING
+    extra: dict = field(default_factory=dict)
+
+
+class Mission:
+    """Phases, tracks and chunk states of the fleet for one episode."""
+
+    def __init__(self, config: Config, graph: TaskGraph, pool: TrackPool, print_tracks: dict[int, int],
+                 tracks: dict[int, Track], dt: float) -> None:
+        self.cfg = config
+        self.graph = graph
+        self.pool = pool
+        self.print_offset = print_tracks  # chunk id -> first pool row of its print track
+        self.tracks = tracks
+        self.dt = dt
+        self.n = graph.n_uavs
+        fleet = config.fleet
+        from ..flight.trajectory import TAKEOFF_CLEARANCE
+
+        arm = fleet.arm
+        hang = arm.length_to_joint + arm.length_to_nozzle
+        pads = np.asarray(graph.pads, dtype=float)
+        self.docks = pads + np.array([0.0, 0.0, TAKEOFF_CLEARANCE + hang])
+        top = max(float(t.rows[:, 2].max()) for t in tracks.values())
+        stagger = hang + 2 * fleet.uav.rotor_radius + 0.1
+        self.cruise_z = top + fleet.uav.rotor_radius + 0.2 + stagger * np.arange(self.n)
+        self.dag = graph.graph()
+        self.conflicts: dict[int, set[int]] = {t.id: set() for t in graph.tasks}
+        for a, b in graph.conflicts:
+            self.conflicts[a].add(b)
+            self.conflicts[b].add(a)
+        self.slots = {s.chunk_id: s for s in graph.schedule.slots}
+        self.jobs_template = {u: [s.chunk_id for s in slots] for u, slots in graph.schedule.by_uav().items()}
+        fl = config.flight
+        self._transit_est = {}
+        for cid, slot in self.slots.items():
+            u = slot.uav
+            start = tracks[cid].start_body
+            hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
+            over = np.array([*start[:2], self.cruise_z[u]])
+            d = [np.linalg.norm(hold - self.docks[u]), np.linalg.norm(over - hold), np.linalg.norm(start - over)]
+            self._transit_est[cid] = float(sum(leg_duration(x, fl.max_velocity, fl.max_acceleration) for x in d))
+        self.reset()
+
+    # -- episode state ---------------------------------------------------------------------
+    def reset(self) -> None:
+        self.pool.reset()
+        n = self.n
+        self.phase = np.full(n, Phase.DOCKED, dtype=np.int64)
+        self.offset = np.zeros(n, dtype=np.int64)
+        self.length = np.ones(n, dtype=np.int64)
+        self.start_tick = np.zeros(n, dtype=np.int64)
+        self.chunk = np.full(n, -1, dtype=np.int64)
+        self.jobs = {u: list(self.jobs_template.get(u, [])) for u in range(n)}
+        self.log = {cid: ChunkLog(uav=s.uav) for cid, s in self.slots.items()}
+        self.wake = np.zeros(n)  # when a docked UAV next needs looking at, s
+        for u in range(n):
+            self._hold_at(u, self.docks[u], 0)
+            if not self.jobs[u]:
+                self.phase[u] = Phase.FINISHED
+
+    def start_printing(self, u: int, cid: int, row: int) -> None:
+        """Begin the episode with UAV ``u`` already printing chunk ``cid`` at row ``row`` of its track."""
+        if not 0 <= row < len(self.tracks[cid]):
+            raise ValueError(f"row {row} is outside chunk {cid}'s track of {len(self.tracks[cid])} rows")
+        self.offset[u] = self.print_offset[cid]
+        self.length[u] = len(self.tracks[cid])
+        self.start_tick[u] = -row
+        self.phase[u] = Phase.PRINT
+        self.chunk[u] = cid
+        for dep in nx.ancestors(self.dag, cid):
+            self.log[dep].state = ChunkState.DONE
+        self.log[cid].state = ChunkState.PRINTING
+        self.log[cid].start_s = 0.0
+        if cid in self.jobs[u]:
+            while self.jobs[u] and self.jobs[u][0] != cid:
+                self.jobs[u].pop(0)
+
+    def _follow(self, u: int, track: Track, tick: int) -> None:
+        self.offset[u] = self.pool.add(track)
+        self.length[u] = len(track)
+        self.start_tick[u] = tick
+
+    def _hold_at(self, u: int, point: np.ndarray, tick: int) -> None:
+        self._follow(u, leg_track(point, point, self.cfg, self.dt, hold=0.0), tick)
+        self.length[u] = 1
+
+    def _legs(self, u: int, points: list[np.ndarray], tick: int) -> None:
+        parts = [leg_track(a, b, self.cfg, self.dt) for a, b in zip(points[:-1], points[1:])
+                 if np.linalg.norm(b - a) > 1e-9]
+        if not parts:
+            self._hold_at(u, points[-1], tick)
+            return
+        self._follow(u, Track(np.concatenate([p.rows for p in parts])), tick)
+
+    # -- per tick ----------------------------------------------------------------------------
+    def rows(self, tick: int, ahead: np.ndarray | int = 0) -> np.ndarray:
+        """Pool rows of every UAV at ``tick`` (+ ``ahead`` ticks, (L,) gives (N, L))."""
+        k = tick - self.start_tick
+        if np.ndim(ahead):
+            k = k[:, None] + np.asarray(ahead)[None, :]
+            return self.offset[:, None] + np.clip(k, 0, (self.length - 1)[:, None])
+        return self.offset + np.clip(k + ahead, 0, self.length - 1)
+
+    @property
+    def printing(self) -> np.ndarray:
+        return self.phase == _PRINT
+
+    @property
+    def held(self) -> np.ndarray:
+        """UAVs held kinematically: docked or finished (on the pad)."""
+        return (self.phase == _DOCKED) | (self.phase == _FINISHED)
+
+    @property
+    def flying(self) -> np.ndarray:
+        return (self.phase != _DOCKED) & (self.phase != _FINISHED) & (self.phase != _FAILED)
+
+    def track_done(self, tick: int) -> np.ndarray:
+        return tick - self.start_tick >= self.length - 1
+
+    # -- chunk logic -------------------------------------------------------------------------
+    def _ready(self, cid: int) -> bool:
+        for dep in self.dag.predecessors(cid):
+            if self.log[dep].state != ChunkState.DONE:
+                return False
+        mine = self.slots[cid].start_s
+        for other in self.conflicts[cid]:
+            st = self.log[other].state
+            if st in (ChunkState.CLAIMED, ChunkState.PRINTING, ChunkState.CLIMBING):
+                return False
+            if st == ChunkState.PENDING and self.slots[other].start_s < mine:
+                return False
+        return True
+
+    def abandon_from(self, cid: int) -> list[int]:
+        """Abandon a chunk and everything resting on it; returns the abandoned ids."""
+        gone = [cid, *nx.descendants(self.dag, cid)]
+        out = []
+        for c in gone:
+            if self.log[c].state not in (ChunkState.DONE, ChunkState.ABANDONED):
+                self.log[c].state = ChunkState.ABANDONED
+                out.append(c)
+        return out
+
+    def fail(self, u: int, t: float) -> list[int]:
+        """UAV ``u`` has failed: its current and future chunks are abandoned."""
+        self.phase[u] = Phase.FAILED
+        abandoned = []
+        cur = int(self.chunk[u])
+        if cur >= 0 and self.log[cur].state != ChunkState.DONE:
+            abandoned += self.abandon_from(cur)
+        for c in self.jobs[u]:
+            abandoned += self.abandon_from(c)
+        self.jobs[u] = []
+        self.chunk[u] = -1
+        self.wake[:] = 0.0  # jobs may have been abandoned: every docked UAV looks again
+        return abandoned
+
+    def update(self, tick: int, t: float) -> list[tuple[int, str, int]]:
+        """Advance phases at a policy-step boundary; returns events (uav, what, chunk)."""
+        events: list[tuple[int, str, int]] = []
+        done = self.track_done(tick)
+        # only UAVs whose track ended, or who wait on a time or a condition, can change phase
+        waiting = ((self.phase == _DOCKED) & (t + 1e-9 >= self.wake)) | (self.phase == _HOLD)
+        for u in np.flatnonzero((done | waiting) & (self.phase != _FINISHED) & (self.phase != _FAILED)):
+            u = int(u)
+            ph = int(self.phase[u])
+            if ph in (_FAILED, _FINISHED):
+                continue
+            # skip abandoned jobs
+            while self.jobs[u] and self.log[self.jobs[u][0]].state == ChunkState.ABANDONED:
+                self.jobs[u].pop(0)
+            if ph == _DOCKED:
+                if not self.jobs[u]:
+                    self.phase[u] = _FINISHED
+                    events.append((u, "finished", -1))
+                    continue
+                cid = self.jobs[u][0]
+                self.wake[u] = self.slots[cid].start_s - self._transit_est[cid]
+                if t + 1e-9 >= self.wake[u]:
+                    hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
+                    self._legs(u, [self.docks[u], hold], tick)
+                    self.phase[u] = _TAKEOFF
+                    self.chunk[u] = cid
+                    events.append((u, "takeoff", cid))
+            elif ph == _TAKEOFF and done[u]:
+                self.phase[u] = _HOLD
+                events.append((u, "hold", int(self.chunk[u])))
+            elif ph == _HOLD:
+                cid = int(self.chunk[u])
+                if self.log[cid].state == ChunkState.ABANDONED or not self.jobs[u]:
+                    self._go_home(u, tick)
+                    events.append((u, "return", cid))
+                elif self._ready(cid):
+                    start = self.tracks[cid].start_body
+                    here = self.pool.data[self.rows(tick)[u], 0:3].copy()
+                    over = np.array([*start[:2], self.cruise_z[u]])
+                    self._legs(u, [here, over, start], tick)
+                    self.phase[u] = _APPROACH
+                    self.log[cid].state = ChunkState.CLAIMED
+                    self.log[cid].claim_s = t
+                    events.append((u, "approach", cid))
+            elif ph == _APPROACH and done[u]:
+                cid = int(self.chunk[u])
+                self.offset[u] = self.print_offset[cid]
+                self.length[u] = len(self.tracks[cid])
+                self.start_tick[u] = tick
+                self.phase[u] = _PRINT
+                self.log[cid].state = ChunkState.PRINTING
+                self.log[cid].start_s = t
+                events.append((u, "print", cid))
+            elif ph == _PRINT and done[u]:
+                cid = int(self.chunk[u])
+                end = self.tracks[cid].end_body
+                self._legs(u, [end, np.array([*end[:2], self.cruise_z[u]])], tick)
+                self.phase[u] = _CLIMB_OUT
+                self.log[cid].state = ChunkState.CLIMBING
+                self.log[cid].end_s = t
+                events.append((u, "printed", cid))
+            elif ph == _CLIMB_OUT and done[u]:
+                cid = int(self.chunk[u])
+                self.log[cid].state = ChunkState.DONE
+                self.log[cid].done_s = t
+                self.jobs[u].pop(0)
+                events.append((u, "done", cid))
+                self._go_home(u, tick)
+            elif ph == _RETURN and done[u]:
+                self._hold_at(u, self.docks[u], tick)
+                self.phase[u] = _DOCKED
+                self.chunk[u] = -1
+                self.wake[u] = 0.0
+                events.append((u, "docked", -1))
+        return events
+
+    def _go_home(self, u: int, tick: int) -> None:
+        here = self.pool.data[self.rows(tick)[u], 0:3].copy()
+        up = np.array([*here[:2], self.cruise_z[u]])
+        over = np.array([*self.docks[u][:2], self.cruise_z[u]])
+        self._legs(u, [here, up, over, self.docks[u]], tick)
+        self.phase[u] = _RETURN
+
+    @property
+    def all_done(self) -> bool:
+        return bool(np.all((self.phase == Phase.FINISHED) | (self.phase == Phase.FAILED)))

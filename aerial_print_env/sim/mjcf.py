@@ -1,0 +1,287 @@
+"""MJCF for a fleet of printing quadrotors, generated from the fleet config (never downloaded).
+
+API (stable; the fleet simulator builds on it)::
+
+    xml = fleet_mjcf(fleet, n_uavs=None, pads=None, physics_rate_hz=500.0, arm_mode=None,
+                     material_m3=None, extra_geoms="", extra_assets="", collide_uavs=False)
+    model = mujoco.MjModel.from_xml_string(xml)
+    idx = FleetIndex.from_model(model, n)     # per-UAV address arrays for vectorised access
+    tank = TankMass(model, idx, fleet)        # tank.set(material_m3 (N,)): the tanks empty
+
+One model holds every UAV. Names, for UAV ``i``:
+
+- body ``uav_{i}``: free joint ``uav_{i}_root``; explicit ``inertial`` (the airframe's mass and
+  diagonal inertia at the body origin, so geoms add no mass); a collision box (the frame) and
+  visual rotor discs.
+- sites ``uav_{i}_rotor_{k}`` (k = 0..3) in the rotor plane (layout and spin directions as in
+  :mod:`aerial_print_env.flight.allocation`), each driving the actuator ``uav_{i}_rotor_{k}``: a
+  motor with thrust along the site z axis and ``gear = (0, 0, 1, 0, 0, spin * kappa)`` so one
+  unit of control is one newton plus its yaw reaction torque; ``ctrlrange = [0, T_max]``.
+  With ``motor_time_constant > 0`` the actuator is a first-order filter (motor lag).
+- body ``uav_{i}_tank``: welded at the body origin, mass = empty tank + density * material,
+  inertia of a solid cylinder (:func:`aerial_print_env.flight.params.tank_inertia`); see
+  :class:`TankMass` for how it empties at run time.
+- body ``uav_{i}_arm`` at (0, 0, -l_ex): the arm link and extruder, a point-like mass at the
+  nozzle end (0, 0, -l_g); site ``uav_{i}_nozzle`` at the tip. Its hinge joint ``uav_{i}_arm``
+  about the body y axis exists in ``passive`` mode (spring to the tilt, damper: it swings) and
+  ``actuated`` mode (plus a position servo ``uav_{i}_arm_servo`` holding ``ctrl`` = the tilt);
+  in ``rigid`` mode there is no joint and the link is fixed at the tilt.
+- world: ``ground`` plane (the only thing UAVs collide with, unless ``collide_uavs``), visual
+  ``pad_{i}`` discs, a light; ``extra_geoms`` (XML) is inserted into the worldbody.
+
+Keyframe ``hover``: every UAV level above its pad with the nozzle TAKEOFF_CLEARANCE above it,
+the arm at its tilt, rotors at the hover thrust. Physics at ``physics_rate_hz`` (>= 500 Hz),
+``implicitfast`` integrator (the arm damper is integrated implicitly).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..config.fleet import FleetConfig
+from ..flight.allocation import ROTOR_SPIN, rotor_positions
+from ..flight.kinematics import arm_vector
+from ..flight.params import GRAVITY, VehicleParams, tank_dimensions, tank_inertia
+from ..flight.trajectory import TAKEOFF_CLEARANCE
+
+MIN_PHYSICS_RATE_HZ = 500.0
+MIN_THRUST_TO_WEIGHT = 1.1  # below this a UAV cannot hover with any control margin
+ARM_MODES = ("rigid", "passive", "actuated")
+
+
+def _f(x: float) -> str:
+    return f"{x:.9g}"
+
+
+def _v(xs: "np.ndarray | tuple[float, ...] | list[float]") -> str:
+    return " ".join(_f(float(x)) for x in xs)
+
+
+def start_height(fleet: FleetConfig) -> float:
+    """Body-origin height of the hover keyframe above a pad, m."""
+    r = arm_vector(fleet.arm.tilt, fleet.arm.length_to_joint, fleet.arm.length_to_nozzle)
+    return TAKEOFF_CLEARANCE - float(r[2])
+
+
+def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3: float,
+             capacity_m3: float, uav_affinity: int) -> tuple[str, str]:
+    """The body tree and the actuators of UAV ``i``."""
+    u, arm, ext = fleet.uav, fleet.arm, fleet.extruder
+    name = f"uav_{i}"
+    rp = rotor_positions(u.rotor_arm)
+    m_tank = u.tank_mass + ext.material_density * material_m3
+    i_tank = tank_inertia(max(m_tank, 1e-6), capacity_m3)
+    r_t, h_t = tank_dimensions(capacity_m3)
+    coll = f'contype="2" conaffinity="{uav_affinity}"'
+    vis = 'contype="0" conaffinity="0" group="1"'
+    half = u.rotor_arm / math.sqrt(2.0)
+    lines = [
+        f'<body name="{name}" pos="{_v(pos)}">',
+        f'  <freejoint name="{name}_root"/>',
+        f'  <inertial pos="0 0 0" mass="{_f(u.mass)}" diaginertia="{_v(u.inertia)}"/>',
+        f'  <geom name="{name}_frame" type="box" size="{_f(half)} {_f(half)} 0.02" {coll} rgba="0.2 0.2 0.25 1"/>',
+    ]
+    for k in range(4):
+        lines.append(f'  <site name="{name}_rotor_{k}" pos="{_v(rp[k] + [0, 0, 0.03])}" size="0.01"/>')
+        lines.append(f'  <geom name="{name}_prop_{k}" type="cylinder" pos="{_v(rp[k] + [0, 0, 0.035])}"'
+                     f' size="{_f(u.rotor_radius)} 0.002" {vis} rgba="0.6 0.6 0.7 0.35"/>')
+    lines += [
+        f'  <body name="{name}_tank" pos="0 0 0">',
+        f'    <inertial pos="0 0 0" mass="{_f(max(m_tank, 1e-6))}" diaginertia="{_v(i_tank)}"/>',
+        f'    <geom name="{name}_tank" type="cylinder" size="{_f(r_t)} {_f(h_t / 2)}" {vis} rgba="0.8 0.5 0.2 0.6"/>',
+        '  </body>',
+    ]
+    l_ex, l_g = arm.length_to_joint, arm.length_to_nozzle
+    euler = f' euler="0 {_f(arm.tilt)} 0"' if mode == "rigid" else ""
+    lines.append(f'  <body name="{name}_arm" pos="0 0 {_f(-l_ex)}"{euler}>')
+    if mode != "rigid":
+        damping = arm.damping
+        stiff = arm.stiffness if mode == "passive" else 0.0
+        lines.append(f'    <joint name="{name}_arm" type="hinge" axis="0 1 0" stiffness="{_f(stiff)}"'
+                     f' springref="{_f(arm.tilt)}" damping="{_f(damping)}" range="-1.5708 1.5708"/>')
+    arm_mass = max(arm.mass, 1e-6)
+    i_pt = arm_mass * 0.02 ** 2  # a 2 cm radius of gyration around the extruder's own axes
+    lines += [
+        f'    <inertial pos="0 0 {_f(-l_g)}" mass="{_f(arm_mass)}" diaginertia="{_v([i_pt] * 3)}"/>',
+        f'    <geom name="{name}_link" type="capsule" fromto="0 0 {_f(l_ex)} 0 0 {_f(-l_g + 0.02)}"'
+        f' size="0.008" {vis} rgba="0.3 0.3 0.3 1"/>',
+        f'    <geom name="{name}_head" type="sphere" pos="0 0 {_f(-l_g + 0.01)}" size="0.015" {coll}'
+        ' rgba="0.9 0.1 0.1 1"/>',
+        f'    <site name="{name}_nozzle" pos="0 0 {_f(-l_g)}" size="0.006" rgba="1 1 0 1"/>',
+        '  </body>',
+        '</body>',
+    ]
+    acts = []
+    tau = u.motor_time_constant
+    for k in range(4):
+        gear = f"0 0 1 0 0 {_f(ROTOR_SPIN[k] * u.torque_coefficient)}"
+        rng = f'ctrlrange="0 {_f(u.max_rotor_thrust)}"'
+        if tau > 0:
+            acts.append(f'<general name="{name}_rotor_{k}" site="{name}_rotor_{k}" gear="{gear}" {rng}'
+                        f' dyntype="filter" dynprm="{_f(tau)}" gaintype="fixed" gainprm="1" biastype="none"/>')
+        else:
+            acts.append(f'<motor name="{name}_rotor_{k}" site="{name}_rotor_{k}" gear="{gear}" {rng}/>')
+    if mode == "actuated":
+        i_joint = arm_mass * l_g ** 2 + i_pt  # about the hinge
+        kv = 2.0 * 0.7 * math.sqrt(arm.servo_kp * i_joint)  # damping ratio 0.7
+        acts.append(f'<position name="{name}_arm_servo" joint="{name}_arm" kp="{_f(arm.servo_kp)}"'
+                    f' kv="{_f(kv)}" ctrlrange="-1.5708 1.5708"/>')
+    return "\n".join(lines), "\n".join(acts)
+
+
+def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
+               pads: "np.ndarray | list | tuple | None" = None, physics_rate_hz: float = 500.0,
+               arm_mode: str | None = None, material_m3: "np.ndarray | float | None" = None,
+               extra_geoms: str = "", extra_assets: str = "", collide_uavs: bool = False) -> str:
+    """One MJCF document with ``n_uavs`` (default ``fleet.count``) UAVs on their pads."""
+    n = fleet.count if n_uavs is None else int(n_uavs)
+    if n < 1:
+        raise ValueError(f"n_uavs must be >= 1, got {n}")
+    if not (math.isfinite(physics_rate_hz) and physics_rate_hz >= MIN_PHYSICS_RATE_HZ):
+        raise ValueError(f"physics_rate_hz must be >= {MIN_PHYSICS_RATE_HZ:g}, got {physics_rate_hz!r}")
+    mode = fleet.arm.mode if arm_mode is None else arm_mode
+    if mode not in ARM_MODES:
+        raise ValueError(f"arm_mode must be one of {list(ARM_MODES)}, got {mode!r}")
+    pad_xyz = np.array(fleet.pad_positions() if pads is None else pads, float).reshape(-1, 3)
+    if len(pad_xyz) < n:
+        raise ValueError(f"need a pad per UAV: {n} UAVs, {len(pad_xyz)} pads")
+    caps = np.array([fleet.capacities_m3[i % len(fleet.capacities_m3)] for i in range(n)])
+    mat = caps if material_m3 is None else np.broadcast_to(np.asarray(material_m3, float), (n,))
+    if np.any(mat < 0) or np.any(mat > caps * (1 + 1e-9)):
+        raise ValueError(f"material_m3 must be within [0, capacity], got {mat}")
+    z0 = start_height(fleet)
+    bodies, acts, keys_q, keys_c = [], [], [], []
+    params = VehicleParams.from_fleet(fleet, material_m3=mat, n=n)
+    tw = float(params.thrust_to_weight.min())
+    if tw < MIN_THRUST_TO_WEIGHT:
+        raise ValueError(
+            f"the UAVs cannot fly their load: thrust-to-weight {tw:.2f} < {MIN_THRUST_TO_WEIGHT} "
+            f"(4 x {fleet.uav.max_rotor_thrust:g} N against {float(params.mass.max()):.2f} kg with the tank full);"
+            " raise fleet.uav.max_rotor_thrust or lower fleet.capacity_l")
+    hover = params.mass * GRAVITY / 4.0
+    for i in range(n):
+        pos = pad_xyz[i] + np.array([0.0, 0.0, z0])
+        b, a = _uav_xml(i, fleet, pos, mode, float(mat[i]), float(caps[i]), 3 if collide_uavs else 1)
+        bodies.append(b)
+        acts.append(a)
+        keys_q += [*pos, 1.0, 0.0, 0.0, 0.0] + ([fleet.arm.tilt] if mode != "rigid" else [])
+        keys_c += [hover[i]] * 4 + ([fleet.arm.tilt] if mode == "actuated" else [])
+    pads_xml = "\n".join(
+        f'<geom name="pad_{i}" type="cylinder" pos="{_v(pad_xyz[i] + [0, 0, 0.002])}" size="0.25 0.002"'
+        ' contype="0" conaffinity="0" rgba="0.2 0.5 0.9 0.5"/>' for i in range(n))
+    return f"""<mujoco model="aerial_print_fleet">
+<compiler angle="radian" autolimits="true"/>
+<option timestep="{_f(1.0 / physics_rate_hz)}" gravity="0 0 {_f(-GRAVITY)}" integrator="implicitfast"/>
+<visual><global offwidth="1280" offheight="720"/><quality shadowsize="2048"/></visual>
+<asset>
+<texture name="grid" type="2d" builtin="checker" width="512" height="512" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7"/>
+<material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
+{extra_assets}
+</asset>
+<worldbody>
+<light name="sun" pos="0 0 6" dir="0 0 -1" directional="true"/>
+<geom name="ground" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="3"/>
+{pads_xml}
+{extra_geoms}
+{chr(10).join(bodies)}
+</worldbody>
+<actuator>
+{chr(10).join(acts)}
+</actuator>
+<keyframe><key name="hover" qpos="{_v(keys_q)}" ctrl="{_v(keys_c)}"/></keyframe>
+</mujoco>
+"""
+
+
+@dataclass(frozen=True, eq=False)
+class FleetIndex:
+    """Per-UAV addresses into a fleet model, as (N, ...) integer arrays for fancy indexing:
+    ``body`` (N,), ``qpos`` (N, 7) free-joint position+quaternion, ``qvel`` (N, 6) linear
+    (world) + angular (body frame) velocity, ``ctrl`` (N, 4) rotor actuators, ``arm_qpos``,
+    ``arm_qvel``, ``arm_ctrl`` (N,) (-1 where absent), ``nozzle_site``, ``tank_body`` (N,)."""
+
+    body: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    arm_qpos: np.ndarray
+    arm_qvel: np.ndarray
+    arm_ctrl: np.ndarray
+    nozzle_site: np.ndarray
+    tank_body: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.body)
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel, n: int | None = None) -> "FleetIndex":
+        """Look every UAV's elements up by name (``n`` default: every ``uav_{i}`` body)."""
+        def nid(kind: mujoco.mjtObj, name: str) -> int:
+            return mujoco.mj_name2id(model, kind, name)
+
+        if n is None:
+            n = 0
+            while nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{n}") >= 0:
+                n += 1
+        rows = {k: [] for k in ("body", "qpos", "qvel", "ctrl", "arm_qpos", "arm_qvel", "arm_ctrl",
+                                "nozzle_site", "tank_body")}
+        for i in range(n):
+            b = nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{i}")
+            if b < 0:
+                raise ValueError(f"the model has no body 'uav_{i}'")
+            j = nid(mujoco.mjtObj.mjOBJ_JOINT, f"uav_{i}_root")
+            rows["body"].append(b)
+            rows["qpos"].append(model.jnt_qposadr[j] + np.arange(7))
+            rows["qvel"].append(model.jnt_dofadr[j] + np.arange(6))
+            rows["ctrl"].append([nid(mujoco.mjtObj.mjOBJ_ACTUATOR, f"uav_{i}_rotor_{k}") for k in range(4)])
+            ja = nid(mujoco.mjtObj.mjOBJ_JOINT, f"uav_{i}_arm")
+            rows["arm_qpos"].append(model.jnt_qposadr[ja] if ja >= 0 else -1)
+            rows["arm_qvel"].append(model.jnt_dofadr[ja] if ja >= 0 else -1)
+            rows["arm_ctrl"].append(nid(mujoco.mjtObj.mjOBJ_ACTUATOR, f"uav_{i}_arm_servo"))
+            rows["nozzle_site"].append(nid(mujoco.mjtObj.mjOBJ_SITE, f"uav_{i}_nozzle"))
+            rows["tank_body"].append(nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{i}_tank"))
+        return cls(**{k: np.asarray(v, dtype=int) for k, v in rows.items()})
+
+
+class TankMass:
+    """Keeps each tank body's mass equal to the empty tank plus the material left.
+
+    Method: write ``model.body_mass`` and ``model.body_inertia`` of the ``uav_{i}_tank`` bodies
+    (MuJoCo's dynamics read them at every step, so the change acts at once) and, when any tank
+    changed by more than ``setconst_fraction`` of its mass since the last time, call
+    ``mj_setConst`` on a scratch ``MjData`` (it refreshes the derived constants such as subtree
+    masses and inverse weights without touching the simulation's own ``MjData``)."""
+
+    def __init__(self, model: mujoco.MjModel, index: FleetIndex, fleet: FleetConfig,
+                 setconst_fraction: float = 0.02) -> None:
+        self.model = model
+        self.index = index
+        self.density = fleet.extruder.material_density
+        self.empty = fleet.uav.tank_mass
+        n = index.n
+        self.capacity = np.array([fleet.capacities_m3[i % len(fleet.capacities_m3)] for i in range(n)])
+        self._scratch = mujoco.MjData(model)
+        self._fraction = setconst_fraction
+        self._last = model.body_mass[index.tank_body].copy()
+
+    def mass(self, material_m3: np.ndarray) -> np.ndarray:
+        return self.empty + self.density * np.asarray(material_m3, float)
+
+    def set(self, material_m3: np.ndarray) -> np.ndarray:
+        """Set the tanks to hold ``material_m3`` (N,); returns the tank masses (N,)."""
+        mat = np.asarray(material_m3, float)
+        if not np.all(np.isfinite(mat)) or np.any(mat < -1e-12) or np.any(mat > self.capacity * (1 + 1e-9)):
+            raise ValueError(f"tank material must be finite and within [0, capacity], got {mat}")
+        m = np.maximum(self.mass(np.maximum(mat, 0.0)), 1e-6)
+        tb = self.index.tank_body
+        self.model.body_mass[tb] = m
+        self.model.body_inertia[tb] = tank_inertia(m, self.capacity)
+        if np.any(np.abs(m - self._last) > self._fraction * np.maximum(self._last, 1e-6)):
+            mujoco.mj_setConst(self.model, self._scratch)
+            self._last = m.copy()
+        return m

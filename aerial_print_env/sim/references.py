@@ -1,0 +1,175 @@
+"""Reference tracks on the controller's grid: a chunk's print, a transit leg, all in one pool.
+
+Every UAV follows one *track* at a time: a run of rows in a :class:`TrackPool`, one row per
+controller tick, holding the body's flat-output reference with its attitude feed-forward, the
+nozzle's reference position, the extrusion flow and the toolpath segment. Looking up the
+reference of the whole fleet is then one gather, whatever each UAV is doing.
+
+A chunk's print track comes from the flight stack (``nozzle_reference`` then
+``body_reference_from``): it starts at rest above the chunk's first point, at approach height,
+goes down, prints, and climbs back to rest at approach height. Its flow is scaled so that the
+material of the track equals the toolpath's exactly. Transit legs are septic rest-to-rest moves
+(:mod:`aerial_print_env.sim.legs`) with the nozzle hanging straight below the body.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config
+from ..flight.controller import flat_feedforward
+from ..flight.kinematics import arm_vector
+from ..flight.state import FlatReference
+from ..slicing.toolpath import Toolpath
+from .legs import evaluate_legs, leg_duration
+
+#: columns of a pool row
+COLUMNS = ("position", "velocity", "acceleration", "jerk", "snap", "omega_d", "domega_d", "nozzle")
+DTYPE = np.float32
+_WIDTH = 3 * len(COLUMNS) + 6  # + yaw, yaw_rate, yaw_acceleration, flow, extruding, segment
+_YAW, _FLOW, _EXT, _SEG = 3 * len(COLUMNS), 3 * len(COLUMNS) + 3, 3 * len(COLUMNS) + 4, 3 * len(COLUMNS) + 5
+#: public column indices of a pool row
+BODY, BODY_VEL, NOZZLE, FLOW, EXTRUDING, SEGMENT, REF_YAW = slice(0, 3), slice(3, 6), slice(21, 24), _FLOW, _EXT, _SEG, _YAW
+
+
+@dataclass(frozen=True, eq=False)
+class Track:
+    """Rows of one reference on the controller grid (``rows`` (K, width), stored as float32: the
+    position resolution is 0.1 um over a 10 m site, and a whole dome's tracks halve to ~90 MB)."""
+
+    rows: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    @property
+    def start_body(self) -> np.ndarray:
+        return self.rows[0, 0:3].copy()
+
+    @property
+    def end_body(self) -> np.ndarray:
+        return self.rows[-1, 0:3].copy()
+
+    @property
+    def volume(self) -> float:
+        """Material the track extrudes per second of flow summed over rows (times dt gives m^3)."""
+        return float(self.rows[:, _FLOW].sum())
+
+
+def _rows(n: int) -> np.ndarray:
+    return np.zeros((n, _WIDTH))
+
+
+def print_track(toolpath: Toolpath, config: Config, dt: float) -> Track:
+    """The print of one chunk as a track on the controller grid of step ``dt``."""
+    from ..flight.trajectory import TAKEOFF_CLEARANCE, body_reference_from, nozzle_reference
+
+    if not toolpath.extruding.any():
+        raise ValueError("a chunk's toolpath must extrude; this one only travels")
+    fleet, flight = config.fleet, config.flight
+    first = toolpath.start[0]
+    safe_z = max(float(toolpath.start[:, 2].max()), float(toolpath.end[:, 2].max())) + flight.approach_height
+    # a "pad" right below the start point at approach height: the reference starts and ends at rest there
+    pad = (float(first[0]), float(first[1]), safe_z - TAKEOFF_CLEARANCE)
+    nozzle = nozzle_reference(toolpath, fleet, flight, pad=pad, speed=None,
+                              travel_speed=config.slicer.travel_speed)
+    body = body_reference_from(nozzle, fleet, flight)
+    t = np.arange(0.0, body.duration + 0.5 * dt, dt)
+    t = t[t <= body.duration + 1e-9]
+    b = body.sample(t)
+    nz = nozzle.sample(t)
+    rows = _rows(len(t))
+    for j, name in enumerate(COLUMNS[:-1]):
+        rows[:, 3 * j: 3 * j + 3] = getattr(b, name)
+    rows[:, 21:24] = nz.position
+    rows[:, _YAW], rows[:, _YAW + 1], rows[:, _YAW + 2] = b.yaw, b.yaw_rate, b.yaw_acceleration
+    flow = np.where(nz.extruding, nz.flow, 0.0)
+    total = flow.sum() * dt
+    if total <= 0:
+        raise ValueError("the chunk's reference extrudes nothing on the controller grid")
+    rows[:, _FLOW] = flow * (toolpath.total_volume / total)
+    rows[:, _EXT] = nz.extruding
+    rows[:, _SEG] = nz.segment
+    return Track(rows.astype(DTYPE))
+
+
+def leg_track(a: np.ndarray, b: np.ndarray, config: Config, dt: float, yaw: float = 0.0,
+              hold: float = 0.0) -> Track:
+    """A rest-to-rest straight flight of the body from ``a`` to ``b``, then ``hold`` s at ``b``."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    fl = config.flight
+    dur = float(leg_duration(np.linalg.norm(b - a), fl.max_velocity, fl.max_acceleration))
+    t = np.arange(0.0, dur + hold + 0.5 * dt, dt)
+    k = len(t)
+    pos, vel, acc, jerk, snap = evaluate_legs(np.tile(a, (k, 1)), np.tile(b, (k, 1)), np.zeros(k),
+                                              np.full(k, dur), t)
+    rows = _rows(k)
+    rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], rows[:, 9:12], rows[:, 12:15] = pos, vel, acc, jerk, snap
+    rows[:, _YAW] = yaw
+    ref = FlatReference(pos, vel, acc, jerk, snap, rows[:, _YAW], np.zeros(k), np.zeros(k))
+    rows[:, 15:18], rows[:, 18:21] = flat_feedforward(ref)
+    arm = config.fleet.arm
+    r = arm_vector(arm.tilt, arm.length_to_joint, arm.length_to_nozzle)
+    rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+    rows[:, 21:24] = pos + rz @ r
+    rows[:, _SEG] = -1
+    return Track(rows.astype(DTYPE))
+
+
+class TrackPool:
+    """All tracks of an episode in one array; fixed print tracks first, legs appended as flown."""
+
+    def __init__(self, fixed: list[Track]) -> None:
+        self._fixed_rows = int(sum(len(t) for t in fixed))
+        self.data = np.zeros((self._fixed_rows + 65536, _WIDTH), dtype=DTYPE)
+        self.offsets: list[int] = []
+        at = 0
+        for t in fixed:
+            self.data[at: at + len(t)] = t.rows
+            self.offsets.append(at)
+            at += len(t)
+        self.lengths = [len(t) for t in fixed]
+        self.used = at
+
+    def reset(self) -> None:
+        """Forget the legs of the previous episode (print tracks stay)."""
+        self.used = self._fixed_rows
+
+    def add(self, track: Track) -> int:
+        """Append a track; returns its first row."""
+        need = self.used + len(track)
+        if need > len(self.data):
+            grown = np.zeros((max(need, len(self.data) + 65536), _WIDTH), dtype=DTYPE)
+            grown[: self.used] = self.data[: self.used]
+            self.data = grown
+        at = self.used
+        self.data[at:need] = track.rows
+        self.used = need
+        return at
+
+    def gather(self, rows: np.ndarray) -> np.ndarray:
+        """Pool rows (..., width) as float64 at the given row indices (...)."""
+        return self.data[rows].astype(np.float64)
+
+
+def flat_from_rows(r: np.ndarray, residual_acc: np.ndarray | None = None,
+                   residual_pos: np.ndarray | None = None) -> FlatReference:
+    """The controller's reference from gathered pool rows (N, width), plus optional residuals
+    on the acceleration and the position setpoint (N, 3)."""
+    pos, acc = r[:, 0:3], r[:, 6:9]
+    if residual_pos is not None:
+        pos = pos + residual_pos
+    if residual_acc is not None:
+        acc = acc + residual_acc
+    return FlatReference(pos, r[:, 3:6], acc, r[:, 9:12], r[:, 12:15], r[:, _YAW],
+                         r[:, _YAW + 1], r[:, _YAW + 2], r[:, 15:18], r[:, 18:21])
+
+
+def nozzle_from_rows(r: np.ndarray) -> np.ndarray:
+    return r[..., 21:24]
+
+
+def segment_from_rows(r: np.ndarray) -> np.ndarray:
+    return r[..., _SEG].astype(np.int64)

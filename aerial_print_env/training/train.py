@@ -1,0 +1,254 @@
+"""Train a residual policy with stable-baselines3 from a :class:`TrainConfig`.
+
+The run folder gets ``config.yaml`` (the resolved config), ``policy.zip`` with
+``policy.vecnormalize.pkl`` (the final policy, or the latest one after Ctrl-C or the wall-clock
+limit), ``best/`` (best periodic evaluation), ``checkpoints/``, ``progress.csv`` and, when
+tensorboard is installed, ``tb/`` logs. Training envs are seeded ``seed, seed+1, ...``; the
+periodic evaluation uses seeds from ``eval_seed`` on, so neither overlaps the evaluation seeds
+of ``baselines/evaluate.py`` (which start at 1000) for the default configs.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import gymnasium as gym
+import yaml
+
+from ..config.schema import to_mapping
+from .callbacks import SaveStatsOnBest, TqdmCallback, WallClockLimit
+from .config import TrainConfig
+from .policy import save_policy
+from .signals import QuietWorker, interruptible
+
+EnvFactory = Callable[[], gym.Env]
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What a training run produced and how it ended."""
+
+    run_dir: Path
+    policy_path: Path
+    timesteps: int
+    wall_time_s: float
+    steps_per_s: float
+    interrupted: bool
+    stopped_by_time_limit: bool
+    last_eval_mean_reward: float | None
+    last_train_mean_return: float | None
+    final_rms_ratio: float | None = None
+    time_to_target_s: float | None = None
+    steps_to_target: int | None = None
+
+
+def tensorboard_available() -> bool:
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def default_env_factory(cfg: TrainConfig, extra_kwargs: dict[str, Any] | None = None) -> EnvFactory:
+    """``gym.make(cfg.env_id, ...)`` with the scenario's kwargs (none when ``cfg.scenario`` is empty)."""
+    kwargs: dict[str, Any] = {}
+    if cfg.scenario:
+        import aerial_print_env.envs  # noqa: F401  (registers AerialPrint-v0)
+        from ..evaluation.scenarios import env_kwargs
+
+        kwargs = env_kwargs(cfg.scenario, extra=dict(cfg.env_kwargs))
+    else:
+        kwargs = dict(cfg.env_kwargs)
+    kwargs.update(extra_kwargs or {})
+    return _GymMaker(cfg.env_id, kwargs)
+
+
+class _GymMaker:
+    """A picklable ``gym.make`` closure for subprocess workers."""
+
+    def __init__(self, env_id: str, kwargs: dict[str, Any]) -> None:
+        self.env_id, self.kwargs = env_id, kwargs
+
+    def __call__(self) -> gym.Env:
+        if self.env_id.startswith("AerialPrint"):
+            import aerial_print_env.envs  # noqa: F401
+        return gym.make(self.env_id, **self.kwargs)
+
+
+def _monitored(factory: EnvFactory) -> EnvFactory:
+    from stable_baselines3.common.monitor import Monitor
+
+    class _Maker:
+        def __call__(self) -> gym.Env:
+            return Monitor(factory())
+
+    return _Maker()
+
+
+def make_vec_env(cfg: TrainConfig, factory: EnvFactory, n_envs: int, seed: int, subproc: bool) -> Any:
+    """A seeded VecEnv of ``n_envs`` monitored copies; subprocess workers ignore Ctrl-C."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [QuietWorker(_monitored(factory), in_subprocess=subproc) for _ in range(n_envs)]
+    venv = SubprocVecEnv(fns) if subproc and n_envs > 1 else DummyVecEnv(fns)
+    venv.seed(seed)
+    return venv
+
+
+def _build_model(cfg: TrainConfig, venv: Any) -> Any:
+    import torch
+    from stable_baselines3 import PPO, SAC
+
+    act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[cfg.activation]
+    common = dict(seed=cfg.seed, device=cfg.device, verbose=cfg.verbose)
+    if cfg.algo == "ppo":
+        p = cfg.ppo
+        return PPO(
+            "MlpPolicy", venv, learning_rate=p.learning_rate, n_steps=p.n_steps, batch_size=p.batch_size,
+            n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
+            ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
+            target_kl=p.target_kl or None,
+            policy_kwargs=dict(net_arch=dict(pi=list(cfg.net_arch), vf=list(cfg.net_arch)),
+                               activation_fn=act, log_std_init=p.log_std_init),
+            **common,
+        )
+    s = cfg.sac
+    return SAC(
+        "MlpPolicy", venv, learning_rate=s.learning_rate, buffer_size=s.buffer_size,
+        learning_starts=s.learning_starts, batch_size=s.batch_size, tau=s.tau, gamma=s.gamma,
+        train_freq=s.train_freq, gradient_steps=s.gradient_steps, ent_coef=s.ent_coef,
+        policy_kwargs=dict(net_arch=list(cfg.net_arch), activation_fn=act, log_std_init=s.log_std_init),
+        **common,
+    )
+
+
+def _callbacks(cfg: TrainConfig, run_dir: Path, eval_env: Any | None, n_envs: int, progress: bool) -> tuple[list, Any]:
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
+    limit = WallClockLimit(cfg.time_limit_s)
+    cbs: list[Any] = [TqdmCallback(cfg.total_timesteps, disable=not progress), limit]
+    if cfg.checkpoint_freq > 0:
+        cbs.append(CheckpointCallback(max(cfg.checkpoint_freq // n_envs, 1), str(run_dir / "checkpoints"),
+                                      name_prefix="policy", save_vecnormalize=True))
+    if eval_env is not None:
+        on_best = SaveStatsOnBest(str(run_dir / "best" / "best_model.vecnormalize.pkl"))
+        cbs.append(EvalCallback(eval_env, n_eval_episodes=cfg.n_eval_episodes,
+                                eval_freq=max(cfg.eval_freq // n_envs, 1), log_path=str(run_dir / "eval"),
+                                best_model_save_path=str(run_dir / "best"), deterministic=True, verbose=0,
+                                callback_on_new_best=on_best))
+    return cbs, limit
+
+
+def train(
+    cfg: TrainConfig,
+    run_dir: str | Path,
+    env_factory: EnvFactory | None = None,
+    progress: bool = True,
+) -> TrainResult:
+    """Run one training; Ctrl-C or the wall-clock limit end it early and the latest policy is saved."""
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(cfg.torch_threads)
+    run = Path(run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.yaml").write_text(yaml.safe_dump(to_mapping(cfg), sort_keys=False))
+
+    use_tb = cfg.tensorboard and tensorboard_available()
+    if cfg.tensorboard and not use_tb:
+        warnings.warn("tensorboard is not installed: no TensorBoard logs (pip install tensorboard)", stacklevel=2)
+
+    if cfg.multi_agent:
+        from .marl import make_shared_vec_env
+
+        venv = make_shared_vec_env(cfg, n_envs=cfg.n_envs, seed=cfg.seed)
+        eval_venv = make_shared_vec_env(cfg, n_envs=1, seed=cfg.eval_seed) if cfg.eval_freq > 0 else None
+    else:
+        factory = env_factory or default_env_factory(cfg)
+        venv = make_vec_env(cfg, factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
+        eval_venv = make_vec_env(cfg, factory, 1, cfg.eval_seed, subproc=False) if cfg.eval_freq > 0 else None
+    norm = cfg.normalize_obs or cfg.normalize_reward
+    if norm:
+        venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,
+                            clip_obs=cfg.clip_obs, gamma=cfg.ppo.gamma if cfg.algo == "ppo" else cfg.sac.gamma)
+        if eval_venv is not None:
+            eval_venv = VecNormalize(eval_venv, norm_obs=cfg.normalize_obs, norm_reward=False,
+                                     clip_obs=cfg.clip_obs, training=False)
+
+    model = _build_model(cfg, venv)
+    model.set_logger(_split_logger(run, use_tb))
+    n_envs = venv.num_envs
+    callbacks, limit = _callbacks(cfg, run, eval_venv, n_envs, progress)
+    target = None
+    if cfg.target_freq > 0 and not cfg.multi_agent:
+        from .target import TargetCallback
+
+        target = TargetCallback(env_factory or default_env_factory(cfg), cfg.target_seeds, cfg.target_freq,
+                                run / "target.csv", goal=cfg.target_goal)
+        callbacks.append(target)
+
+    interrupted = False
+    t0 = time.perf_counter()
+    try:
+        with interruptible():
+            model.learn(total_timesteps=cfg.total_timesteps, callback=callbacks, progress_bar=False)
+    except KeyboardInterrupt:
+        interrupted = True
+    wall = time.perf_counter() - t0
+    final_ratio = None
+    if target is not None and target.env is not None:
+        if not interrupted and (not target.history or target.history[-1]["timesteps"] < model.num_timesteps):
+            target.evaluate_now()
+        final_ratio = target.history[-1]["rms_ratio"] if target.history else None
+        target.close()
+    policy_path = save_policy(model, venv if norm else None, run / "policy.zip")
+    result = TrainResult(
+        run_dir=run, policy_path=policy_path, timesteps=int(model.num_timesteps), wall_time_s=wall,
+        steps_per_s=model.num_timesteps / wall if wall > 0 else 0.0, interrupted=interrupted,
+        stopped_by_time_limit=limit.stopped_early,
+        last_eval_mean_reward=_last_eval(callbacks), last_train_mean_return=_last_return(model),
+        final_rms_ratio=final_ratio,
+        time_to_target_s=target.time_to_goal_s if target is not None else None,
+        steps_to_target=target.steps_to_goal if target is not None else None,
+    )
+    (run / "train_result.json").write_text(json.dumps(
+        {k: (str(v) if isinstance(v, Path) else v) for k, v in result.__dict__.items()}, indent=2) + "\n")
+    for env in (venv, eval_venv):
+        if env is not None:
+            try:
+                env.close()
+            except (EOFError, BrokenPipeError, ConnectionResetError):
+                pass
+    return result
+
+
+def _split_logger(run: Path, use_tb: bool) -> Any:
+    """progress.csv in the run folder, TensorBoard events under tb/."""
+    from stable_baselines3.common.logger import CSVOutputFormat, Logger, TensorBoardOutputFormat
+
+    outputs: list[Any] = [CSVOutputFormat(str(run / "progress.csv"))]
+    if use_tb:
+        outputs.append(TensorBoardOutputFormat(str(run / "tb")))
+    return Logger(folder=str(run), output_formats=outputs)
+
+
+def _last_eval(callbacks: list[Any]) -> float | None:
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    for cb in callbacks:
+        if isinstance(cb, EvalCallback) and cb.evaluations_results:
+            return float(sum(cb.evaluations_results[-1]) / len(cb.evaluations_results[-1]))
+    return None
+
+
+def _last_return(model: Any) -> float | None:
+    buf = getattr(model, "ep_info_buffer", None)
+    if not buf:
+        return None
+    return float(sum(e["r"] for e in buf) / len(buf))

@@ -1,0 +1,125 @@
+"""Fleet schedule figures: parallel vs the paper's sequential makespan, and the lower bound.
+
+    python benchmarks/bench_schedule.py            # dome (8 UAVs x 4 L) and shelter (configs/shelter.yaml)
+    python benchmarks/bench_schedule.py --only shelter
+
+Each case is chunked once; the same plan is then scheduled as configured and in what-if
+variants that show where the limit comes from: the separation rule (a smaller airframe, or no
+separation at all, which leaves only the rests-on DAG). Per row: chunks, rests-on edges,
+conflicting pairs, separation D, parallel and sequential makespans and their ratio, the lower
+bound (max of critical path, work per UAV, one-machine bound over conflicting chunks), the gap
+to it, the most chunks printing at once and the share of print time run alongside another print.
+Wall times are inflated when other work shares the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from aerial_print_env.config import Config, load_config
+from aerial_print_env.config.schema import merge, to_mapping
+from aerial_print_env.geometry import builtin_mesh, chunk_mesh
+from aerial_print_env.planning import TaskGraph, build_task_graph, violations
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL_AIRFRAME = {"fleet": {"uav": to_mapping(load_config().fleet.uav)}}
+NO_SEPARATION = {"schedule": {"ignore_separation": True}}
+
+
+def cases() -> dict[str, tuple[str, Config, list[tuple[str, dict]]]]:
+    dome = load_config(overrides={"fleet": {"count": 8, "capacity_l": [4.0]}})
+    shelter = load_config(ROOT / "configs" / "shelter.yaml")
+    return {
+        "dome": ("dome", dome, [("as configured", {}), ("no separation (DAG only)", NO_SEPARATION)]),
+        "shelter": ("shelter", shelter, [
+            ("as configured", {}),
+            ("default airframe (can't lift 20 L)", SMALL_AIRFRAME),
+            ("no separation (DAG only)", NO_SEPARATION),
+        ]),
+    }
+
+
+def concurrency(tg: TaskGraph) -> tuple[int, float]:
+    """Most chunks printing at once, and the share of print time spent alongside another print."""
+    iv = [(s.start_s, s.end_s) for s in tg.schedule.slots]
+    events = sorted([(a, 1) for a, _ in iv] + [(b, -1) for _, b in iv], key=lambda e: (e[0], e[1]))
+    most = now = 0
+    for _, d in events:
+        now += d
+        most = max(most, now)
+    cuts = sorted({x for a, b in iv for x in (a, b)})
+    shared = 0.0
+    for lo, hi in zip(cuts, cuts[1:]):
+        mid, k = (lo + hi) / 2, 0
+        k = sum(a < mid < b for a, b in iv)
+        if k >= 2:
+            shared += k * (hi - lo)
+    total = sum(b - a for a, b in iv)
+    return most, shared / total if total else 0.0
+
+
+def row(case: str, label: str, n_chunks: int, tg: TaskGraph, plan_s: float) -> dict:
+    bad = violations(tg) + violations(tg, tg.sequential)
+    if bad:
+        raise SystemExit(f"{case} / {label}: invalid schedule: {bad[:3]}")
+    most, shared = concurrency(tg)
+    return {
+        "case": case, "label": label, "chunks": n_chunks, "edges": len(tg.edges), "conflicts": len(tg.conflicts),
+        "pairs": n_chunks * (n_chunks - 1) // 2, "sep_m": tg.separation.distance,
+        "par_h": tg.makespan_s / 3600, "seq_h": tg.sequential_makespan_s / 3600,
+        "ratio": tg.sequential_makespan_s / tg.makespan_s, "lb_h": tg.lower_bound_s / 3600,
+        "cp_h": tg.bound.critical_path_s / 3600, "work_h": tg.bound.work_s / 3600,
+        "clique_h": tg.bound.conflict_s / 3600, "gap": tg.makespan_s / tg.lower_bound_s - 1,
+        "most": most, "shared": shared, "plan_s": plan_s, "max_ratio": tg.sequential_makespan_s / tg.lower_bound_s,
+    }
+
+
+def run(case: str, mesh_name: str, cfg: Config, variants: list[tuple[str, dict]]) -> list[dict]:
+    mesh = builtin_mesh(mesh_name)
+    t0 = time.perf_counter()
+    plan = chunk_mesh(mesh, cfg)
+    chunk_s = time.perf_counter() - t0
+    print(f"{case}: {mesh.volume * 1e3:.1f} L, fleet {cfg.fleet.count} x {cfg.fleet.capacity_l[0]:g} L,"
+          f" {len(plan.chunks)} chunks in {chunk_s:.1f} s", flush=True)
+    rows = []
+    base = to_mapping(cfg)
+    for label, override in variants:
+        vcfg = load_config(overrides=merge(base, override)) if override else cfg
+        t1 = time.perf_counter()
+        tg = build_task_graph(plan, vcfg)
+        rows.append(row(case, label, len(plan.chunks), tg, time.perf_counter() - t1))
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=sorted(cases()), action="append")
+    args = ap.parse_args()
+    rows = [r for n, c in cases().items() if not args.only or n in args.only for r in run(n, *c)]
+    print(f"\n{'case':8} {'variant':36} {'chunks':>6} {'edges':>5} {'conflicts':>9} {'D m':>5} {'par h':>6} "
+          f"{'seq h':>6} {'seq/par':>7} {'LB h':>6} {'CP h':>6} {'work h':>6} {'1-mach h':>8} {'gap':>6} "
+          f"{'most':>4} {'shared':>6} {'plan s':>6}")
+    for r in rows:
+        print(f"{r['case']:8} {r['label']:36} {r['chunks']:6d} {r['edges']:5d} {r['conflicts']:4d}/{r['pairs']:<4d} "
+              f"{r['sep_m']:5.2f} {r['par_h']:6.2f} {r['seq_h']:6.2f} {r['ratio']:7.2f} {r['lb_h']:6.2f} "
+              f"{r['cp_h']:6.2f} {r['work_h']:6.2f} {r['clique_h']:8.2f} {100 * max(r['gap'], 0.0):5.1f}%"
+              f" {r['most']:4d} "
+              f"{100 * r['shared']:5.1f}% {r['plan_s']:6.1f}")
+    print("LB = max(CP: critical path, work: total work / UAVs, 1-mach: one-machine bound over pairwise"
+          " conflicting chunks); gap = parallel / LB - 1; seq/LB caps the ratio any schedule can reach;"
+          " most: chunks printing at once at most; shared: print time spent alongside another print."
+          " Times inflated by other load on the machine.")
+    for r in rows:
+        if r["label"] != "as configured":
+            continue
+        print(f"{r['case']}: parallel {r['ratio']:.2f}x shorter than sequential"
+              f" ({'>=' if r['ratio'] >= 2 else '<'} 2x), {100 * max(r['gap'], 0.0):.1f}% above the lower bound"
+              f" ({'within' if r['gap'] <= 0.15 else 'NOT within'} 15%); no schedule of this plan can beat"
+              f" {r['max_ratio']:.2f}x; {r['conflicts']} of {r['pairs']} chunk pairs are closer than"
+              f" D = {r['sep_m']:.2f} m; at most {r['most']} chunk(s) print at once")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,138 @@
+"""Residual training plumbing: config, a short run, save, reload, evaluate, Ctrl-C."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from .baselines_toy_env import ToyPrintEnv
+
+from aerial_print_env.config import ConfigError
+from aerial_print_env.evaluation.config import load_eval_config
+from aerial_print_env.evaluation.controllers import ControllerSpec
+from aerial_print_env.evaluation.runner import evaluate
+from aerial_print_env.training.config import load_train_config, parse_override
+from aerial_print_env.training.policy import load_policy, resolve_policy_path, stats_path
+from aerial_print_env.training.train import train
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = {"scenario": "", "total_timesteps": 256, "n_envs": 2, "vec_env": "dummy", "eval_freq": 128,
+        "n_eval_episodes": 1, "checkpoint_freq": 128, "tensorboard": False,
+        "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 2}, "net_arch": [16, 16]}
+
+
+class ToyFactory:
+    def __call__(self):
+        return ToyPrintEnv(push=0.8)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_train_save_reload_evaluate(tmp_path, algo):
+    cfg = load_train_config(None, {**TINY, "algo": algo, "sac": {"learning_starts": 64, "batch_size": 32}})
+    result = train(cfg, tmp_path / "run", env_factory=ToyFactory(), progress=False)
+    assert result.timesteps >= 256 and not result.interrupted
+    for name in ("policy.zip", "policy.vecnormalize.pkl", "config.yaml", "progress.csv", "train_result.json"):
+        assert (tmp_path / "run" / name).is_file(), name
+    assert list((tmp_path / "run" / "checkpoints").glob("*.zip"))
+    assert (tmp_path / "run" / "eval" / "evaluations.npz").is_file()
+    assert load_policy(tmp_path / "run" / "best" / "best_model.zip").obs_rms is not None
+
+    policy = load_policy(tmp_path / "run")
+    obs = np.array([0.1, 0.7], np.float32)
+    action = policy(obs)
+    assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)
+    assert np.array_equal(action, policy(obs)), "deterministic"
+    assert policy(np.stack([obs, obs])).shape == (2, 1)
+
+    res = evaluate([ControllerSpec("se3"), ControllerSpec("residual", policy=str(result.policy_path))],
+                   load_eval_config(None, {"seeds": [1, 2], "scenarios": ["disturbed"]}),
+                   tmp_path / "eval", maker=lambda s, c: ToyPrintEnv(push=0.8), progress=False)
+    assert res.cells[("residual", "disturbed")].seeds == [1, 2]
+
+
+def test_normalisation_stats_are_applied_on_reload(tmp_path):
+    cfg = load_train_config(None, TINY)
+    train(cfg, tmp_path, env_factory=ToyFactory(), progress=False)
+    policy = load_policy(tmp_path / "policy.zip")
+    assert policy.obs_rms is not None
+    obs = np.array([0.05, 0.8], np.float32)
+    expected, _ = policy.model.predict(policy.normalize(obs), deterministic=True)
+    assert np.array_equal(policy(obs), expected)
+    assert not np.allclose(policy.normalize(obs), obs)
+
+
+def test_subprocess_envs_train_on_pendulum(tmp_path):
+    cfg = load_train_config(None, {**TINY, "env_id": "Pendulum-v1", "vec_env": "subproc", "eval_freq": 0,
+                                   "checkpoint_freq": 0})
+    result = train(cfg, tmp_path, progress=False)
+    assert result.timesteps >= 256 and result.steps_per_s > 0
+
+
+def test_missing_policy_is_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no policy"):
+        resolve_policy_path(tmp_path / "nothing.zip")
+    assert stats_path("a/b/policy.zip") == Path("a/b/policy.vecnormalize.pkl")
+
+
+@pytest.mark.parametrize("bad,key", [({"algo": "dqn"}, "algo"), ({"ppo": {"n_steps": 1}}, "ppo.n_steps"),
+                                     ({"learning_rate": 1}, "learning_rate"), ({"n_envs": 0}, "n_envs"),
+                                     ({"ppo": {"batch_size": 4096}, "n_envs": 1}, "batch_size")])
+def test_bad_train_config_names_the_key(bad, key):
+    with pytest.raises(ConfigError, match=key):
+        load_train_config(None, bad)
+
+
+def test_shipped_configs_load():
+    for name in ("ppo", "sac", "ci"):
+        cfg = load_train_config(ROOT / "baselines" / "configs" / f"{name}.yaml")
+        assert cfg.algo in ("ppo", "sac")
+    assert load_train_config(ROOT / "baselines" / "configs" / "sac.yaml").algo == "sac"
+
+
+def test_override_parsing():
+    assert parse_override("ppo.n_steps=256") == {"ppo": {"n_steps": 256}}
+    assert parse_override("net_arch=[32, 32]") == {"net_arch": [32, 32]}
+    with pytest.raises(ConfigError):
+        parse_override("n_steps")
+
+
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_ctrl_c_saves_the_latest_policy(tmp_path, how):
+    run = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "baselines" / "train_residual.py"), "--out", str(run), "--no-progress",
+           "--set", "env_id=Pendulum-v1", "--set", "scenario=", "--set", "vec_env=subproc",
+           "--set", "total_timesteps=10000000", "--set", "eval_freq=0", "--set", "checkpoint_freq=0",
+           "--set", "tensorboard=false", "--set", "ppo.n_steps=64", "--set", "ppo.batch_size=64"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 60
+    while not (run / "progress.csv").is_file() or (run / "progress.csv").stat().st_size == 0:
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.time() < deadline, "training did not start"
+        time.sleep(0.2)
+    if how == "ctrl-c":
+        os.killpg(proc.pid, signal.SIGINT)  # like a terminal's Ctrl-C: the whole group
+    else:
+        proc.send_signal(signal.SIGTERM)  # like kill PID
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert (run / "policy.zip").is_file() and (run / "policy.vecnormalize.pkl").is_file()
+    assert json.loads((run / "train_result.json").read_text())["interrupted"] is True
+
+
+def test_target_check_compares_with_the_zero_residual(tmp_path):
+    cfg = load_train_config(None, {**TINY, "target_freq": 128, "target_seeds": [5, 6], "eval_freq": 0})
+    result = train(cfg, tmp_path, env_factory=ToyFactory(), progress=False)
+    rows = (tmp_path / "target.csv").read_text().splitlines()
+    assert rows[0].startswith("timesteps,wall_s,rms_mm,baseline_rms_mm,rms_ratio")
+    assert len(rows) >= 3
+    assert result.final_rms_ratio is not None and result.final_rms_ratio > 0
+    base = float(rows[1].split(",")[3])
+    zero = lambda obs: np.zeros(1, np.float32)  # noqa: E731
+    from aerial_print_env.evaluation.runner import run_episode
+    expected = np.mean([run_episode(ToyPrintEnv(push=0.8), zero, s)["rms_mm"] for s in (5, 6)])
+    assert base == pytest.approx(expected, rel=1e-5)

@@ -1,0 +1,168 @@
+"""The PettingZoo fleet env: API and seed tests, residual = classical, bad actions, crashes, render."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+from aerial_print_env.config import ConfigError
+from aerial_print_env.envs.common import obs_dim
+from aerial_print_env.envs.parallel import AerialPrintParallelEnv, parallel_env
+from aerial_print_env.sim.failures import Failure
+
+
+def test_pettingzoo_parallel_api(kwargs) -> None:
+    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=6.0, action_out_of_bounds="clip"))
+    parallel_api_test(env, num_cycles=300)
+
+
+def test_pettingzoo_seed(kwargs) -> None:
+    kw = kwargs(control_mode="residual", max_episode_s=2.0)
+    parallel_seed_test(lambda: parallel_env(**kw), num_cycles=50)
+
+
+def test_package_level_factory(kwargs) -> None:
+    import aerial_print_env
+
+    env = aerial_print_env.parallel_env(**kwargs())
+    assert isinstance(env, AerialPrintParallelEnv)
+    assert env.possible_agents == ["uav_0", "uav_1"]
+    assert env.dt == pytest.approx(0.02)
+    assert env.observation_space("uav_0").shape == (obs_dim(env.config.env),)
+    assert env.action_space("uav_1").shape == (6,)
+
+
+def run(env: AerialPrintParallelEnv, seed: int, steps: int, action=None) -> list:
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(steps):
+        if not env.agents:
+            break
+        act = {a: (np.zeros(6, np.float32) if action is None else action) for a in env.agents}
+        obs, rew, term, trunc, info = env.step(act)
+        out.append((obs, rew, term, trunc))
+    return out
+
+
+def _same(a, b) -> None:
+    assert len(a) == len(b)
+    np.testing.assert_array_equal(a[0]["uav_0"], b[0]["uav_0"])
+    for x, y in zip(a[1:], b[1:]):
+        assert x[0].keys() == y[0].keys()
+        for k in x[0]:
+            np.testing.assert_array_equal(x[0][k], y[0][k])
+        assert x[1] == y[1] and x[2] == y[2] and x[3] == y[3]
+
+
+def test_zero_residual_reproduces_classical(kwargs) -> None:
+    classical = parallel_env(**kwargs(max_episode_s=14.0))
+    residual = parallel_env(**kwargs(control_mode="residual", max_episode_s=14.0))
+    a = run(classical, 5, 700)
+    b = run(residual, 5, 700)
+    _same(a, b)
+    np.testing.assert_array_equal(classical.sim.data.qpos, residual.sim.data.qpos)
+    np.testing.assert_array_equal(classical.sim.deposition.centre, residual.sim.deposition.centre)
+    assert classical.sim.deposition.count > 0  # the window reaches the printing
+
+
+def test_nonzero_residual_changes_the_flight(kwargs) -> None:
+    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=2.0))
+    ref = parallel_env(**kwargs(control_mode="residual", max_episode_s=2.0))
+    run(env, 0, 50, np.array([0.5, 0, 0, 0, 0, 0], np.float32))
+    run(ref, 0, 50)
+    assert not np.array_equal(env.sim.data.qpos, ref.sim.data.qpos)
+
+
+def test_same_seed_same_episode_under_disturbances(kwargs) -> None:
+    kw = kwargs(max_episode_s=3.0)
+    a = run(parallel_env(scenario="disturbed", **kw), 11, 150)
+    b = run(parallel_env(scenario="disturbed", **kw), 11, 150)
+    c = run(parallel_env(scenario="disturbed", **kw), 12, 150)
+    _same(a, b)
+    assert not np.array_equal(a[-1][0]["uav_0"], c[-1][0]["uav_0"])
+
+
+@pytest.mark.parametrize("bad, match", [
+    (np.array([np.nan, 0, 0, 0, 0, 0]), "non-finite"),
+    (np.array([2.0, 0, 0, 0, 0, 0]), "outside"),
+    (np.zeros(5), "shape"),
+])
+def test_bad_actions_are_refused(kwargs, bad, match) -> None:
+    env = parallel_env(**kwargs(control_mode="residual"))
+    env.reset(seed=0)
+    acts = {a: np.zeros(6) for a in env.agents}
+    acts["uav_1"] = bad
+    with pytest.raises(ValueError, match=match):
+        env.step(acts)
+    with pytest.raises(ValueError, match="no action"):
+        env.step({"uav_0": np.zeros(6)})
+
+
+def test_out_of_range_actions_clip_when_asked(kwargs) -> None:
+    clip = parallel_env(**kwargs(control_mode="residual", action_out_of_bounds="clip"))
+    edge = parallel_env(**kwargs(control_mode="residual"))
+    run(clip, 0, 30, np.full(6, 5.0, np.float32))
+    run(edge, 0, 30, np.full(6, 1.0, np.float32))
+    np.testing.assert_array_equal(clip.sim.data.qpos, edge.sim.data.qpos)
+
+
+def test_unknown_keyword_is_an_error(kwargs) -> None:
+    with pytest.raises(ConfigError, match="unknown keyword 'colour'"):
+        parallel_env(colour="red", **kwargs())
+    with pytest.raises(ConfigError, match="env.policy_rate_hz"):
+        parallel_env(**kwargs(policy_rate_hz=-1.0))
+
+
+def test_rates_must_nest(kwargs) -> None:
+    with pytest.raises(ConfigError, match="integer multiple"):
+        parallel_env(**kwargs(policy_rate_hz=30.0))
+
+
+def test_a_crash_terminates_only_that_agent(kwargs) -> None:
+    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=30.0, residual_acceleration=30.0))
+    env.reset(seed=0)
+    crashed = None
+    for _ in range(500):
+        # uav_0 is pushed down hard as it takes off; uav_1 flies on
+        obs, rew, term, trunc, info = env.step({a: np.array([0, 0, -1.0 if a == "uav_0" else 0.0, 0, 0, 0])
+                                                for a in env.agents})
+        if term.get("uav_0"):
+            crashed = (rew, term, info)
+            break
+    assert crashed is not None, "uav_0 never crashed"
+    rew, term, info = crashed
+    assert info["uav_0"]["failure"] in {f.reason for f in Failure if f != Failure.NONE}
+    assert rew["uav_0"] <= -env.config.env.crash_penalty + 1.0
+    assert term["uav_1"] is False
+    assert env.agents == ["uav_1"]
+    obs, rew, term, trunc, info = env.step({"uav_1": np.zeros(6)})
+    assert list(obs) == ["uav_1"]
+
+
+@pytest.mark.slow
+def test_classical_episode_prints_the_plan(kwargs) -> None:
+    env = parallel_env(**kwargs())
+    env.reset(seed=0)
+    info, finished = {}, set()
+    while env.agents:
+        _, _, term, trunc, info = env.step({})
+        finished |= {a for a in info if info[a].get("finished")}
+        assert not any(trunc.values())
+    assert finished == {"uav_0", "uav_1"}
+    last = next(iter(info.values()))
+    m = last["metrics"]
+    assert m["crashes"] == 0 and m["chunks_done"] == 2
+    assert m["coverage"] > 0.95 and m["precision"] > 0.95
+    assert m["material_ratio"] == pytest.approx(1.0, rel=1e-6)
+    assert m["rms_mm"] < 3.0
+    per = last["chunk_metrics"]
+    assert set(per) == {0, 1} and per[1]["start_s"] >= per[0]["end_s"]  # chunk 1 rests on chunk 0
+
+
+def test_render_returns_a_nonblank_image(kwargs) -> None:
+    env = parallel_env(render_mode="rgb_array", **kwargs(render_width=160, render_height=120))
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
+    assert img.std() > 5.0

@@ -1,0 +1,115 @@
+"""AerialPrint-v0: registration, Gymnasium and SB3 env checkers, start options, caps, determinism."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
+from aerial_print_env.envs.single import AerialPrintEnv
+
+
+def make(kwargs, **env) -> gym.Env:
+    return gym.make("AerialPrint-v0", **kwargs(**env))
+
+
+def test_gymnasium_env_checker(kwargs) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = AerialPrintEnv(**kwargs(start="segment", max_episode_s=2.0))
+    check_env(env, skip_render_check=True)
+
+
+def test_sb3_env_checker(kwargs) -> None:
+    from stable_baselines3.common.env_checker import check_env
+
+    env = AerialPrintEnv(**kwargs(start="layer", max_episode_s=2.0))
+    check_env(env, warn=True)
+
+
+def test_make_without_importing_us(cache: str) -> None:
+    code = (
+        "import gymnasium as gym, sys\n"
+        "from aerial_print_env.envs.small_world import small_world_kwargs\n"
+        "assert 'aerial_print_env.envs.single' not in sys.modules\n"
+        f"env = gym.make('aerial_print_env:AerialPrint-v0', **small_world_kwargs(env={{'cache_dir': {cache!r}}}))\n"
+        "obs, info = env.reset(seed=0)\n"
+        "print(obs.shape)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "(43,)"
+
+
+def test_default_mode_is_residual_and_dt(kwargs) -> None:
+    env = make(kwargs)
+    assert env.unwrapped.config.env.control_mode == "residual"
+    assert env.unwrapped.dt == pytest.approx(0.02)
+    assert env.action_space.shape == (6,)
+
+
+@pytest.mark.parametrize("start", ["beginning", "layer", "segment"])
+def test_start_options_and_cap(kwargs, start: str) -> None:
+    env = make(kwargs, start=start, max_episode_s=1.0)
+    obs, info = env.reset(seed=4)
+    assert info["phase"] == "print"
+    steps, done = 0, False
+    while not done:
+        obs, r, term, trunc, info = env.step(np.zeros(6, np.float32))
+        steps += 1
+        done = term or trunc
+    assert steps <= 50 and "metrics" in info
+    if start == "beginning":
+        assert info["segment"] <= 1  # still descending to the first point after 1 s
+
+
+def test_random_starts_differ_by_seed(kwargs) -> None:
+    env = make(kwargs, start="segment", max_episode_s=0.5)
+    starts = {env.reset(seed=s)[1]["segment"] for s in range(8)}
+    assert len(starts) > 1
+
+
+def test_same_seed_same_episode(kwargs) -> None:
+    runs = []
+    for _ in range(2):
+        env = make(kwargs, start="segment", max_episode_s=1.0, **{})
+        obs, _ = env.reset(seed=9)
+        env.action_space.seed(9)
+        traj = [obs]
+        for _ in range(20):
+            obs, r, *_ = env.step(env.action_space.sample())
+            traj.append(obs)
+        runs.append(np.array(traj))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_a_whole_chunk_terminates_with_metrics(kwargs) -> None:
+    env = make(kwargs, chunk=0)
+    env.reset(seed=0)
+    done, steps = False, 0
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+        done, steps = term or trunc, steps + 1
+    assert term and not trunc and info["failure"] == ""
+    m = info["metrics"]
+    assert m["coverage"] > 0.95 and m["material_ratio"] == pytest.approx(1.0, rel=1e-6)
+
+
+def test_bad_action_is_refused(kwargs) -> None:
+    env = make(kwargs)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.full(6, np.nan, np.float32))
+    with pytest.raises(ValueError, match="outside"):
+        env.step(np.full(6, 1.5, np.float32))
+
+
+def test_render(kwargs) -> None:
+    env = gym.make("AerialPrint-v0", render_mode="rgb_array", **kwargs(render_width=96, render_height=64))
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (64, 96, 3) and img.std() > 5

@@ -1,0 +1,146 @@
+"""SE(3) controller: the law's pieces, vectorisation, bad input, and closed loop in MuJoCo."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from aerial_print_env.config import FleetConfig, FlightConfig
+from aerial_print_env.flight.controller import (ControlInputError, SE3Controller, desired_attitude,
+                                                flat_feedforward, vee)
+from aerial_print_env.flight.params import GRAVITY, VehicleParams
+from aerial_print_env.flight.runner import simulate
+from aerial_print_env.flight.state import FlatReference, FleetState
+from aerial_print_env.flight.trajectory import Reference
+
+FLEET = FleetConfig(count=3)
+
+
+def _ctrl(n=3, **kw):
+    return SE3Controller(VehicleParams.from_fleet(FLEET, n=n), FlightConfig(**kw))
+
+
+def test_hover_at_equilibrium_gives_weight_over_four():
+    c = _ctrl(1)
+    p = np.array([[0.0, 0.0, 1.0]])
+    thrusts, info = c.compute(FleetState.at_rest(p), FlatReference.hover(p))
+    np.testing.assert_allclose(thrusts, c.params.mass[0] * GRAVITY / 4, rtol=1e-12)
+    np.testing.assert_allclose(info.e_R, 0.0, atol=1e-15)
+
+
+def test_position_error_pushes_back():
+    c = _ctrl(1)
+    thrusts, info = c.compute(FleetState.at_rest([[0.1, 0.0, 1.0]]), FlatReference.hover([[0.0, 0.0, 1.0]]))
+    assert info.R_d[0, 0, 2] < 0  # desired thrust axis leans towards -x
+    assert info.moment[0, 1] < 0  # pitch moment that tilts b3 towards -x
+
+
+def _curve(t):
+    f = np.array([[np.sin(t), 0.5 * np.cos(2 * t), 9.81 + np.sin(3 * t)]])
+    df = np.array([[np.cos(t), -np.sin(2 * t), 3 * np.cos(3 * t)]])
+    ddf = np.array([[-np.sin(t), -2 * np.cos(2 * t), -9 * np.sin(3 * t)]])
+    return f, df, ddf, np.array([0.3 * t * t]), np.array([0.6 * t]), np.array([0.6])
+
+
+def test_desired_angular_velocity_and_acceleration_match_finite_differences():
+    t, h = 0.7, 1e-5
+    rd, w, dw = desired_attitude(*_curve(t))
+    rp, wp, _ = desired_attitude(*_curve(t + h))
+    rm, wm, _ = desired_attitude(*_curve(t - h))
+    np.testing.assert_allclose(w, vee(rd.transpose(0, 2, 1) @ (rp - rm) / (2 * h)), atol=1e-7)
+    np.testing.assert_allclose(dw, (wp - wm) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(rd[0].T @ rd[0], np.eye(3), atol=1e-12)
+
+
+def test_vectorised_equals_one_at_a_time():
+    rng = np.random.default_rng(0)
+    n = 3
+    from scipy.spatial.transform import Rotation
+    state = FleetState(rng.normal(size=(n, 3)), rng.normal(size=(n, 3)) * 0.3,
+                       Rotation.random(n, random_state=1).as_matrix() * 1.0, rng.normal(size=(n, 3)))
+    ref = FlatReference(*(rng.normal(size=(n, 3)) * 0.2 for _ in range(5)), rng.normal(size=n),
+                        rng.normal(size=n) * 0.1, rng.normal(size=n) * 0.1)
+    thr, info = _ctrl(n).compute(state, ref)
+    for i in range(n):
+        s1 = FleetState(*(getattr(state, k)[i:i + 1] for k in ("position", "velocity", "rotation", "angular_velocity")))
+        r1 = ref.__class__(*(getattr(ref, k)[i:i + 1] for k in ("position", "velocity", "acceleration", "jerk",
+                                                                "snap", "yaw", "yaw_rate", "yaw_acceleration")))
+        t1, i1 = _ctrl(1).compute(s1, r1)
+        np.testing.assert_allclose(t1[0], thr[i], rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(i1.moment[0], info.moment[i], rtol=1e-10, atol=1e-10)
+
+
+def test_precomputed_feedforward_equals_per_call():
+    ref = FlatReference(*(np.full((1, 3), v) for v in (0.0, 0.1, 0.2, 0.3, 0.4)), np.array([0.2]),
+                        np.array([0.1]), np.array([0.05]))
+    st = FleetState.at_rest([[0.01, 0.0, 0.0]])
+    a, _ = _ctrl(1).compute(st, ref)
+    w, dw = flat_feedforward(ref)
+    b, _ = _ctrl(1).compute(st, replace(ref, omega_d=w, domega_d=dw))
+    np.testing.assert_allclose(a, b)
+
+
+STATE_FIELDS = ("position", "velocity", "rotation", "angular_velocity")
+REF_FIELDS = ("position", "velocity", "acceleration", "jerk", "snap", "yaw", "yaw_rate", "yaw_acceleration")
+
+
+@pytest.mark.parametrize("where,name", [("state", f) for f in STATE_FIELDS] + [("ref", f) for f in REF_FIELDS])
+def test_nan_input_raises_naming_uav_and_field(where, name):
+    p = np.array([[0.0, 0.0, 1.0]] * 3)
+    st, ref = FleetState.at_rest(p), FlatReference.hover(p)
+    obj = st if where == "state" else ref
+    arr = getattr(obj, name).copy()
+    arr[1] = np.nan
+    obj = replace(obj, **{name: arr})
+    st, ref = (obj, ref) if where == "state" else (st, obj)
+    with pytest.raises(ControlInputError, match=f"UAV 1: .*{where}.{name}"):
+        _ctrl().compute(st, ref)
+    c = SE3Controller(VehicleParams.from_fleet(FLEET, n=3), FlightConfig(), on_invalid="flag")
+    thr, info = c.compute(st, ref)
+    assert info.invalid.tolist() == [False, True, False]
+    assert np.all(thr[1] == 0.0) and np.all(np.isfinite(thr))
+    assert np.all(thr[[0, 2]] > 0)
+
+
+def test_integral_term_winds_up_only_within_its_limit():
+    c = _ctrl(1, ki=4.0, integral_limit=0.05)
+    for _ in range(1000):
+        c.compute(FleetState.at_rest([[0.05, 0.0, 1.0]]), FlatReference.hover([[0.0, 0.0, 1.0]]))
+    assert np.abs(c.integral).max() == pytest.approx(0.05)
+    c.reset()
+    assert not c.integral.any()
+    for _ in range(100):  # a saturating error: integration is frozen after the first step
+        _, info = c.compute(FleetState.at_rest([[3.0, 0.0, 1.0]]), FlatReference.hover([[0.0, 0.0, 1.0]]))
+    assert info.saturated[0] and c.integral[0, 0] == pytest.approx(3.0 * c.dt)
+
+
+def _hold(p, duration, dt=0.002, step_at=None, step=None):
+    t = np.arange(0, duration + dt, dt)
+    pos = np.tile(p, (len(t), 1))
+    if step_at is not None:
+        pos[t >= step_at] += step
+    z3 = np.zeros_like(pos)
+    z = np.zeros(len(t))
+    return Reference(t, pos, z3, z3, z3, z3, z, z, z, z, np.zeros(len(t), bool), np.full(len(t), -1))
+
+
+@pytest.mark.parametrize("mode", ["rigid", "passive"])
+def test_hover_keyframe_holds_within_1mm_for_10s(mode):
+    from aerial_print_env.sim.mjcf import start_height
+    fleet = FleetConfig(count=1)
+    p = np.array([0.0, 0.0, start_height(fleet)])
+    res = simulate(_hold(p, 10.0), fleet, FlightConfig(), arm_mode=mode)
+    assert res.failure == ""
+    assert res.sim_seconds == pytest.approx(10.0, abs=0.02)
+    assert np.abs(res.body - p).max() < 1e-3
+
+
+def test_one_metre_step_settles_with_small_overshoot():
+    fleet = FleetConfig(count=1)
+    p = np.array([0.0, 0.0, 1.5])
+    res = simulate(_hold(p, 8.0, step_at=1.0, step=[1.0, 0.0, 0.0]), fleet, FlightConfig(), arm_mode="rigid")
+    x = res.body[:, 0]
+    assert x.max() - 1.0 < 0.10  # overshoot below 10 %
+    assert abs(x[-1] - 1.0) < 0.01 and np.abs(res.body[-1] - [1.0, 0.0, 1.5]).max() < 0.01
+    late = res.t > 5.0
+    assert np.abs(x[late] - 1.0).max() < 0.02

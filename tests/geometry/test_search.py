@@ -1,0 +1,117 @@
+"""The chunker end to end: the issue's required properties on the dome and the arch."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aerial_print_env.config import Config, FleetConfig, SearchConfig
+from aerial_print_env.geometry import (
+    InsufficientFleetError,
+    SearchBoundError,
+    builtin_mesh,
+    chunk_mesh,
+)
+from aerial_print_env.geometry.chunker import resting_area
+from aerial_print_env.geometry.contact import contacts
+
+
+def _check_plan(plan, mesh):
+    vols = plan.volumes_m3
+    assert vols.sum() == pytest.approx(mesh.volume, rel=1e-6)
+    assert plan.mesh_volume_m3 == pytest.approx(mesh.volume, rel=1e-12)
+    for c in plan.chunks:
+        assert c.mesh.is_watertight and c.mesh.is_winding_consistent
+        assert c.mesh.volume == pytest.approx(c.volume_m3, rel=1e-9)
+    for p in plan.tree.planes():
+        assert math.acos(min(1.0, p.n[2])) <= plan.phi_max + 1e-9
+    load = np.zeros(len(plan.capacities_m3))
+    for c in plan.chunks:
+        load[c.uav] += c.volume_m3
+    assert np.all(load <= np.asarray(plan.capacities_m3) * (1 + 1e-9))
+    order = {c.id: c.order for c in plan.chunks}
+    found = contacts(plan)
+    for k in found:
+        assert order[k.lower] < order[k.upper], f"chunk {k.upper} printed before {k.lower} it rests on"
+    assert [c.order for c in plan.chunks] == list(range(len(plan.chunks)))
+    assert [leaf.chunk_id for leaf in plan.tree.leaves_in_order()] == [c.id for c in plan.chunks]
+    return found
+
+
+def test_dome_paper_case(dome, dome_plan):
+    found = _check_plan(dome_plan, dome)
+    assert len(dome_plan.chunks) == 7  # the fewest 8 x 4 L allows for 25.24 L
+    assert dome_plan.cv <= 0.01
+    assert dome_plan.feasible
+    assert len(found) >= len(dome_plan.chunks) - 1
+
+
+@pytest.mark.parametrize("which", ["dome_plan", "arch_plan"])
+def test_base_planes_are_touched_cuts_of_the_path(which, request):
+    plan = request.getfixturevalue(which)
+    first = plan.chunks[0]
+    assert first.base_plane is None and first.on_ground
+    for c in plan.chunks:
+        touched = [p for p, s in c.bounds if s > 0 and resting_area(c.mesh, p) > 1e-10]
+        assert c.base_plane == (touched[-1] if touched else None)
+        if c.base_plane is None:
+            assert c.on_ground, f"chunk {c.id} rests on neither a cut nor the ground"
+        for plane, side in c.bounds:
+            d = plane.signed_distance(c.mesh.vertices)
+            assert (d * side).min() >= -1e-6
+
+
+def test_arch_splits_into_several_pieces(arch_plan):
+    mesh = builtin_mesh("arch")
+    _check_plan(arch_plan, mesh)
+    assert len(arch_plan.chunks) >= 6
+
+
+def test_same_seed_same_plan():
+    cfg = Config(fleet=FleetConfig.uniform(4, 7.0), search=SearchConfig(seed=3))
+    a = chunk_mesh(builtin_mesh("box"), cfg)
+    b = chunk_mesh(builtin_mesh("box"), cfg)
+    assert [c.volume_m3 for c in a.chunks] == [c.volume_m3 for c in b.chunks]
+    assert list(a.tree.planes()) == list(b.tree.planes())
+    assert [c.uav for c in a.chunks] == [c.uav for c in b.chunks]
+
+
+def test_cv_mode_reproduces_the_paper_cost():
+    cfg = Config(fleet=FleetConfig.uniform(4, 7.0), search=SearchConfig(cost="cv"))
+    plan = chunk_mesh(builtin_mesh("box"), cfg)
+    _check_plan(plan, builtin_mesh("box"))
+
+
+def test_fleet_too_small_gives_both_volumes(dome):
+    with pytest.raises(InsufficientFleetError, match=r"carries 20 L .* needs 25\.24 L"):
+        chunk_mesh(dome, Config(fleet=FleetConfig.uniform(5, 4.0)))
+
+
+def test_round_bound_names_best_tree(dome):
+    cfg = Config(fleet=FleetConfig.uniform(8, 4.0), search=SearchConfig(max_rounds=2))
+    with pytest.raises(SearchBoundError, match=r"max_rounds=2.*best tree found: 3 chunks after 2 cuts"):
+        chunk_mesh(dome, cfg)
+
+
+def test_time_bound(dome):
+    cfg = Config(fleet=FleetConfig.uniform(8, 4.0), search=SearchConfig(time_limit_s=1e-3))
+    with pytest.raises(SearchBoundError, match=r"time_limit_s=0\.001.*best tree found"):
+        chunk_mesh(dome, cfg)
+
+
+def test_one_uav_large_enough_needs_no_cut():
+    plan = chunk_mesh(builtin_mesh("box"), Config(fleet=FleetConfig.uniform(1, 30.0)))
+    assert len(plan.chunks) == 1 and plan.chunks[0].base_plane is None
+    assert plan.tree.is_leaf
+
+
+def test_material_factor_counts(dome):
+    cfg = Config(fleet=FleetConfig.uniform(8, 4.0), search=SearchConfig(material_factor=1.5))
+    with pytest.raises(InsufficientFleetError, match="material_factor 1.5"):
+        chunk_mesh(dome, cfg)
+
+
+def test_seed_override(dome):
+    cfg = Config(fleet=FleetConfig.uniform(4, 7.0))
+    plan = chunk_mesh(builtin_mesh("box"), cfg, seed=5)
+    assert plan.seed == 5

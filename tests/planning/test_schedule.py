@@ -1,0 +1,139 @@
+"""List scheduling, the sequential schedule and the lower bounds on small problems in index form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aerial_print_env.planning.problem import Problem
+from aerial_print_env.planning.bounds import lower_bound
+from aerial_print_env.planning.schedule import (
+    justified_schedule, list_schedule, perturbed_schedule, reversed_problem, sequential_schedule,
+)
+
+
+def problem(print_s, preds, conflicts=(), k=2, transit=1.0, material=None, caps=None) -> Problem:  # noqa: ANN001
+    n = len(print_s)
+    nb = [set() for _ in range(n)]
+    for i, j in conflicts:
+        nb[i].add(j)
+        nb[j].add(i)
+    return Problem(np.array(print_s, float), np.full((n, k), transit), np.ones(n) if material is None else
+                   np.array(material, float), np.full(k, 100.0) if caps is None else np.array(caps, float),
+                   tuple(tuple(p) for p in preds), tuple(frozenset(s) for s in nb))
+
+
+def test_chain_makespan() -> None:
+    p = problem([10, 20, 30], [(), (0,), (1,)])
+    t = list_schedule(p, (0, 1, 0))
+    assert t.start.tolist() == [1, 11, 31]
+    assert t.makespan == pytest.approx(1 + 60 + 1)
+    assert lower_bound(p).critical_path_s == pytest.approx(62)
+
+
+def test_independent_chunks_run_in_parallel_unless_in_conflict() -> None:
+    free = problem([10, 10], [(), ()])
+    assert list_schedule(free, (0, 1)).makespan == pytest.approx(12)
+    clash = problem([10, 10], [(), ()], conflicts=[(0, 1)])
+    t = list_schedule(clash, (0, 1))
+    assert t.makespan == pytest.approx(22)
+    assert max(t.start) == pytest.approx(11)  # the second UAV flies in during the first print
+    assert lower_bound(clash).conflict_s == pytest.approx(22)
+
+
+def test_one_uav_does_one_job_at_a_time() -> None:
+    p = problem([10, 10], [(), ()])
+    t = list_schedule(p, (0, 0))
+    assert sorted(t.depart.tolist()) == [0, 12]
+    assert t.makespan == pytest.approx(24)
+
+
+def test_gaps_are_filled() -> None:
+    """A short independent job fits in the UAV's idle time while it waits for a dependency."""
+    p = problem([50, 10, 5], [(), (0,), ()], k=2)
+    t = list_schedule(p, (0, 1, 1))
+    assert t.end[2] <= t.start[1]
+    assert t.makespan == pytest.approx(1 + 50 + 10 + 1)
+
+
+def test_conflict_bound_uses_heads_and_tails() -> None:
+    """Two conflicting chunks both wait for a long chunk below: 1 + 50 + (10 + 10) + 1."""
+    p = problem([50, 10, 10], [(), (0,), (0,)], conflicts=[(1, 2)], k=3)
+    lb = lower_bound(p)
+    assert lb.critical_path_s == pytest.approx(62)
+    assert lb.conflict_s == pytest.approx(72)
+    assert list_schedule(p, (0, 1, 2)).makespan == pytest.approx(72)
+
+
+def test_reversed_problem_mirrors_precedence() -> None:
+    p = problem([1, 2, 3], [(), (0,), (0, 1)], conflicts=[(0, 2)])
+    r = reversed_problem(p)
+    assert r.preds == ((), (0,), (0, 1))  # 2 <- nothing; 1 <- 2; 0 <- 2, 1 (mirrored indices)
+    assert r.print_s.tolist() == [3, 2, 1]
+    assert r.conflicts[0] == frozenset({2})
+
+
+def test_sequential_is_one_job_after_another() -> None:
+    p = problem([10, 20], [(), (0,)])
+    t = sequential_schedule(p, (0, 1))
+    assert t.depart.tolist() == [0, 12]
+    assert t.makespan == pytest.approx(34)
+
+
+def test_greedy_assignment_keeps_the_rest_packable() -> None:
+    p = problem([10, 10, 10], [(), (), ()], material=[2, 1, 1], caps=[2, 2])
+
+    def fits(rest: list[int], left: np.ndarray) -> bool:
+        sizes = sorted(p.material_m3[rest], reverse=True)
+        room = sorted(left, reverse=True)
+        for s in sizes:  # brute force is enough for three items
+            for q in range(len(room)):
+                if s <= room[q] + 1e-12:
+                    room[q] -= s
+                    break
+            else:
+                return False
+        return True
+
+    t = list_schedule(p, None, packable=fits)
+    assert p.is_feasible(tuple(t.uav))
+
+
+@st.composite
+def random_problem(draw):  # noqa: ANN001, ANN201
+    n = draw(st.integers(1, 9))
+    k = draw(st.integers(1, 4))
+    print_s = draw(st.lists(st.floats(1, 100), min_size=n, max_size=n))
+    preds = [tuple(sorted(draw(st.sets(st.integers(0, i - 1), max_size=2)))) if i else () for i in range(n)]
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    conflicts = draw(st.lists(st.sampled_from(pairs), unique=True)) if pairs else []
+    transit = np.array(draw(st.lists(st.floats(0, 10), min_size=n * k, max_size=n * k))).reshape(n, k)
+    assignment = tuple(draw(st.lists(st.integers(0, k - 1), min_size=n, max_size=n)))
+    p = problem(print_s, preds, conflicts, k=k)
+    p = Problem(p.print_s, transit, p.material_m3, p.capacities_m3, p.preds, p.conflicts)
+    return p, assignment, conflicts
+
+
+@settings(max_examples=60, deadline=None)
+@given(random_problem())
+def test_list_schedule_keeps_every_rule(case) -> None:  # noqa: ANN001
+    p, a, conflicts = case
+    plain = list_schedule(p, a)
+    better = perturbed_schedule(p, a, passes=3, seed=1)
+    assert better.makespan <= justified_schedule(p, a).makespan + 1e-9 <= plain.makespan + 1e-9
+    for t in (plain, better, sequential_schedule(p, a)):
+        assert t.uav.tolist() == list(a)
+        for i in range(p.n):
+            assert t.depart[i] >= -1e-9
+            assert t.start[i] == pytest.approx(t.depart[i] + p.transit_s[i, a[i]])
+            assert t.end[i] == pytest.approx(t.start[i] + p.print_s[i])
+            assert all(t.start[i] >= t.end[j] - 1e-9 for j in p.preds[i])
+        for i in range(p.n):
+            for j in range(i + 1, p.n):
+                if a[i] == a[j]:
+                    assert t.ret[i] <= t.depart[j] + 1e-9 or t.ret[j] <= t.depart[i] + 1e-9
+        for i, j in conflicts:
+            assert t.end[i] <= t.start[j] + 1e-9 or t.end[j] <= t.start[i] + 1e-9
+        assert lower_bound(p).value <= t.makespan + 1e-6

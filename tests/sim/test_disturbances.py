@@ -1,0 +1,111 @@
+"""Wind gusts, sensor noise and motor lag: statistics, seeding and exactness when switched off."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aerial_print_env.config.scenario import NoiseConfig, WindConfig
+from aerial_print_env.sim.disturbances import MotorLag, SensorNoise, Wind, small_rotations
+
+
+def test_calm_wind_gives_pure_drag() -> None:
+    wind = Wind(WindConfig(), 3, np.random.default_rng(0))
+    v = np.array([[1.0, 0, 0], [0, 0, 0], [0, -2.0, 0]])
+    f = wind.force(v)
+    k = 0.5 * 1.225 * 0.08
+    np.testing.assert_allclose(f, -k * np.linalg.norm(v, axis=1, keepdims=True) * v)
+
+
+def test_steady_wind_pushes_downwind() -> None:
+    wind = Wind(WindConfig(mean=(2.0, 0.0, 0.0)), 2, np.random.default_rng(0))
+    f = wind.force(np.zeros((2, 3)))
+    assert np.all(f[:, 0] > 0) and np.allclose(f[:, 1:], 0)
+    assert f[0, 0] == pytest.approx(0.5 * 1.225 * 0.08 * 4.0)
+
+
+def test_gust_statistics_match_config() -> None:
+    cfg = WindConfig(gust_model="ou", gust_std=(1.0, 0.5, 0.0), gust_time_constant=0.5, gust_shared=0.0)
+    wind = Wind(cfg, 50, np.random.default_rng(1))
+    samples = []
+    for _ in range(2000):
+        wind.step(0.05)
+        samples.append(wind.velocity())
+    s = np.asarray(samples)
+    std = s.reshape(-1, 3).std(axis=0)
+    np.testing.assert_allclose(std, [1.0, 0.5, 0.0], atol=0.06)
+    # lag-one autocorrelation of an OU process sampled at dt is exp(-dt / tau)
+    x = s[:, :, 0]
+    r = np.mean(x[1:] * x[:-1]) / np.mean(x * x)
+    assert r == pytest.approx(math.exp(-0.05 / 0.5), abs=0.02)
+
+
+def test_shared_gusts_are_common_to_the_fleet() -> None:
+    cfg = WindConfig(gust_model="ou", gust_std=(1.0, 1.0, 1.0), gust_shared=1.0)
+    wind = Wind(cfg, 4, np.random.default_rng(2))
+    wind.step(0.1)
+    v = wind.velocity()
+    np.testing.assert_allclose(v, np.broadcast_to(v[0], v.shape))
+
+
+def test_dryden_time_constant_from_length_scale() -> None:
+    cfg = WindConfig(mean=(4.0, 3.0, 0.0), gust_model="dryden", gust_std=(1, 1, 1), gust_length_scale=25.0)
+    assert Wind(cfg, 1, np.random.default_rng(0)).time_constant == pytest.approx(5.0)
+
+
+def test_gusts_are_seeded() -> None:
+    cfg = WindConfig(gust_model="ou", gust_std=(1.0, 1.0, 1.0))
+    runs = []
+    for _ in range(2):
+        w = Wind(cfg, 3, np.random.default_rng(7))
+        for _ in range(10):
+            w.step(0.02)
+        runs.append(w.velocity())
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_noise_off_is_exact_and_on_has_the_right_spread() -> None:
+    rng = np.random.default_rng(3)
+    n = 20000
+    pos, vel, om = np.zeros((n, 3)), np.ones((n, 3)), np.zeros((n, 3))
+    rot, arm = np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), np.zeros(n)
+    off = SensorNoise(NoiseConfig(), n, rng).apply(pos, vel, rot, om, arm)
+    assert all(a is b for a, b in zip(off, (pos, vel, rot, om, arm)))
+    cfg = NoiseConfig(position_std=0.01, velocity_std=0.1, attitude_std=0.02, arm_angle_std=0.05)
+    p, v, r, w, a = SensorNoise(cfg, n, rng).apply(pos, vel, rot, om, arm)
+    assert p.std() == pytest.approx(0.01, rel=0.05)
+    assert (v - 1).std() == pytest.approx(0.1, rel=0.05)
+    assert a.std() == pytest.approx(0.05, rel=0.05)
+    np.testing.assert_allclose(w, 0.0)
+    np.testing.assert_allclose(r @ np.transpose(r, (0, 2, 1)), np.broadcast_to(np.eye(3), r.shape), atol=1e-12)
+    angle = np.arccos(np.clip((np.trace(r, axis1=1, axis2=2) - 1) / 2, -1, 1))
+    # the angle of a 3-D Gaussian rotation vector is Maxwell distributed: RMS = sqrt(3) sigma
+    assert np.sqrt(np.mean(angle**2)) == pytest.approx(math.sqrt(3) * 0.02, rel=0.05)
+
+
+def test_small_rotations_are_rotations() -> None:
+    rv = np.random.default_rng(0).normal(size=(10, 3))
+    r = small_rotations(rv)
+    np.testing.assert_allclose(np.linalg.det(r), 1.0)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", r, rv), rv, atol=1e-12)  # the axis is fixed
+
+
+def test_motor_lag_is_first_order() -> None:
+    lag = MotorLag(0.05, np.zeros(4))
+    dt, t = 0.004, 0.0
+    impulse = 0.0
+    for _ in range(250):
+        impulse += lag(np.full(4, 10.0), dt)[0] * dt
+        t += dt
+    # state and impulse of a first-order step response
+    assert lag.thrust[0] == pytest.approx(10 * (1 - math.exp(-t / 0.05)), rel=1e-9)
+    assert impulse == pytest.approx(10 * (t - 0.05 * (1 - math.exp(-t / 0.05))), rel=1e-9)
+
+
+def test_no_lag_passes_commands_through() -> None:
+    lag = MotorLag(0.0, np.zeros(2))
+    np.testing.assert_array_equal(lag(np.array([1.0, 2.0]), 0.01), [1.0, 2.0])
+    with pytest.raises(ValueError, match="time constant"):
+        MotorLag(-1.0, np.zeros(2))

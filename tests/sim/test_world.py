@@ -1,0 +1,113 @@
+"""The fleet simulator: tank mass, wind, the passive arm, NaN handling, abandoned chunks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aerial_print_env.config import ConfigError
+from aerial_print_env.envs.assets import build_assets
+from aerial_print_env.sim.failures import Failure
+from aerial_print_env.sim.mission import ChunkState, Phase
+from aerial_print_env.sim.world import FleetSim, ideal_beads, quat_to_rot, rates
+
+from .conftest import small_config
+
+
+def make_sim(plan, tmp_path, **over) -> FleetSim:
+    cfg = small_config(env={"cache_dir": str(tmp_path)}, **over)
+    a = build_assets(cfg, plan)
+    return FleetSim(cfg, a.graph, a.tracks, {c.id: c.mesh for c in plan.chunks})
+
+
+def run_until(sim: FleetSim, cond, limit_s: float = 120.0) -> None:
+    while not cond() and sim.time < limit_s and not sim.done:
+        sim.step()
+
+
+def test_rates_must_nest() -> None:
+    from aerial_print_env.config import load_config
+
+    assert rates(load_config()) == (pytest.approx(0.01), 5, 2)
+    with pytest.raises(ConfigError, match="physics_rate_hz"):
+        rates(load_config(overrides={"flight": {"physics_rate_hz": 750.0}}))
+
+
+def test_quaternions_become_rotations() -> None:
+    import mujoco
+
+    q = np.random.default_rng(0).normal(size=(5, 4))
+    got = quat_to_rot(q)
+    for qi, r in zip(q, got):
+        m = np.zeros(9)
+        mujoco.mju_quat2Mat(m, qi / np.linalg.norm(qi))
+        np.testing.assert_allclose(r, m.reshape(3, 3), atol=1e-12)
+
+
+def test_tank_empties_as_it_prints(plan, tmp_path) -> None:
+    sim = make_sim(plan, tmp_path)
+    tank = sim.index.tank_body
+    full = sim.model.body_mass[tank].copy()
+    run_until(sim, lambda: sim.extruded[0] > 5e-6)
+    fleet = sim.config.fleet
+    expect = fleet.uav.tank_mass + fleet.extruder.material_density * (sim.capacity - sim.extruded)
+    np.testing.assert_allclose(sim.model.body_mass[tank], expect, rtol=1e-12)
+    assert sim.model.body_mass[tank][0] < full[0]
+    assert sim.deposition.total_volume + sim.deposition.pending.sum() == pytest.approx(sim.extruded.sum())
+
+
+def test_steady_wind_is_a_drag_force(plan, tmp_path) -> None:
+    sim = make_sim(plan, tmp_path, scenario={"wind": {"mean": [3.0, 0.0, 0.0]}})
+    run_until(sim, lambda: sim.mission.phase[0] == Phase.HOLD)
+    sim.step()
+    body = sim.index.body[0]
+    f = sim.data.xfrc_applied[body, :3]
+    rel = np.array([3.0, 0, 0]) - sim.vel[0]
+    assert f[0] > 0
+    # the force set for the last tick used the velocity read before it
+    assert np.linalg.norm(f) == pytest.approx(0.5 * 1.225 * 0.08 * np.linalg.norm(rel) ** 2, rel=0.05)
+
+
+@pytest.mark.slow
+def test_passive_arm_swings_and_the_print_survives(plan, tmp_path) -> None:
+    sim = make_sim(plan, tmp_path, scenario={"arm_mode": "passive"})
+    assert np.all(sim.index.arm_qpos >= 0)
+    angles = []
+    run_until(sim, lambda: sim.mission.log[0].state == ChunkState.DONE or (angles.append(sim.arm_angle[0]) and False))
+    assert sim.mission.log[0].state == ChunkState.DONE and not sim.failure.any()
+    assert np.ptp(angles) > 1e-4  # it moved
+
+
+def test_nan_state_ends_the_episode(plan, tmp_path) -> None:
+    sim = make_sim(plan, tmp_path)
+    run_until(sim, lambda: sim.mission.phase[0] == Phase.HOLD)
+    sim.data.qvel[sim.index.qvel[0][0]] = np.nan
+    sim.step()
+    assert sim.nan_reason and sim.done
+    with pytest.raises(RuntimeError, match="reset"):
+        sim.step()
+
+
+@pytest.mark.slow
+def test_a_failed_uav_abandons_what_rests_on_its_chunk(plan, tmp_path) -> None:
+    sim = make_sim(plan, tmp_path)
+    run_until(sim, lambda: sim.mission.phase[0] == Phase.PRINT)
+    # knock UAV 0 over mid-print
+    q = sim.index.qpos[0]
+    sim.data.qpos[q[3:7]] = [0.0, 1.0, 0.0, 0.0]
+    sim.step()
+    assert Failure(int(sim.failure[0])) == Failure.FLIP
+    assert sim.mission.log[0].state == ChunkState.ABANDONED
+    assert sim.mission.log[1].state == ChunkState.ABANDONED
+    run_until(sim, lambda: sim.done, 200.0)
+    assert sim.mission.phase[1] == Phase.FINISHED  # UAV 1 went home instead of waiting forever
+
+
+def test_ideal_beads_follow_the_path(plan, tmp_path) -> None:
+    a = build_assets(small_config(env={"cache_dir": str(tmp_path)}), plan)
+    tp = a.toolpaths[0]
+    centre, vol = ideal_beads(tp, 0.005)
+    assert vol.sum() == pytest.approx(tp.total_volume)
+    from aerial_print_env.sim.metrics import PathDistance
+
+    assert PathDistance(tp, 0.01).distance(centre).max() < 1e-9
