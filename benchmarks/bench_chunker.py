@@ -26,7 +26,7 @@ CASES = [
     ("tower", "tower", 8, 4.0, "lookahead"),
     ("arch", "arch", 6, 6.0, "lookahead"),
     ("shelter", "shelter", 12, 80.0, "lookahead"),
-    ("shelter 48x20", "shelter", 48, 20.0, "lookahead"),
+    ("shelter 64x8", "shelter", 64, 8.0, "lookahead"),
 ]
 
 

@@ -2,12 +2,15 @@
 
     python benchmarks/bench_schedule.py            # dome (8 UAVs x 4 L) and shelter (configs/shelter.yaml)
     python benchmarks/bench_schedule.py --only shelter
+    python benchmarks/bench_schedule.py --only plain    # the shelter chunked without the schedule-aware term
 
-Each case is chunked once; the same plan is then scheduled as configured and in what-if
-variants that show where the limit comes from: the separation rule (a smaller airframe, or no
+Each case is chunked once (``plain``: the shelter chunked with search.weight_concurrency = 0);
+the same plan is then scheduled as configured and in what-if variants that show where the limit
+comes from: the separation rule (a smaller airframe, or no
 separation at all, which leaves only the rests-on DAG). Per row: chunks, rests-on edges,
 conflicting pairs, separation D, parallel and sequential makespans and their ratio, the lower
-bound (max of critical path, work per UAV, one-machine bound over conflicting chunks), the gap
+bound (max of critical path, work per UAV, one-machine bound over conflicting chunks, and the
+concurrency bound: sets of which at most alpha chunks fit D apart need sum / alpha), the gap
 to it, the most chunks printing at once and the share of print time run alongside another print.
 Wall times are inflated when other work shares the machine.
 """
@@ -29,15 +32,17 @@ NO_SEPARATION = {"schedule": {"ignore_separation": True}}
 
 
 def cases() -> dict[str, tuple[str, Config, list[tuple[str, dict]]]]:
-    dome = load_config(overrides={"fleet": {"count": 8, "capacity_l": [4.0]}})
+    dome = load_config(ROOT / "configs" / "dome.yaml")  # the paper's case: 8 UAVs x 4 L
     shelter = load_config(ROOT / "configs" / "shelter.yaml")
+    plain = load_config(ROOT / "configs" / "shelter.yaml", overrides={"search": {"weight_concurrency": 0.0}})
     return {
         "dome": ("dome", dome, [("as configured", {}), ("no separation (DAG only)", NO_SEPARATION)]),
         "shelter": ("shelter", shelter, [
             ("as configured", {}),
-            ("default airframe (can't lift 20 L)", SMALL_AIRFRAME),
+            ("default airframe (lifts 4 L, not 8)", SMALL_AIRFRAME),
             ("no separation (DAG only)", NO_SEPARATION),
         ]),
+        "plain": ("shelter", plain, [("chunker without schedule term", {})]),
     }
 
 
@@ -71,7 +76,8 @@ def row(case: str, label: str, n_chunks: int, tg: TaskGraph, plan_s: float) -> d
         "par_h": tg.makespan_s / 3600, "seq_h": tg.sequential_makespan_s / 3600,
         "ratio": tg.sequential_makespan_s / tg.makespan_s, "lb_h": tg.lower_bound_s / 3600,
         "cp_h": tg.bound.critical_path_s / 3600, "work_h": tg.bound.work_s / 3600,
-        "clique_h": tg.bound.conflict_s / 3600, "gap": tg.makespan_s / tg.lower_bound_s - 1,
+        "clique_h": tg.bound.conflict_s / 3600, "alpha_h": tg.bound.concurrency_s / 3600,
+        "gap": tg.makespan_s / tg.lower_bound_s - 1,
         "most": most, "shared": shared, "plan_s": plan_s, "max_ratio": tg.sequential_makespan_s / tg.lower_bound_s,
     }
 
@@ -99,22 +105,25 @@ def main() -> None:
     args = ap.parse_args()
     rows = [r for n, c in cases().items() if not args.only or n in args.only for r in run(n, *c)]
     print(f"\n{'case':8} {'variant':36} {'chunks':>6} {'edges':>5} {'conflicts':>9} {'D m':>5} {'par h':>6} "
-          f"{'seq h':>6} {'seq/par':>7} {'LB h':>6} {'CP h':>6} {'work h':>6} {'1-mach h':>8} {'gap':>6} "
+          f"{'seq h':>6} {'seq/par':>7} {'LB h':>6} {'CP h':>6} {'work h':>6} {'1-mach h':>8} {'alpha h':>7} "
+          f"{'gap':>6} "
           f"{'most':>4} {'shared':>6} {'plan s':>6}")
     for r in rows:
         print(f"{r['case']:8} {r['label']:36} {r['chunks']:6d} {r['edges']:5d} {r['conflicts']:4d}/{r['pairs']:<4d} "
               f"{r['sep_m']:5.2f} {r['par_h']:6.2f} {r['seq_h']:6.2f} {r['ratio']:7.2f} {r['lb_h']:6.2f} "
-              f"{r['cp_h']:6.2f} {r['work_h']:6.2f} {r['clique_h']:8.2f} {100 * max(r['gap'], 0.0):5.1f}%"
+              f"{r['cp_h']:6.2f} {r['work_h']:6.2f} {r['clique_h']:8.2f} {r['alpha_h']:7.2f}"
+              f" {100 * max(r['gap'], 0.0):5.1f}%"
               f" {r['most']:4d} "
               f"{100 * r['shared']:5.1f}% {r['plan_s']:6.1f}")
     print("LB = max(CP: critical path, work: total work / UAVs, 1-mach: one-machine bound over pairwise"
-          " conflicting chunks); gap = parallel / LB - 1; seq/LB caps the ratio any schedule can reach;"
+          " conflicting chunks, alpha: sets of which at most alpha chunks print at once); gap = parallel / LB - 1;"
+          " seq/LB caps the ratio any schedule can reach;"
           " most: chunks printing at once at most; shared: print time spent alongside another print."
           " Times inflated by other load on the machine.")
     for r in rows:
-        if r["label"] != "as configured":
+        if r["label"] not in ("as configured", "chunker without schedule term"):
             continue
-        print(f"{r['case']}: parallel {r['ratio']:.2f}x shorter than sequential"
+        print(f"{r['case']} ({r['label']}): parallel {r['ratio']:.2f}x shorter than sequential"
               f" ({'>=' if r['ratio'] >= 2 else '<'} 2x), {100 * max(r['gap'], 0.0):.1f}% above the lower bound"
               f" ({'within' if r['gap'] <= 0.15 else 'NOT within'} 15%); no schedule of this plan can beat"
               f" {r['max_ratio']:.2f}x; {r['conflicts']} of {r['pairs']} chunk pairs are closer than"

@@ -24,18 +24,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="residual policy zip (default: the shipped one)")
     p.add_argument("--no-policy", action="store_true", help="classical controller only")
     p.add_argument("--seed", type=int, default=0, help="search and episode seed")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config key, e.g. --set slicer.layer_height=0.01 (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=handler)
 
 
 def handler(args: argparse.Namespace) -> int:
+    from ..config.schema import merge
     from ..report.demo import run_demo
+    from ..training.config import parse_override
 
     if args.quick_seconds <= 0:
         raise ValueError(f"--quick-seconds must be > 0, got {args.quick_seconds}")
+    overrides: dict = {}
+    for text in args.overrides:
+        overrides = merge(overrides, parse_override(text))
     res = run_demo(args.out, quick=args.quick, policy=None if args.no_policy else args.policy,
                    scenario=args.scenario, seed=args.seed, quick_print_s=args.quick_seconds,
-                   progress=not args.quiet)
+                   progress=not args.quiet, overrides=overrides)
     width = max(len(k) for k in res.headline) if res.headline else 0
     for k, v in res.headline.items():
         print(f"{k:<{width}}  {v}")

@@ -31,7 +31,10 @@ class ScheduleConfig:
                                       doc="schedules the assignment local search may evaluate (0: no search)")
     priority_passes: int = bounded(200, lo=0, hi=1_000_000,
                                    doc="seeded random perturbations of the critical-path priority tried (0: none)")
-    seed: int = bounded(0, lo=0, doc="seed of the priority perturbations")
+    order_evaluations: int = bounded(3000, lo=0, hi=10_000_000,
+                                     doc="schedules the local search over the priority order may evaluate"
+                                         " (0: none)")
+    seed: int = bounded(0, lo=0, doc="seed of the priority perturbations and of the order search")
     search_time_limit_s: float = bounded(60.0, lo=0.0, lo_open=True,
                                          doc="safety cap on the local search; reaching it makes results"
                                              " speed-dependent")

@@ -26,6 +26,14 @@ class SearchConfig:
     cost: str = choice("lookahead", ("lookahead", "cv"))
     weight_chunks: float = bounded(0.0, lo=0.0, doc="weight of the number of chunks in the cost")
     weight_cut_area: float = bounded(0.0, lo=0.0, doc="weight of the total cut area (m^2) in the cost")
+    weight_concurrency: float = bounded(0.0, lo=0.0,
+                                        doc="weight of the schedule-aware term: 1 - (leaves printable at once"
+                                            " given the separation) / (expected chunks); 0: off")
+    concurrency_scope: str = choice("all", ("all", "ground"),
+                                    doc="which leaves the concurrency term counts: all, or those on the ground")
+    separation_m: float = bounded(0.0, lo=0.0,
+                                  doc="separation D the concurrency term uses, m; 0: derived from the fleet"
+                                      " as the scheduler does")
     material_factor: float = bounded(1.0, lo=0.0, lo_open=True, doc="material needed per m^3 of chunk")
     min_piece_volume: float = bounded(1e-9, lo=0.0, doc="pieces below this volume are dropped as slivers, m^3")
     target_offsets: bool = True

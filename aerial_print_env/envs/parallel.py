@@ -63,7 +63,8 @@ class AerialPrintParallelEnv(ParallelEnv):
     hit_ground, hit_uav, hit_part, flip, left_site) or when it has printed its chunks and is back
     on its pad (``"finished"``); the other agents go on. A non-finite state terminates everyone
     (``"nan_state"``). All agents are truncated at ``env.max_episode_s`` (when > 0) or at
-    ``env.time_limit_factor`` times the schedule's makespan plus a minute. On the last step
+    ``env.time_limit_factor`` times the schedule's makespan (lengthened by how much longer the
+    flown print tracks take than the schedule's print times) plus a minute. On the last step
     every agent's info holds ``metrics`` (the whole print: ``rms_mm``, ``max_mm``, ``coverage``,
     ``precision``, ``material_used_l``, ``material_planned_l``, ``material_ratio``,
     ``print_time_s``, ``crashes``, ...) and ``chunk_metrics`` (the same per chunk).
@@ -94,7 +95,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         self.dt = self.sim.step_dt
         env = cfg.env
         self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
-            env.time_limit_factor * self.assets.graph.makespan_s + 60.0
+            env.time_limit_factor * planned_duration(self.assets, self.sim.dt) + 60.0
         self.agents: list[str] = []
         self._viewer = None
 
@@ -226,6 +227,13 @@ class AerialPrintParallelEnv(ParallelEnv):
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+
+def planned_duration(assets: WorldAssets, dt: float) -> float:
+    """The schedule's makespan, lengthened by however much longer the flown print tracks are
+    than the print times the schedule assumed (corners and accelerations slow a print down)."""
+    extra = sum(max(0.0, len(assets.tracks[t.id]) * dt - t.print_s) for t in assets.graph.tasks)
+    return assets.graph.makespan_s + extra
 
 
 def make_assets(cfg: Config, extra: dict) -> WorldAssets:

@@ -50,7 +50,10 @@ def run_episode(env: gym.Env, actor: Actor, seed: int, metrics_fn: MetricsFn = i
 
 
 class GymEnvMaker:
-    """Builds ``gym.make(env_id, config=<scenario>, overrides={flight.ki}, **extra)`` (picklable)."""
+    """Builds ``gym.make(env_id, config=<scenario>, overrides={flight.ki}, **extra)`` (picklable).
+
+    A learned controller's env gets the residual scales saved with its policy, if any.
+    """
 
     def __init__(self, env_id: str, extra: Mapping[str, Any] | None = None) -> None:
         self.env_id = env_id
@@ -60,7 +63,15 @@ class GymEnvMaker:
         if self.env_id.startswith("AerialPrint"):
             import aerial_print_env.envs  # noqa: F401  (registers the envs)
         ki = spec.ki if spec.ki > 0 else None
-        return gym.make(self.env_id, **env_kwargs(scenario, ki=ki, extra=self.extra))
+        kwargs = env_kwargs(scenario, ki=ki, extra=self.extra)
+        if spec.policy is not None and self.env_id.startswith("AerialPrint"):
+            from ..config.schema import merge
+            from ..training.policy import policy_env_overrides
+
+            scales = policy_env_overrides(spec.policy)  # the policy acts in the scales it was trained with
+            if scales:
+                kwargs["overrides"] = merge(kwargs.get("overrides") or {}, {"env": scales})
+        return gym.make(self.env_id, **kwargs)
 
 
 class _Worker:

@@ -152,6 +152,9 @@ class SE3Controller:
         self.allocator = Allocator(params.rotor_arm, params.torque_coefficient, params.max_thrust, self.n)
         self.integral = np.zeros((self.n, 3))
         self._last_saturated = np.zeros(self.n, bool)
+        self._b1c = np.zeros((self.n, 3))  # scratch buffers of compute()
+        self._lhs = np.zeros((3, self.n, 3))
+        self._rhs = np.zeros((3, self.n, 3))
         self.set_params(params)
 
     def set_params(self, params: VehicleParams) -> None:
@@ -162,9 +165,6 @@ class SE3Controller:
         self._m = params.mass[:, None]
         self._J = params.inertia
         self._mgc = params.com * (params.mass * GRAVITY)[:, None]
-        self._b1c = np.zeros((self.n, 3))
-        self._lhs = np.zeros((3, self.n, 3))
-        self._rhs = np.zeros((3, self.n, 3))
         self._lhs[2] = self._mgc
 
     def set_mass(self, mass: np.ndarray, inertia: np.ndarray | None = None) -> None:

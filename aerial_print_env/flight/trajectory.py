@@ -24,7 +24,9 @@ How the reference is built (all vectorised except two short passes over the segm
    move's material per metre times the smoothed speed.
 
 The largest distance of the extruding reference from the extrusion polyline is measured, not
-assumed, and reported as ``Reference.max_deviation``.
+assumed, and reported as ``Reference.max_deviation``. Yaw is held at ``flight.yaw`` and the arm at
+its configured tilt: a per-move tool axis other than +z (base-parallel G-code) is not yet
+followed by the reference.
 
 API: ``nozzle_reference(toolpath, fleet, flight, pad, speed=None) -> Reference`` and
 ``body_reference_from(nozzle_ref, fleet, flight) -> Reference`` (with ``omega_d``/``domega_d``

@@ -9,8 +9,8 @@ manifold3d (revolutions and booleans) so they are watertight by construction.
 * ``tower``: a tall hollow cylinder, radii 0.15 / 0.11 m, 0.80 m high (about 26 L);
 * ``arch``: a bridge with a half-round tunnel, non-convex, so one cut can leave two legs on one
   side (about 34 L);
-* ``shelter``: a large dome, 3 m across with a 6 cm wall (about 0.81 m^3), for fleets that print
-  in parallel.
+* ``shelter``: a large dome, 3 m across with a 3 cm wall (about 0.415 m^3: a thin ferrocement /
+  fibre-reinforced shell, t / R = 1 / 50), for fleets that print in parallel.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def _dome() -> trimesh.Trimesh:
 
 @lru_cache(maxsize=None)
 def _shelter() -> trimesh.Trimesh:
-    return from_manifold(_shell(1.5, 1.44, 32, 64))
+    return from_manifold(_shell(1.5, 1.47, 32, 64))
 
 
 @lru_cache(maxsize=None)

@@ -8,7 +8,7 @@ from typing import Callable
 import numpy as np
 import trimesh
 
-from ..config import Config
+from ..config import Config, SearchConfig
 from .cost import coefficient_of_variation
 from .meshes import from_manifold, to_manifold, validate_mesh
 from .plan import BSPNode, Chunk, ChunkPlan, Plane
@@ -32,8 +32,20 @@ def chunk_mesh(
     if seed is not None:
         search = replace(search, seed=int(seed))
     mesh = validate_mesh(mesh)
-    result = beam_search(to_manifold(mesh), config.fleet, search, on_round=on_round)
-    return plan_from_search(result, float(mesh.volume), float(mesh.bounds[0][2]), search.seed, config.fleet.capacities_m3)
+    result = beam_search(to_manifold(mesh), config.fleet, search, on_round=on_round,
+                         separation=_separation(config, search))
+    return plan_from_search(result, float(mesh.volume), float(mesh.bounds[0][2]), search.seed,
+                            config.fleet.capacities_m3)
+
+
+def _separation(config: Config, search: SearchConfig) -> float | None:
+    """The scheduler's separation distance D (m), for the schedule-aware cost term when it is on."""
+    if search.weight_concurrency <= 0.0 or search.separation_m > 0:
+        return None
+    from ..planning.separation import separation  # the scheduler's own rule, so both agree on D
+
+    phi_max = search.phi_max(config.fleet.extruder.phi_extr)
+    return separation(config.fleet, phi_max, config.schedule.max_body_tilt_deg).distance
 
 
 def _bsp(node: TreeNode, ids: dict[int, int]) -> BSPNode:

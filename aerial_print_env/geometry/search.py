@@ -28,6 +28,7 @@ import numpy as np
 
 from ..config import FleetConfig, SearchConfig
 from .binpack import pack
+from .concurrency import ConcurrencyModel
 from .cost import CostModel, fewest_equal_chunks, leaf_counts
 from .cut import Piece, cut_solid
 from .normals import plane_offsets, sample_normals
@@ -77,6 +78,7 @@ class Tree:
     cut_area: float
     cost: float
     cuts: int = 0
+    concurrent: int = 0  # leaves printable at once (the concurrency term's count; 0 when it is off)
 
     @property
     def volumes(self) -> np.ndarray:
@@ -119,8 +121,13 @@ class _Context:
     cost: CostModel
     capacities: tuple[float, ...]
     material_factor: float
+    concurrency: ConcurrencyModel | None = None
     cache: dict = field(default_factory=dict)
     cuts_made: int = 0
+
+    def schedule_term(self, concurrent: int) -> float:
+        """The schedule-aware cost term of a tree with ``concurrent`` leaves printable at once."""
+        return 0.0 if self.concurrency is None else self.concurrency.term(concurrent)
 
     def candidates(self, piece: Piece, levels: np.ndarray) -> _Candidates:
         key = (piece, tuple(np.round(levels, 15)))
@@ -272,7 +279,8 @@ def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
             continue
         others = np.delete(vols, li)
         area = tree.cut_area + cand.area[ok]
-        score = ctx.cost.score_split(others, below[ok], above[ok], area)
+        # one cut raises the leaves printable at once by at most one (its two sides touch)
+        score = ctx.cost.score_split(others, below[ok], above[ok], area) + ctx.schedule_term(tree.concurrent + 1)
         rows.append((li, np.nonzero(ok)[0], score, below[ok], area, cand))
     if not rows:
         return
@@ -285,8 +293,11 @@ def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
     order = np.lexsort((cidx, leaf, area, np.floor(score / max(cfg.tie_tolerance, 1e-15))))
     seen: set = set()
     vscale = 1e-7 * float(vols.sum())
+    spatial = ctx.concurrency is not None  # where a cut lies matters: rotated copies are not the same
     for o in order:
         key = (int(leaf[o]), round(float(below[o]) / vscale), round(float(area[o]) / 1e-6))
+        if spatial:
+            key += (int(rows[which[o]][5].normal[cidx[o]]),)
         if key in seen:
             continue
         seen.add(key)
@@ -320,8 +331,9 @@ def _materialise(ctx: _Context, prop: _Proposal) -> Tree | None:
         + tree.leaves[li + 1:]
     )
     cut_area = tree.cut_area + res.cut_area
-    cost = ctx.cost.score([p.volume for _, p in new_leaves], cut_area)
-    return Tree(tree.root.replaced(path, node), new_leaves, cut_area, cost, tree.cuts + 1)
+    concurrent = ctx.concurrency.concurrent([p for _, p in new_leaves]) if ctx.concurrency is not None else 0
+    cost = ctx.cost.score([p.volume for _, p in new_leaves], cut_area) + ctx.schedule_term(concurrent)
+    return Tree(tree.root.replaced(path, node), new_leaves, cut_area, cost, tree.cuts + 1, concurrent)
 
 
 def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
@@ -360,7 +372,7 @@ def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
             feed(item.tree)
             vols = np.delete(item.tree.volumes, item.leaf)
             predicted = np.concatenate([vols, [item.below, item.tree.leaves[item.leaf][1].volume - item.below]])
-            if tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist())) in seen:
+            if ctx.concurrency is None and tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist())) in seen:
                 continue  # the same volumes as a tree already kept (a symmetric copy): not worth a cut
             new = _materialise(ctx, item)
             if new is None:
@@ -371,7 +383,7 @@ def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
         parent, new = item
         if per_parent.get(id(parent), 0) >= cfg.w_inner:
             continue
-        sig = _signature(new, scale)
+        sig = _signature(new, scale) + ((new.concurrent,) if ctx.concurrency is not None else ())
         if sig in seen:
             continue
         seen.add(sig)
@@ -384,14 +396,34 @@ def _signature(tree: Tree, scale: float) -> tuple:
     return tuple(sorted(np.round(tree.volumes / scale).astype(np.int64).tolist()))
 
 
+def _concurrency_model(solid: manifold3d.Manifold, config: SearchConfig, k_target: int,
+                       separation: float | None) -> ConcurrencyModel | None:
+    """The schedule-aware term's model, or None when its weight is 0."""
+    if config.weight_concurrency <= 0.0:
+        return None
+    distance = config.separation_m if config.separation_m > 0 else separation
+    if distance is None or not distance > 0:
+        raise ValueError(
+            f"search.weight_concurrency={config.weight_concurrency:g} needs a separation distance > 0 m:"
+            f" set search.separation_m or pass separation, got {distance!r}"
+        )
+    ground_z = float(solid.bounding_box()[2])
+    return ConcurrencyModel(config.weight_concurrency, float(distance), k_target, ground_z, config.concurrency_scope)
+
+
 def beam_search(
     solid: manifold3d.Manifold,
     fleet: FleetConfig,
     config: SearchConfig,
     *,
     on_round: Callable[[int, Tree], None] | None = None,
+    separation: float | None = None,
 ) -> SearchResult:
-    """Algorithm 1: the best feasible BSP tree of ``solid`` for ``fleet``, or :class:`SearchBoundError`."""
+    """Algorithm 1: the best feasible BSP tree of ``solid`` for ``fleet``, or :class:`SearchBoundError`.
+
+    ``separation`` (m) is the distance D the schedule-aware term uses when
+    ``config.weight_concurrency`` is positive (``config.separation_m`` when that is set).
+    """
     start = time.monotonic()
     volume = float(solid.volume())
     capacities = fleet.capacities_m3
@@ -410,9 +442,12 @@ def beam_search(
     cost = CostModel(
         config.cost, volume, volume / k_target, max_piece, config.weight_chunks, config.weight_cut_area
     )
-    ctx = _Context(config, normals, cost, capacities, config.material_factor)
+    concurrency = _concurrency_model(solid, config, k_target, separation)
+    ctx = _Context(config, normals, cost, capacities, config.material_factor, concurrency)
     root_piece = Piece.of(solid)
-    root = Tree(TreeNode(piece=root_piece), (((), root_piece),), 0.0, cost.score([volume], 0.0))
+    root_count = concurrency.concurrent([root_piece]) if concurrency is not None else 0
+    root = Tree(TreeNode(piece=root_piece), (((), root_piece),), 0.0,
+                cost.score([volume], 0.0) + ctx.schedule_term(root_count), 0, root_count)
     assign = _feasible(ctx, root)
     if assign is not None:
         return SearchResult(root, assign, 0, time.monotonic() - start, normals, phi_max, k_target, 0, 0)

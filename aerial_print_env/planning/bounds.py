@@ -2,7 +2,11 @@
 
 The critical path, the total work over the number of UAVs, and a one-machine bound: chunks in
 pairwise conflict print one after another, between the earliest any of them can start (its head:
-the chain below it) and the least time that must follow (its tail: the chain above it).
+the chain below it) and the least time that must follow (its tail: the chain above it). And its
+generalisation to chunks of which at most ``alpha`` can print at once (``alpha`` the independence
+number of their conflict graph): their prints take at least (sum of prints) / alpha between the
+earliest head and the latest-needed tail, which bounds the upper part of a dome where two or
+three chunks fit apart but never a whole ring's worth.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import numpy as np
 from .problem import Problem
 
 _EXACT_CLIQUE_MAX = 64  # chunks up to which the heaviest conflict clique is found exactly
+_EXACT_ALPHA_MAX = 64  # chunks up to which a set's independence number is found exactly
 
 
 @dataclass(frozen=True)
@@ -24,14 +29,16 @@ class LowerBound:
     critical_path_s: float
     work_s: float
     conflict_s: float
+    concurrency_s: float = 0.0
 
     @property
     def value(self) -> float:
-        return max(self.critical_path_s, self.work_s, self.conflict_s)
+        return max(self.critical_path_s, self.work_s, self.conflict_s, self.concurrency_s)
 
     def to_json(self) -> dict:
         return {"lower_bound_s": self.value, "critical_path_s": self.critical_path_s,
-                "work_per_uav_s": self.work_s, "conflict_clique_s": self.conflict_s}
+                "work_per_uav_s": self.work_s, "conflict_clique_s": self.conflict_s,
+                "concurrency_s": self.concurrency_s}
 
 
 def heads_and_tails(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
@@ -116,6 +123,49 @@ def lower_bound(problem: Problem) -> LowerBound:
     head, tail = heads_and_tails(problem)
     critical = float(np.max(head + P + tail))
     work = float(np.sum(P + 2 * f) / problem.k)
+    cliques = conflict_cliques(problem)
+    _strengthen(problem, head, tail, cliques)
+    conflict = max([_one_machine_bound(c, head, P, tail) for c in cliques] + [float(np.max(head + P + tail))])
+    return LowerBound(critical, work, float(conflict), concurrency_bound(problem, head, tail))
+
+
+def independence_number(problem: Problem, members: list[int]) -> int:
+    """The most of ``members`` that can print at once: the independence number of their conflict graph,
+    exact (a largest clique of the complement) up to 64 members, else a greedy colouring of the
+    complement (a clique cover, never below the independence number, so bounds stay valid)."""
+    if len(members) <= 1:
+        return len(members)
+    comp = nx.Graph()
+    comp.add_nodes_from(members)
+    comp.add_edges_from((i, j) for x, i in enumerate(members) for j in members[x + 1:]
+                        if j not in problem.conflicts[i])
+    if len(members) <= _EXACT_ALPHA_MAX:
+        return len(nx.max_weight_clique(comp, weight=None)[0])
+    return 1 + max(nx.greedy_color(nx.complement(comp), strategy="largest_first").values())
+
+
+def concurrency_bound(problem: Problem, head: np.ndarray, tail: np.ndarray) -> float:
+    """For nested sets of chunks (those whose head is at least h, or whose tail is at least t): at most
+    alpha of a set print at once, so min head + (sum of prints) / alpha + min tail bounds the makespan."""
+    n, P = problem.n, problem.print_s
+    best = 0.0
+    seen: set[tuple[int, ...]] = set()
+    for key in (head, tail):
+        for threshold in sorted(set(key.tolist())):
+            members = tuple(i for i in range(n) if key[i] >= threshold)
+            if len(members) < 2 or members in seen:
+                continue
+            seen.add(members)
+            alpha = independence_number(problem, list(members))
+            idx = list(members)
+            best = max(best, float(head[idx].min() + P[idx].sum() / alpha + tail[idx].min()))
+    return best
+
+
+def conflict_cliques(problem: Problem) -> list[list[int]]:
+    """Sets of pairwise conflicting chunks (two or more): a greedy one from every chunk by print time,
+    and the heaviest one exactly on problems of up to 64 chunks."""
+    n, P = problem.n, problem.print_s
     g = nx.Graph()
     g.add_nodes_from(range(n))
     g.add_edges_from((i, j) for i in range(n) for j in problem.conflicts[i] if i < j)
@@ -126,7 +176,12 @@ def lower_bound(problem: Problem) -> LowerBound:
     found = [_greedy_clique(problem, i, by_print) for i in range(n)]
     if n <= _EXACT_CLIQUE_MAX:  # exact search is exponential in the worst case; greedy cliques stay valid
         found.append(nx.max_weight_clique(g, weight="w")[0])
-    cliques = [list(c) for c in sorted({tuple(sorted(c)) for c in found if len(c) > 1})]
-    _strengthen(problem, head, tail, cliques)
-    conflict = max([_one_machine_bound(c, head, P, tail) for c in cliques] + [float(np.max(head + P + tail))])
-    return LowerBound(critical, work, float(conflict))
+    return [list(c) for c in sorted({tuple(sorted(c)) for c in found if len(c) > 1})]
+
+
+def conflict_priority(problem: Problem) -> np.ndarray:
+    """A list-scheduling priority that sees conflicts: each chunk's print time plus its tail raised by
+    the conflict sets among its descendants (the least time that must follow it), per chunk (n,)."""
+    head, tail = heads_and_tails(problem)
+    _strengthen(problem, head, tail, conflict_cliques(problem))
+    return problem.print_s + tail

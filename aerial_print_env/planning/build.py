@@ -17,8 +17,8 @@ from .dependencies import build_dependency_graph, check_print_order, print_order
 from .durations import approach_point, estimate_print_time, print_time_from_toolpath, transit_times
 from .errors import PlanningError
 from .problem import Problem
-from .bounds import lower_bound
-from .schedule import Timing, list_schedule, perturbed_schedule, sequential_schedule
+from .bounds import conflict_priority, lower_bound
+from .schedule import Timing, list_schedule, order_search, perturbed_schedule, sequential_schedule
 from .separation import Separation, conflict_pairs, footprint, footprint_distances, separation
 from .taskgraph import ChunkTask, Schedule, Slot, TaskGraph
 
@@ -123,15 +123,18 @@ def build_task_graph(
     prep = _prepare(plan, cfg, toolpaths)
     problem, ids = prep.problem, prep.ids
     passes = sc.priority_passes if mode == "parallel" else 0
-    with tqdm(total=sc.search_evaluations + passes, desc="scheduling", unit="schedule", disable=not progress,
-              leave=False) as bar:
+    orders = sc.order_evaluations if mode == "parallel" else 0
+    with tqdm(total=sc.search_evaluations + passes + orders, desc="scheduling", unit="schedule",
+              disable=not progress, leave=False) as bar:
         best, evaluations = _assign(problem, tuple(plan.chunk(cid).uav for cid in ids), mode, sc,
                                     lambda: bar.update(1))
-        bar.reset(total=passes)
+        bar.reset(total=passes + orders)
         sequential = sequential_schedule(problem, best)
         chosen = sequential
         if mode == "parallel":
-            chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1))
+            chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1),
+                                        bases=(conflict_priority(problem),))
+            chosen = order_search(problem, best, chosen, orders, sc.seed, on_eval=lambda: bar.update(1))
             if chosen.makespan > sequential.makespan:
                 chosen = sequential  # one at a time is itself a valid parallel schedule
     return _task_graph(plan, cfg, prep, mode, chosen, sequential, evaluations, bool(toolpaths))

@@ -150,20 +150,64 @@ def justified_schedule(problem: Problem, assignment: tuple[int, ...], passes: in
 
 def perturbed_schedule(problem: Problem, assignment: tuple[int, ...], passes: int, seed: int,
                        spreads: tuple[float, ...] = (0.2, 0.5, 1.0),
-                       on_pass: Callable[[], None] | None = None) -> Timing:
-    """The best of list scheduling with the critical-path priority and ``passes`` seeded random
-    perturbations of it (pass k scales each priority by a factor drawn from
-    [1 - w, 1 + w], w = spreads[k % len(spreads)]), each followed by forward-backward justification."""
+                       on_pass: Callable[[], None] | None = None,
+                       bases: tuple[np.ndarray, ...] = ()) -> Timing:
+    """The best of list scheduling with the critical-path priority (and any other ``bases``) and
+    ``passes`` seeded random perturbations of them (pass k scales each priority of base k mod the
+    number of bases by a factor drawn from [1 - w, 1 + w], w = spreads[k % len(spreads)]), each
+    followed by forward-backward justification."""
+    priorities = (problem.bottom_level, *bases)
     best = justified_schedule(problem, assignment)
+    for base in bases:
+        t = justified_schedule(problem, assignment, priority=base)
+        if t.makespan < best.makespan - _EPS:
+            best = t
     rng = np.random.default_rng(seed)
     for k in range(passes):
         w = spreads[k % len(spreads)]
-        prio = problem.bottom_level * rng.uniform(1 - w, 1 + w, problem.n)
+        prio = priorities[k % len(priorities)] * rng.uniform(1 - w, 1 + w, problem.n)
         t = justified_schedule(problem, assignment, priority=prio)
         if t.makespan < best.makespan - _EPS:
             best = t
         if on_pass is not None:
             on_pass()
+    return best
+
+
+def order_search(problem: Problem, assignment: tuple[int, ...], start: Timing, evaluations: int, seed: int,
+                 on_eval: Callable[[], None] | None = None) -> Timing:
+    """Local search over the list scheduler's priority order, from the order of ``start``'s print starts.
+
+    Each step moves one chunk (seeded random) to another place in the order and list-schedules it;
+    a move is kept when the makespan does not grow (sideways moves let the search cross plateaus).
+    Bounded by ``evaluations`` schedules, so it is deterministic. The result is never worse than ``start``.
+    """
+    n = problem.n
+    order = [int(i) for i in np.lexsort((np.arange(n), start.start))]
+
+    def decode(seq: list[int]) -> Timing:
+        prio = np.empty(n)
+        prio[seq] = np.arange(n, 0, -1, dtype=float)
+        return list_schedule(problem, assignment, prio)
+
+    current = decode(order)
+    best = current if current.makespan < start.makespan - _EPS else start
+    if n < 2:
+        return best
+    rng = np.random.default_rng(seed)
+    for _ in range(evaluations):
+        i, j = (int(x) for x in rng.integers(n, size=2))
+        if i == j:
+            continue
+        cand = order.copy()
+        cand.insert(j, cand.pop(i))
+        t = decode(cand)
+        if on_eval is not None:
+            on_eval()
+        if t.makespan <= current.makespan + _EPS:
+            order, current = cand, t
+            if t.makespan < best.makespan - _EPS:
+                best = t
     return best
 
 

@@ -195,7 +195,7 @@ class TaskGraph:
             schedule=Schedule(str(d["mode"]), tuple(slots)),
             sequential=Schedule("sequential", tuple(seq)),
             bound=LowerBound(float(lb["critical_path_s"]), float(lb["work_per_uav_s"]),
-                             float(lb["conflict_clique_s"])),
+                             float(lb["conflict_clique_s"]), float(lb.get("concurrency_s", 0.0))),
             separation=Separation(float(sep["half_span_m"]), float(sep["arm_reach_m"]), float(sep["margin_m"])),
             capacities_m3=tuple(map(float, d["capacities_m3"])),
             pads=tuple(_vec(p) for p in d["pads"]),

@@ -65,6 +65,17 @@ def _load_policy(path: Path | None) -> Callable[[np.ndarray], np.ndarray] | None
     return load_policy(path)
 
 
+def _policy_config(cfg: Config, path: Path | None) -> Config:
+    """``cfg`` with the residual scales the policy at ``path`` was trained with (unchanged if none saved)."""
+    if path is None:
+        return cfg
+    from ..config.schema import from_mapping, merge, to_mapping
+    from ..training.policy import policy_env_overrides
+
+    scales = policy_env_overrides(path)
+    return from_mapping(Config, merge(to_mapping(cfg), {"env": scales})) if scales else cfg
+
+
 def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = SHIPPED_POLICY,
              scenario: str = "disturbed", seed: int = 0, quick_print_s: float = 90.0,
              progress: bool = True, overrides: Mapping[str, Any] | None = None) -> DemoResult:
@@ -137,8 +148,8 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
         controllers = [("se3", None)] + ([("residual", policy_path)] if policy_path is not None else [])
         for name, ppath in controllers:
             t0 = stage(f"print {name}")
-            fp = run_fleet_print(cfg, plan_dir, root / f"print_{name}", name, _load_policy(ppath), seed=seed,
-                                 progress=progress)
+            fp = run_fleet_print(_policy_config(cfg, ppath), plan_dir, root / f"print_{name}", name,
+                                 _load_policy(ppath), seed=seed, progress=progress)
             prints[name] = fp
             whole = fp.metrics["whole"]
             results.add(name, cfg.scenario.name, seed, {**whole, "crashes": float(whole["crashes"])})
@@ -159,7 +170,8 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
             traces[name] = (fp.bead_time[sel], fp.bead_deviation[sel])
         if any(len(t) for t, _ in traces.values()):
             plot_tracking(traces, root / "tracking.png", bead_width_m=cfg.slicer.bead_width,
-                          title=f"bead deviation from the G-code, chunk {track_chunk}, {cfg.scenario.name}")
+                          title=f"bead deviation from the G-code, chunk {track_chunk}, {cfg.scenario.name}",
+                          ylabel="bead deviation from the plan (mm)")
         for name, fp in prints.items():
             index.headline[f"RMS deviation, {name}"] = f"{fp.metrics['whole']['rms_mm']:.2f} mm"
         index.headline["simulated print"] = f"{prints['se3'].sim_seconds / 60:.1f} min" + (" (quick: capped)" if quick else "")

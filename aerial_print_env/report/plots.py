@@ -72,7 +72,19 @@ def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
     ax.set_xlabel("environment steps")
     ax.set_ylabel("episode return")
     ax.grid(alpha=0.3)
-    ax.legend(frameon=False, fontsize=8)
+    handles, labels = ax.get_legend_handles_labels()
+    target = run / "target.csv"
+    if target.is_file():
+        rows = list(csv.DictReader(target.open()))
+        if rows:
+            ax2 = ax.twinx()
+            line, = ax2.plot([float(r["timesteps"]) for r in rows], [float(r["rms_ratio"]) for r in rows], "s--",
+                             color="tab:red", ms=4, label="RMS policy / SE(3), held-out seeds")
+            ax2.axhline(0.8, color="tab:red", lw=0.7, ls=":")
+            ax2.set_ylabel("RMS ratio (target 0.8)", color="tab:red")
+            handles.append(line)
+            labels.append(line.get_label())
+    ax.legend(handles, labels, frameon=False, fontsize=8)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=130)
@@ -81,8 +93,9 @@ def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
 
 
 def plot_tracking(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
-                  bead_width_m: float | None = None, title: str = "") -> Path:
-    """Nozzle deviation from its reference (mm) against time, one line per controller.
+                  bead_width_m: float | None = None, title: str = "",
+                  ylabel: str = "nozzle tracking error (mm)") -> Path:
+    """A deviation (mm) against time, one line per controller: nozzle from reference, or bead from plan.
 
     ``traces[name] = (t, error)`` with ``error`` of shape (T,) in metres, or (T, 3) vectors.
     """
@@ -97,7 +110,7 @@ def plot_tracking(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str
     if bead_width_m:
         ax.axhline(0.5 * bead_width_m * 1e3, color="k", ls=":", lw=0.8, label="half bead width")
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("nozzle tracking error (mm)")
+    ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)

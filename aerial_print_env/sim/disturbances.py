@@ -1,7 +1,9 @@
-"""Disturbances acting on the fleet: wind drag with seeded gusts, sensor noise and motor lag.
+"""Disturbances acting on the fleet: wind drag with seeded gusts, and sensor noise.
 
 Everything is vectorised over the N UAVs and draws from one ``numpy.random.Generator`` handed
-in by the simulator, so that an episode is reproduced exactly by its seed.
+in by the simulator, so that an episode is reproduced exactly by its seed. (Motor lag is not
+here: the scenario's time constant goes into the MJCF, where each rotor actuator becomes a
+first-order filter that MuJoCo integrates at the physics rate.)
 """
 
 from __future__ import annotations
@@ -99,32 +101,3 @@ class SensorNoise:
         omega = omega + c.angular_velocity_std * g.standard_normal((n, 3))
         arm = arm + c.arm_angle_std * g.standard_normal(n)
         return pos, vel, rot, omega, arm
-
-
-class MotorLag:
-    """First-order lag tau * dT/dt = u - T on the rotor thrusts, exact for commands held per period.
-
-    MuJoCo holds a control constant over a period, so the lag returns the thrust averaged over the
-    period (which gives the exact impulse) and keeps the thrust reached at its end as its state.
-    """
-
-    def __init__(self, time_constant: float, initial: np.ndarray) -> None:
-        if not time_constant >= 0:
-            raise ValueError(f"motor time constant must be >= 0, got {time_constant!r}")
-        self.tau = float(time_constant)
-        self.thrust = np.array(initial, dtype=float)
-
-    def reset(self, initial: np.ndarray) -> None:
-        """Start from these thrusts (e.g. hover or zero)."""
-        self.thrust = np.array(initial, dtype=float)
-
-    def __call__(self, command: np.ndarray, dt: float) -> np.ndarray:
-        """The thrust to apply while ``command`` is held for ``dt`` (the command itself when tau is 0)."""
-        command = np.asarray(command, dtype=float)
-        if self.tau == 0.0:
-            self.thrust = command.copy()
-            return self.thrust
-        a = math.exp(-dt / self.tau)
-        mean = command + (self.thrust - command) * (self.tau / dt) * (1.0 - a)
-        self.thrust = a * self.thrust + (1.0 - a) * command
-        return mean

@@ -268,6 +268,7 @@ class TankMass:
         self._scratch = mujoco.MjData(model)
         self._fraction = setconst_fraction
         self._last = model.body_mass[index.tank_body].copy()
+        self._inertia_per_kg = tank_inertia(np.ones(n), self.capacity)  # (N, 3), scales with mass
 
     def mass(self, material_m3: np.ndarray) -> np.ndarray:
         return self.empty + self.density * np.asarray(material_m3, float)
@@ -275,13 +276,14 @@ class TankMass:
     def set(self, material_m3: np.ndarray) -> np.ndarray:
         """Set the tanks to hold ``material_m3`` (N,); returns the tank masses (N,)."""
         mat = np.asarray(material_m3, float)
-        if not np.all(np.isfinite(mat)) or np.any(mat < -1e-12) or np.any(mat > self.capacity * (1 + 1e-9)):
+        lo, over = float(mat.min()), float((mat - self.capacity * (1 + 1e-9)).max())
+        if not (math.isfinite(lo) and math.isfinite(over)) or lo < -1e-12 or over > 0:
             raise ValueError(f"tank material must be finite and within [0, capacity], got {mat}")
-        m = np.maximum(self.mass(np.maximum(mat, 0.0)), 1e-6)
+        m = np.maximum(self.empty + self.density * np.maximum(mat, 0.0), 1e-6)
         tb = self.index.tank_body
         self.model.body_mass[tb] = m
-        self.model.body_inertia[tb] = tank_inertia(m, self.capacity)
-        if np.any(np.abs(m - self._last) > self._fraction * np.maximum(self._last, 1e-6)):
+        self.model.body_inertia[tb] = m[:, None] * self._inertia_per_kg
+        if float((np.abs(m - self._last) - self._fraction * self._last).max()) > 0:
             mujoco.mj_setConst(self.model, self._scratch)
             self._last = m.copy()
         return m

@@ -9,8 +9,10 @@ step at ``env.policy_rate_hz``. Per controller tick: read the state of all UAVs 
 ``qpos``/``qvel``, add the sensor noise, look up every UAV's reference in the track pool (one
 gather), add the residual, compute the rotor thrusts, apply the wind drag as an external force,
 pin the docked and the failed UAVs, and step the physics. Per step: lay the beads of the nozzle
-path (:class:`~aerial_print_env.sim.deposition.Deposition`), empty the tanks, detect failures,
-and let the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase.
+path (:class:`~aerial_print_env.sim.deposition.Deposition`), empty the tanks, detect failures
+(collision spheres, flips, leaving the site: at 10 Hz; a non-finite state: every step), and let
+the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase. Physical
+contact with the ground stays on in MuJoCo; failures themselves are detected geometrically.
 
 A failed UAV is frozen where it failed and takes no further part (its chunks are abandoned); a
 non-finite state ends the episode (``nan_reason``).
@@ -26,7 +28,6 @@ import trimesh
 
 from ..config import Config, ConfigError
 from ..flight.controller import SE3Controller
-from ..flight.kinematics import forward
 from ..flight.params import GRAVITY, VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
@@ -39,6 +40,7 @@ from ..slicing.toolpath import Toolpath
 from .references import FLOW, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows, segment_from_rows
 
 MASS_UPDATE_S = 0.5  # the controller's mass model follows the tanks at this period
+FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
 
 
@@ -54,23 +56,6 @@ def rates(config: Config) -> tuple[float, int, int]:
         raise ConfigError(f"config key 'flight.controller_rate_hz' ({ctrl:g}) must be an integer multiple of"
                           f" 'env.policy_rate_hz' ({pol:g})")
     return 1.0 / ctrl, int(round(nstep)), int(round(ticks))
-
-
-def quat_to_rot(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (N, 3, 3) from MuJoCo quaternions (N, 4) (w, x, y, z), normalised first."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    r = np.empty((len(q), 3, 3))
-    r[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    r[:, 0, 1] = 2 * (x * y - w * z)
-    r[:, 0, 2] = 2 * (x * z + w * y)
-    r[:, 1, 0] = 2 * (x * y + w * z)
-    r[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    r[:, 1, 2] = 2 * (y * z - w * x)
-    r[:, 2, 0] = 2 * (x * z - w * y)
-    r[:, 2, 1] = 2 * (y * z + w * x)
-    r[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return r
 
 
 def _mesh_xml(meshes: dict[int, trimesh.Trimesh]) -> tuple[str, str]:
@@ -158,11 +143,31 @@ class FleetSim:
         self.deposition = Deposition(self.n, config.env.bead_spacing * self.bead_width)
         self.hover_thrust = None
         self._has_arm = self.index.arm_qpos >= 0
+        self._any_arm = bool(self._has_arm.any())
+        self._arm_qpos = np.maximum(self.index.arm_qpos, 0)
+        self._arm_qvel = np.maximum(self.index.arm_qvel, 0)
+        self._tilt = fleet.arm.tilt
+        self._rest_angle = np.full(self.n, fleet.arm.tilt)
+        self._rest_rate = np.zeros(self.n)
+        self._rest_arm = self._arm_vectors(self._rest_angle)
+        self._rot = np.zeros((self.n, 3, 3))
+        self._rot9 = self._rot.reshape(self.n, 9)
+        self.failure_every = max(1, int(round(FAILURE_CHECK_S / self.step_dt)))
+        self._dock_qpos = np.zeros((self.n, 7))
+        self._dock_qpos[:, 0:3] = self.mission.docks
+        self._dock_qpos[:, 3] = 1.0
         self._key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover")
         self.renderer = None
         self.reset(0)
 
     # -- episode ---------------------------------------------------------------------------
+    def _start_motors_at_ctrl(self) -> None:
+        """Start lagged motors at their commanded thrust: a keyframe sets ctrl but not the filter state."""
+        for a in range(self.model.nu):
+            adr = self.model.actuator_actadr[a]
+            if adr >= 0:
+                self.data.act[adr] = self.data.ctrl[a]
+
     def reset(self, seed: int | None = None, print_start: dict[int, tuple[int, int]] | None = None,
               prelaid: dict[int, Toolpath] | None = None) -> None:
         """Back to the start: every UAV docked on its pad with full tanks, no beads.
@@ -174,6 +179,7 @@ class FleetSim:
         self.rng = np.random.default_rng(seed)
         sc = self.config.scenario
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key)
+        self._start_motors_at_ctrl()
         self.material = self.capacity.copy()
         self.tank.set(self.material)
         self.controller = SE3Controller(VehicleParams.from_fleet(self.config.fleet, material_m3=self.material, n=self.n),
@@ -192,6 +198,7 @@ class FleetSim:
         self.nan_reason = ""
         self.extruded = np.zeros(self.n)
         self._bad = self._bad_count()
+        self._steps = 0
         for u, (cid, row) in (print_start or {}).items():
             self.mission.start_printing(u, cid, row)
             self._place_on_reference(u, self.tracks[cid].rows[row])
@@ -234,18 +241,29 @@ class FleetSim:
         self.quat = q[:, 3:7]
         self.vel = v[:, 0:3]
         self.omega = v[:, 3:6]
-        tilt = self.config.fleet.arm.tilt
-        self.arm_angle = np.where(self._has_arm, d.qpos[np.maximum(idx.arm_qpos, 0)], tilt)
-        self.arm_rate = np.where(self._has_arm, d.qvel[np.maximum(idx.arm_qvel, 0)], 0.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            self.rot = quat_to_rot(self.quat)
+        if self._any_arm:
+            self.arm_angle = np.where(self._has_arm, d.qpos[self._arm_qpos], self._tilt)
+            self.arm_rate = np.where(self._has_arm, d.qvel[self._arm_qvel], 0.0)
+            r_arm = self._arm_vectors(self.arm_angle)
+        else:
+            self.arm_angle, self.arm_rate, r_arm = self._rest_angle, self._rest_rate, self._rest_arm
+        rot = self._rot
+        for i in range(self.n):  # MuJoCo's own conversion: cheaper than numpy for a fleet's handful
+            mujoco.mju_quat2Mat(self._rot9[i], self.quat[i])
+        self.rot = rot.copy()
+        self.nozzle = self.pos + (self.rot @ r_arm[:, :, None])[:, :, 0]
+
+    def _arm_vectors(self, theta: np.ndarray) -> np.ndarray:
+        """The nozzle in the body frame for joint angles theta (N,), (N, 3)."""
         arm = self.config.fleet.arm
-        self.nozzle, _ = forward(self.pos, self.rot, self.arm_angle, arm.length_to_joint, arm.length_to_nozzle)
+        out = np.zeros((len(theta), 3))
+        out[:, 0] = -arm.length_to_nozzle * np.sin(theta)
+        out[:, 2] = -arm.length_to_joint - arm.length_to_nozzle * np.cos(theta)
+        return out
 
     def _measure(self) -> Measured:
         p, v, r, w, a = self.noise.apply(self.pos, self.vel, self.rot, self.omega, self.arm_angle)
-        arm = self.config.fleet.arm
-        nozzle = forward(p, r, a, arm.length_to_joint, arm.length_to_nozzle)[0] if self.noise.enabled else self.nozzle
+        nozzle = p + (r @ self._arm_vectors(a)[:, :, None])[:, :, 0] if self.noise.enabled else self.nozzle
         return Measured(p, v, r, w, a, self.arm_rate, nozzle)
 
     @property
@@ -307,18 +325,12 @@ class FleetSim:
     def _pin(self, pinned: np.ndarray) -> None:
         """Hold docked UAVs on their dock and failed ones where they failed."""
         d, idx = self.data, self.index
-        held = self.mission.held & self.alive
-        if held.any():
-            dock = np.zeros((self.n, 7))
-            dock[:, 0:3] = self.mission.docks
-            dock[:, 3] = 1.0
-            self.pinned_qpos = np.where(held[:, None], dock, self.pinned_qpos)
-        rows = idx.qpos[pinned]
-        d.qpos[rows] = self.pinned_qpos[pinned]
+        q = np.where((self.mission.held & (self.failure == 0))[:, None], self._dock_qpos, self.pinned_qpos)
+        d.qpos[idx.qpos[pinned]] = q[pinned]
         d.qvel[idx.qvel[pinned]] = 0.0
-        arm = pinned & self._has_arm
-        if arm.any():
-            d.qpos[idx.arm_qpos[arm]] = self.config.fleet.arm.tilt
+        if self._any_arm:
+            arm = pinned & self._has_arm
+            d.qpos[idx.arm_qpos[arm]] = self._tilt
             d.qvel[idx.arm_qvel[arm]] = 0.0
 
     def _after_step(self, nozzles: np.ndarray, vol: np.ndarray, chunk: np.ndarray, t0: float) -> dict:
@@ -337,9 +349,13 @@ class FleetSim:
         # failures of the UAVs in flight
         flying = self.mission.flying & self.alive
         fc = self.config.scenario.failure
-        code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle,
-                               flying, self.grid, nozzle_from_rows(self.last_rows),
-                               fc.ground_penetration, fc.ground_drop)
+        self._steps += 1
+        if self._steps % self.failure_every == 0 or not np.isfinite(self.pos).all():
+            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle,
+                                   flying, self.grid, nozzle_from_rows(self.last_rows),
+                                   fc.ground_penetration, fc.ground_drop)
+        else:
+            code = np.zeros(self.n, dtype=np.int64)
         # MuJoCo resets the data itself when qpos, qvel or qacc go bad, so its warning counters tell
         bad = self._bad_count()
         finite = bad == self._bad and np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()
@@ -400,4 +416,4 @@ class FleetSim:
             self.renderer = None
 
 
-__all__ = ["ChunkState", "FleetSim", "Measured", "Phase", "quat_to_rot", "rates"]
+__all__ = ["ChunkState", "FleetSim", "Measured", "Phase", "ideal_beads", "rates"]

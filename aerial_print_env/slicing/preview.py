@@ -56,7 +56,7 @@ def preview_layers(toolpath: Toolpath, path: str | Path, *, layers: Sequence[int
     pad = 0.05 * float(np.max(hi - lo)) + 1e-3
     panel = 4.6
     aspect = float(np.clip((hi[1] - lo[1] + 2 * pad) / (hi[0] - lo[0] + 2 * pad), 0.4, 2.0))
-    fig, axes = plt.subplots(rows, cols, figsize=(panel * cols, panel * aspect * rows + 1.0), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(panel * cols, (panel * aspect + 0.8) * rows + 1.0), squeeze=False)
     span_mm = float(np.max(hi - lo) + 2 * pad) * 1e3
     bead_pt = None if bead_width is None else 0.5 * bead_width * 1e3 * (panel * 0.8 * 72) / span_mm
     for ax in axes.flat[len(chosen):]:

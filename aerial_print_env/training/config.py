@@ -30,6 +30,7 @@ class PPOConfig:
     max_grad_norm: float = bounded(0.5, lo=0.0, lo_open=True)
     log_std_init: float = bounded(-1.0, lo=-20.0, hi=2.0, doc="initial log std of the Gaussian residual")
     target_kl: float = bounded(0.0, lo=0.0, doc="early stop of an update past this KL (0: off)")
+    zero_init_mean: bool = False  # start from the exact zero residual (the classical controller): no initial bias
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 ALGOS = ("ppo", "sac")
+RESIDUAL_KEYS = ("residual_acceleration", "residual_position")  # what an action of +-1 means: saved with a policy
 
 
 def stats_path(policy_path: str | Path) -> Path:
@@ -22,6 +23,24 @@ def stats_path(policy_path: str | Path) -> Path:
     p = Path(policy_path)
     stem = p.name[: -len(".zip")] if p.name.endswith(".zip") else p.name
     return p.with_name(stem + ".vecnormalize.pkl")
+
+
+def scales_path(policy_path: str | Path) -> Path:
+    """Where the residual scales ``policy_path`` was trained with live (``<stem>.residual.json``)."""
+    p = Path(policy_path)
+    stem = p.name[: -len(".zip")] if p.name.endswith(".zip") else p.name
+    return p.with_name(stem + ".residual.json")
+
+
+def policy_env_overrides(policy_path: str | Path) -> dict[str, float]:
+    """The ``env`` settings (residual scales) a saved policy acts in; {} when none were saved with it."""
+    import json
+
+    path = scales_path(resolve_policy_path(policy_path))
+    if not path.is_file():
+        return {}
+    data = json.loads(path.read_text())
+    return {k: float(data[k]) for k in RESIDUAL_KEYS if k in data}
 
 
 def resolve_policy_path(path: str | Path) -> Path:
@@ -36,8 +55,11 @@ def resolve_policy_path(path: str | Path) -> Path:
     return p
 
 
-def save_policy(model: Any, vec_normalize: Any | None, path: str | Path) -> Path:
-    """Save the SB3 model to ``path`` (.zip) and, if given, its VecNormalize stats beside it."""
+def save_policy(model: Any, vec_normalize: Any | None, path: str | Path,
+                residual_scales: dict[str, float] | None = None) -> Path:
+    """Save the SB3 model to ``path`` (.zip) and, if given, its VecNormalize stats and residual scales beside it."""
+    import json
+
     p = Path(path)
     if p.suffix != ".zip":
         p = p.with_suffix(".zip")
@@ -45,6 +67,8 @@ def save_policy(model: Any, vec_normalize: Any | None, path: str | Path) -> Path
     model.save(p)
     if vec_normalize is not None:
         vec_normalize.save(stats_path(p))
+    if residual_scales:
+        scales_path(p).write_text(json.dumps({k: float(v) for k, v in residual_scales.items()}, indent=2) + "\n")
     return p
 
 

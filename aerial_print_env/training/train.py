@@ -109,7 +109,7 @@ def _build_model(cfg: TrainConfig, venv: Any) -> Any:
     common = dict(seed=cfg.seed, device=cfg.device, verbose=cfg.verbose)
     if cfg.algo == "ppo":
         p = cfg.ppo
-        return PPO(
+        model = PPO(
             "MlpPolicy", venv, learning_rate=p.learning_rate, n_steps=p.n_steps, batch_size=p.batch_size,
             n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
             ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
@@ -118,6 +118,9 @@ def _build_model(cfg: TrainConfig, venv: Any) -> Any:
                                activation_fn=act, log_std_init=p.log_std_init),
             **common,
         )
+        if p.zero_init_mean:
+            zero_action_mean(model)
+        return model
     s = cfg.sac
     return SAC(
         "MlpPolicy", venv, learning_rate=s.learning_rate, buffer_size=s.buffer_size,
@@ -126,6 +129,27 @@ def _build_model(cfg: TrainConfig, venv: Any) -> Any:
         policy_kwargs=dict(net_arch=list(cfg.net_arch), activation_fn=act, log_std_init=s.log_std_init),
         **common,
     )
+
+
+def residual_scales(cfg: TrainConfig) -> dict[str, float]:
+    """The residual scales of the training envs (saved with the policy); {} for a non-AerialPrint env."""
+    if not cfg.env_id.startswith("AerialPrint"):
+        return {}
+    from ..envs.common import resolve_config
+    from .policy import RESIDUAL_KEYS
+
+    kwargs = default_env_factory(cfg).kwargs if cfg.scenario else dict(cfg.env_kwargs)
+    env_cfg = resolve_config(kwargs)[0].env
+    return {k: float(getattr(env_cfg, k)) for k in RESIDUAL_KEYS}
+
+
+def zero_action_mean(model: Any) -> None:
+    """Zero the last layer of a PPO policy's mean, so its deterministic action starts at the zero residual."""
+    import torch
+
+    with torch.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.zero_()
 
 
 def _callbacks(cfg: TrainConfig, run_dir: Path, eval_env: Any | None, n_envs: int, progress: bool) -> tuple[list, Any]:
@@ -207,7 +231,8 @@ def train(
             target.evaluate_now()
         final_ratio = target.history[-1]["rms_ratio"] if target.history else None
         target.close()
-    policy_path = save_policy(model, venv if norm else None, run / "policy.zip")
+    policy_path = save_policy(model, venv if norm else None, run / "policy.zip",
+                              residual_scales(cfg) if env_factory is None else None)
     result = TrainResult(
         run_dir=run, policy_path=policy_path, timesteps=int(model.num_timesteps), wall_time_s=wall,
         steps_per_s=model.num_timesteps / wall if wall > 0 else 0.0, interrupted=interrupted,
@@ -221,11 +246,32 @@ def train(
         {k: (str(v) if isinstance(v, Path) else v) for k, v in result.__dict__.items()}, indent=2) + "\n")
     for env in (venv, eval_venv):
         if env is not None:
-            try:
-                env.close()
-            except (EOFError, BrokenPipeError, ConnectionResetError):
-                pass
+            close_vec_env(env, force=interrupted)
     return result
+
+
+def close_vec_env(venv: Any, force: bool) -> None:
+    """Close a (wrapped) VecEnv; after an interrupt, terminate subprocess workers instead.
+
+    An interrupt can land between the sends of ``step_async``, leaving a worker's reply unread;
+    SB3's ``close`` would then wait on that pipe for ever, so the workers are simply ended.
+    """
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    inner = venv
+    while not isinstance(inner, SubprocVecEnv) and hasattr(inner, "venv"):
+        inner = inner.venv
+    if force and isinstance(inner, SubprocVecEnv):
+        for proc in inner.processes:
+            proc.terminate()
+        for proc in inner.processes:
+            proc.join(timeout=5)
+        inner.closed = True
+        return
+    try:
+        venv.close()
+    except (EOFError, BrokenPipeError, ConnectionResetError):
+        pass
 
 
 def _split_logger(run: Path, use_tb: bool) -> Any:

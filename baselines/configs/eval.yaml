@@ -7,4 +7,5 @@ ki: 4.0                     # integral gain of se3_integral (flight.ki), 1/s^3 p
 workers: 2
 env_kwargs:
   overrides:
-    env: {start: segment, max_episode_s: 10.0}
+    # the residual scales the shipped policy was trained with (no effect on the classical controllers)
+    env: {start: segment, max_episode_s: 10.0, residual_position: 0.008, residual_acceleration: 0.2}

@@ -1,25 +1,25 @@
 # Residual SAC on AerialPrint-v0, disturbed scenario (the off-policy option).
 algo: sac
 seed: 0
-total_timesteps: 100000
+total_timesteps: 1000000     # an upper bound: the time limit ends the run first on 2 cores
 time_limit_s: 1800
 env_id: AerialPrint-v0
 scenario: disturbed
 env_kwargs:
   overrides:
-    env: {start: segment, max_episode_s: 10.0}
+    env: {start: segment, max_episode_s: 5.0}   # short, varied episodes; evaluation uses 10 s windows
 n_envs: 2
 vec_env: subproc
-net_arch: [128, 128]
+net_arch: [64, 64]
 activation: relu
 normalize_obs: true
 normalize_reward: false
 clip_obs: 10.0
-eval_freq: 20000
-n_eval_episodes: 4
+eval_freq: 50000
+n_eval_episodes: 2
 eval_seed: 10000
 checkpoint_freq: 50000
-target_freq: 20000          # RMS vs plain SE(3) on held-out seeds 20000..20003 -> target.csv
+target_freq: 25000          # RMS vs plain SE(3) on held-out seeds 20000..20003 -> target.csv
 tensorboard: true
 torch_threads: 1
 device: cpu
@@ -29,7 +29,7 @@ sac:
   learning_starts: 2000
   batch_size: 256
   tau: 0.005
-  gamma: 0.98
+  gamma: 0.95                 # 0.4 s horizon: a residual's effect on the beads shows within tenths of a second
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto_0.1

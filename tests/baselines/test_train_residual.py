@@ -136,3 +136,32 @@ def test_target_check_compares_with_the_zero_residual(tmp_path):
     from aerial_print_env.evaluation.runner import run_episode
     expected = np.mean([run_episode(ToyPrintEnv(push=0.8), zero, s)["rms_mm"] for s in (5, 6)])
     assert base == pytest.approx(expected, rel=1e-5)
+
+
+def test_zero_init_mean_starts_at_the_classical_controller(tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from aerial_print_env.training.train import _build_model
+
+    obs = np.random.default_rng(0).normal(size=(16, 2)).astype(np.float32)
+    venv = DummyVecEnv([ToyFactory()])
+    for zero in (False, True):
+        cfg = load_train_config(None, {**TINY, "ppo": {**TINY["ppo"], "zero_init_mean": zero}})
+        action, _ = _build_model(cfg, venv).predict(obs, deterministic=True)
+        assert np.all(action == 0.0) == zero
+
+
+def test_residual_scales_travel_with_the_policy(tmp_path):
+    from aerial_print_env.training.policy import policy_env_overrides, save_policy
+    from aerial_print_env.training.train import residual_scales
+
+    cfg = load_train_config(None, {"env_kwargs": {"overrides": {"env": {"residual_position": 0.003}}}})
+    scales = residual_scales(cfg)
+    assert scales == {"residual_acceleration": 2.0, "residual_position": 0.003}
+    model = train(load_train_config(None, {**TINY, "total_timesteps": 64, "eval_freq": 0, "checkpoint_freq": 0}),
+                  tmp_path / "run", env_factory=ToyFactory(), progress=False)
+    assert policy_env_overrides(model.policy_path) == {}, "a custom env factory saves no scales"
+    from stable_baselines3 import PPO
+
+    saved = save_policy(PPO.load(model.policy_path), None, tmp_path / "scaled.zip", scales)
+    assert policy_env_overrides(saved) == scales

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from aerial_print_env.config import ConfigError, ScheduleConfig, load_config
+from aerial_print_env.geometry import builtin_mesh
 from aerial_print_env.planning.separation import separation
 
 SHELTER = Path(__file__).resolve().parents[2] / "configs" / "shelter.yaml"
@@ -34,11 +35,12 @@ def test_bad_values_are_named(key: str, value: object, message: str) -> None:
 def test_shelter_fleet_can_lift_its_tanks_and_keep_its_pads_apart() -> None:
     cfg = load_config(SHELTER)
     fleet = cfg.fleet
-    assert cfg.mesh == "shelter" and fleet.count * fleet.capacity_l[0] >= 813.0
+    assert cfg.mesh == "shelter" and fleet.count * fleet.capacity_l[0] >= builtin_mesh("shelter").volume * 1e3
     full = fleet.uav.mass + fleet.uav.tank_mass + fleet.arm.mass + fleet.capacity_l[0]  # kg, 1 kg per litre
     assert 4 * fleet.uav.max_rotor_thrust / (full * 9.81) >= 2.0
     assert fleet.uav.rotor_arm * math.sqrt(2) >= 2 * fleet.uav.rotor_radius  # adjacent discs clear
     sep = separation(fleet, math.radians(45), cfg.schedule.max_body_tilt_deg)
-    assert sep.distance == pytest.approx(2.036, abs=1e-3)
+    assert sep.distance == pytest.approx(1.466, abs=1e-3)
+    assert cfg.search.weight_concurrency > 0.0  # the schedule-aware chunker term is on for the shelter
     pad_gap = 2 * fleet.pad_radius * math.sin(math.pi / fleet.count)
     assert pad_gap >= 2 * fleet.uav.size + fleet.safety_margin

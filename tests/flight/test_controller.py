@@ -144,3 +144,13 @@ def test_one_metre_step_settles_with_small_overshoot():
     assert abs(x[-1] - 1.0) < 0.01 and np.abs(res.body[-1] - [1.0, 0.0, 1.5]).max() < 0.01
     late = res.t > 5.0
     assert np.abs(x[late] - 1.0).max() < 0.02
+
+
+def test_hat_vee_cross_agree_with_numpy():
+    from aerial_print_env.flight.controller import cross, hat
+
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(4, 3)), rng.normal(size=(4, 3))
+    np.testing.assert_allclose(cross(a, b), np.cross(a, b), atol=1e-14)
+    np.testing.assert_allclose((hat(a) @ b[:, :, None])[:, :, 0], np.cross(a, b), atol=1e-14)
+    np.testing.assert_allclose(vee(hat(a)), a)

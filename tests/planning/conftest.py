@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Callable
 
 import numpy as np
 import pytest
@@ -10,6 +9,7 @@ import trimesh
 
 from aerial_print_env.geometry.plan import BSPNode, Chunk, ChunkPlan, Plane
 from aerial_print_env.planning.dependencies import tree_bounds
+from aerial_print_env.planning.problem import Problem
 
 Z_UP = (0.0, 0.0, 1.0)
 X_UP = (1.0, 0.0, 0.0)
@@ -80,21 +80,6 @@ def tower_grid(nx_: int, ny: int, levels: int, spacing: float, size: float = 0.2
     return plan_from_tree(tree[0], meshes, **kw)  # type: ignore[arg-type]
 
 
-@pytest.fixture
-def make_stack() -> Callable[..., ChunkPlan]:
-    return slab_stack
-
-
-@pytest.fixture
-def make_row() -> Callable[..., ChunkPlan]:
-    return block_row
-
-
-@pytest.fixture
-def make_towers() -> Callable[..., ChunkPlan]:
-    return tower_grid
-
-
 def assert_valid_schedule(tg, schedule=None, tol: float = 1e-6) -> None:  # noqa: ANN001
     """Every promise of a schedule, checked directly from its slots (independent of planning.validate)."""
     sch = tg.schedule if schedule is None else schedule
@@ -119,6 +104,12 @@ def assert_valid_schedule(tg, schedule=None, tol: float = 1e-6) -> None:  # noqa
         assert sa.end_s <= sb.start_s + tol or sb.end_s <= sa.start_s + tol, (a, b)
 
 
-@pytest.fixture
-def check_schedule() -> Callable[..., None]:
-    return assert_valid_schedule
+def problem(print_s, preds, conflicts=(), k=2, transit=1.0, material=None, caps=None) -> Problem:  # noqa: ANN001
+    n = len(print_s)
+    nb = [set() for _ in range(n)]
+    for i, j in conflicts:
+        nb[i].add(j)
+        nb[j].add(i)
+    return Problem(np.array(print_s, float), np.full((n, k), transit), np.ones(n) if material is None else
+                   np.array(material, float), np.full(k, 100.0) if caps is None else np.array(caps, float),
+                   tuple(tuple(p) for p in preds), tuple(frozenset(s) for s in nb))

@@ -1,4 +1,4 @@
-"""List scheduling, the sequential schedule and the lower bounds on small problems in index form."""
+"""List scheduling, justification and perturbation, and the sequential schedule on small problems."""
 
 from __future__ import annotations
 
@@ -7,22 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from aerial_print_env.planning.bounds import conflict_priority, lower_bound
 from aerial_print_env.planning.problem import Problem
-from aerial_print_env.planning.bounds import lower_bound
 from aerial_print_env.planning.schedule import (
-    justified_schedule, list_schedule, perturbed_schedule, reversed_problem, sequential_schedule,
+    justified_schedule, list_schedule, order_search, perturbed_schedule, reversed_problem, sequential_schedule,
 )
 
-
-def problem(print_s, preds, conflicts=(), k=2, transit=1.0, material=None, caps=None) -> Problem:  # noqa: ANN001
-    n = len(print_s)
-    nb = [set() for _ in range(n)]
-    for i, j in conflicts:
-        nb[i].add(j)
-        nb[j].add(i)
-    return Problem(np.array(print_s, float), np.full((n, k), transit), np.ones(n) if material is None else
-                   np.array(material, float), np.full(k, 100.0) if caps is None else np.array(caps, float),
-                   tuple(tuple(p) for p in preds), tuple(frozenset(s) for s in nb))
+from .conftest import problem
 
 
 def test_chain_makespan() -> None:
@@ -56,15 +47,6 @@ def test_gaps_are_filled() -> None:
     t = list_schedule(p, (0, 1, 1))
     assert t.end[2] <= t.start[1]
     assert t.makespan == pytest.approx(1 + 50 + 10 + 1)
-
-
-def test_conflict_bound_uses_heads_and_tails() -> None:
-    """Two conflicting chunks both wait for a long chunk below: 1 + 50 + (10 + 10) + 1."""
-    p = problem([50, 10, 10], [(), (0,), (0,)], conflicts=[(1, 2)], k=3)
-    lb = lower_bound(p)
-    assert lb.critical_path_s == pytest.approx(62)
-    assert lb.conflict_s == pytest.approx(72)
-    assert list_schedule(p, (0, 1, 2)).makespan == pytest.approx(72)
 
 
 def test_reversed_problem_mirrors_precedence() -> None:
@@ -121,9 +103,11 @@ def random_problem(draw):  # noqa: ANN001, ANN201
 def test_list_schedule_keeps_every_rule(case) -> None:  # noqa: ANN001
     p, a, conflicts = case
     plain = list_schedule(p, a)
-    better = perturbed_schedule(p, a, passes=3, seed=1)
+    better = perturbed_schedule(p, a, passes=3, seed=1, bases=(conflict_priority(p),))
     assert better.makespan <= justified_schedule(p, a).makespan + 1e-9 <= plain.makespan + 1e-9
-    for t in (plain, better, sequential_schedule(p, a)):
+    searched = order_search(p, a, better, evaluations=20, seed=2)
+    assert searched.makespan <= better.makespan + 1e-9
+    for t in (plain, better, searched, sequential_schedule(p, a)):
         assert t.uav.tolist() == list(a)
         for i in range(p.n):
             assert t.depart[i] >= -1e-9
@@ -137,3 +121,15 @@ def test_list_schedule_keeps_every_rule(case) -> None:  # noqa: ANN001
         for i, j in conflicts:
             assert t.end[i] <= t.start[j] + 1e-9 or t.end[j] <= t.start[i] + 1e-9
         assert lower_bound(p).value <= t.makespan + 1e-6
+
+
+def test_order_search_finds_the_better_order() -> None:
+    """Short chunks 0 and 1 conflict with the long chunk 2 that carries chunk 3: printing 0 and 1 first
+    delays the chain 2 -> 3 (62 s); the search puts 2 first and prints 0 and 1 beside 3 (52 s)."""
+    p = problem([10, 10, 30, 20], [(), (), (), (2,)], conflicts=[(0, 2), (1, 2)], k=4)
+    a = (0, 1, 2, 3)
+    bad = list_schedule(p, a, priority=np.array([4.0, 3.0, 1.0, 2.0]))
+    assert bad.makespan == pytest.approx(62)
+    found = order_search(p, a, bad, evaluations=200, seed=0)
+    assert found.makespan == pytest.approx(52) == pytest.approx(lower_bound(p).value)
+    assert order_search(p, a, bad, evaluations=0, seed=0).makespan == pytest.approx(62)

@@ -1,4 +1,4 @@
-"""Wind gusts, sensor noise and motor lag: statistics, seeding and exactness when switched off."""
+"""Wind gusts and sensor noise: statistics, seeding and exactness when switched off."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from aerial_print_env.config.scenario import NoiseConfig, WindConfig
-from aerial_print_env.sim.disturbances import MotorLag, SensorNoise, Wind, small_rotations
+from aerial_print_env.sim.disturbances import SensorNoise, Wind, small_rotations
 
 
 def test_calm_wind_gives_pure_drag() -> None:
@@ -90,22 +90,3 @@ def test_small_rotations_are_rotations() -> None:
     r = small_rotations(rv)
     np.testing.assert_allclose(np.linalg.det(r), 1.0)
     np.testing.assert_allclose(np.einsum("nij,nj->ni", r, rv), rv, atol=1e-12)  # the axis is fixed
-
-
-def test_motor_lag_is_first_order() -> None:
-    lag = MotorLag(0.05, np.zeros(4))
-    dt, t = 0.004, 0.0
-    impulse = 0.0
-    for _ in range(250):
-        impulse += lag(np.full(4, 10.0), dt)[0] * dt
-        t += dt
-    # state and impulse of a first-order step response
-    assert lag.thrust[0] == pytest.approx(10 * (1 - math.exp(-t / 0.05)), rel=1e-9)
-    assert impulse == pytest.approx(10 * (t - 0.05 * (1 - math.exp(-t / 0.05))), rel=1e-9)
-
-
-def test_no_lag_passes_commands_through() -> None:
-    lag = MotorLag(0.0, np.zeros(2))
-    np.testing.assert_array_equal(lag(np.array([1.0, 2.0]), 0.01), [1.0, 2.0])
-    with pytest.raises(ValueError, match="time constant"):
-        MotorLag(-1.0, np.zeros(2))

@@ -9,7 +9,7 @@ from aerial_print_env.config import ConfigError
 from aerial_print_env.envs.assets import build_assets
 from aerial_print_env.sim.failures import Failure
 from aerial_print_env.sim.mission import ChunkState, Phase
-from aerial_print_env.sim.world import FleetSim, ideal_beads, quat_to_rot, rates
+from aerial_print_env.sim.world import FleetSim, ideal_beads, rates
 
 from .conftest import small_config
 
@@ -33,15 +33,16 @@ def test_rates_must_nest() -> None:
         rates(load_config(overrides={"flight": {"physics_rate_hz": 750.0}}))
 
 
-def test_quaternions_become_rotations() -> None:
+def test_state_matches_mujoco(plan, tmp_path) -> None:
     import mujoco
 
-    q = np.random.default_rng(0).normal(size=(5, 4))
-    got = quat_to_rot(q)
-    for qi, r in zip(q, got):
-        m = np.zeros(9)
-        mujoco.mju_quat2Mat(m, qi / np.linalg.norm(qi))
-        np.testing.assert_allclose(r, m.reshape(3, 3), atol=1e-12)
+    sim = make_sim(plan, tmp_path, scenario={"arm_mode": "passive"})
+    run_until(sim, lambda: sim.mission.phase[0] == Phase.APPROACH)
+    for _ in range(20):
+        sim.step()
+    mujoco.mj_kinematics(sim.model, sim.data)
+    np.testing.assert_allclose(sim.rot, sim.data.xmat[sim.index.body].reshape(-1, 3, 3), atol=1e-9)
+    np.testing.assert_allclose(sim.nozzle, sim.data.site_xpos[sim.index.nozzle_site], atol=1e-9)
 
 
 def test_tank_empties_as_it_prints(plan, tmp_path) -> None:
@@ -78,7 +79,20 @@ def test_passive_arm_swings_and_the_print_survives(plan, tmp_path) -> None:
     assert np.ptp(angles) > 1e-4  # it moved
 
 
-def test_nan_state_ends_the_episode(plan, tmp_path) -> None:
+def test_scenario_motor_lag_and_arm_reach_the_model(plan, tmp_path) -> None:
+    import mujoco
+
+    sim = make_sim(plan, tmp_path, scenario={"motor_time_constant": 0.03, "arm_mode": "passive"})
+    acts = sim.index.ctrl.ravel()
+    assert np.all(sim.model.actuator_dyntype[acts] == mujoco.mjtDyn.mjDYN_FILTER)
+    np.testing.assert_allclose(sim.model.actuator_dynprm[acts, 0], 0.03)
+    plain = make_sim(plan, tmp_path)
+    assert np.all(plain.model.actuator_dyntype[plain.index.ctrl.ravel()] == mujoco.mjtDyn.mjDYN_NONE)
+    assert np.all(plain.index.arm_qpos < 0)  # the fleet's own arm is rigid
+
+
+def test_nan_state_ends_the_episode(plan, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working folder on this warning
     sim = make_sim(plan, tmp_path)
     run_until(sim, lambda: sim.mission.phase[0] == Phase.HOLD)
     sim.data.qvel[sim.index.qvel[0][0]] = np.nan
@@ -95,7 +109,8 @@ def test_a_failed_uav_abandons_what_rests_on_its_chunk(plan, tmp_path) -> None:
     # knock UAV 0 over mid-print
     q = sim.index.qpos[0]
     sim.data.qpos[q[3:7]] = [0.0, 1.0, 0.0, 0.0]
-    sim.step()
+    for _ in range(sim.failure_every):  # failures are checked at 10 Hz
+        sim.step()
     assert Failure(int(sim.failure[0])) == Failure.FLIP
     assert sim.mission.log[0].state == ChunkState.ABANDONED
     assert sim.mission.log[1].state == ChunkState.ABANDONED
