@@ -1,7 +1,7 @@
 algo: ppo
 seed: 0
 total_timesteps: 2000000
-time_limit_s: 1500.0
+time_limit_s: 1260.0
 env_id: AerialPrint-v0
 scenario: disturbed
 env_kwargs:
@@ -9,8 +9,8 @@ env_kwargs:
     env:
       start: segment
       max_episode_s: 5.0
-      residual_position: 0.005
-      residual_acceleration: 1.0
+      residual_position: 0.008
+      residual_acceleration: 0.2
 multi_agent: false
 n_envs: 2
 vec_env: subproc
@@ -24,7 +24,7 @@ clip_obs: 10.0
 eval_freq: 50000
 n_eval_episodes: 2
 eval_seed: 10000
-checkpoint_freq: 50000
+checkpoint_freq: 25000
 target_freq: 25000
 target_seeds:
 - 20000
@@ -37,18 +37,19 @@ torch_threads: 1
 device: cpu
 verbose: 0
 ppo:
-  learning_rate: 0.0001
-  n_steps: 256
-  batch_size: 128
-  n_epochs: 5
+  learning_rate: 3.0e-05
+  n_steps: 1024
+  batch_size: 256
+  n_epochs: 4
   gamma: 0.95
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  log_std_init: -1.0
-  target_kl: 0.02
+  log_std_init: -1.5
+  target_kl: 0.005
+  zero_init_mean: true
 sac:
   learning_rate: 0.0003
   buffer_size: 200000
