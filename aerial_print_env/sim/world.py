@@ -217,6 +217,21 @@ class FleetSim:
         self._read_state()
         self.measured = self._measure()
         self.last_rows = self.pool.gather(self.mission.rows(0))
+        if print_start:
+            self._start_motors_on_command(np.array(sorted(print_start)))
+
+    def _start_motors_on_command(self, uavs: np.ndarray) -> None:
+        """UAVs started mid-print get their first controller command as the (lagged) motors' state,
+        so they begin in trim rather than at the keyframe's pad-hover thrust (a spurious transient)."""
+        meas = self.measured
+        state = FleetState(meas.position, meas.velocity, meas.rotation, meas.angular_velocity)
+        thrust, _ = self.controller.compute(state, flat_from_rows(self.last_rows, None, None))
+        self.controller.reset()
+        ids = self.index.ctrl[uavs]
+        self.data.ctrl[ids] = thrust[uavs]
+        adr = self.model.actuator_actadr[ids]
+        has = adr >= 0
+        self.data.act[adr[has]] = thrust[uavs][has]
 
     def _place_on_reference(self, u: int, row: np.ndarray) -> None:
         """Put UAV ``u`` on a reference row: position, velocity, flat attitude, body rates."""

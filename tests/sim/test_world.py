@@ -126,3 +126,28 @@ def test_ideal_beads_follow_the_path(plan, tmp_path) -> None:
     from aerial_print_env.sim.metrics import PathDistance
 
     assert PathDistance(tp, 0.01).distance(centre).max() < 1e-9
+
+
+def test_lagged_motors_start_mid_print_in_trim(plan, tmp_path) -> None:
+    """A UAV started mid-print holds its reference from the first tick: its lagged motors begin at
+    the controller's command, not at the keyframe's pad-hover thrust."""
+    dense = {"extruder": {"material_density": 10000.0}}  # so the printed share changes the weight
+    cfg = small_config(env={"cache_dir": str(tmp_path)}, scenario={"motor_time_constant": 0.03}, fleet=dense)
+    a = build_assets(cfg, plan)
+    sim = FleetSim(cfg, a.graph, a.tracks, {c.id: c.mesh for c in plan.chunks})
+    cid = sim.chunk_ids[-1]
+    u = sim.mission.slots[cid].uav
+    row = len(sim.tracks[cid].rows) // 2
+    done = {c: a.toolpaths[c] for c in sim.chunk_ids}  # lighter than at take-off
+    sim.reset(0, print_start={u: (cid, row)}, prelaid=done)
+    assert sim.material[u] < sim.capacity[u] - 1e-5
+    ids = sim.index.ctrl[u]
+    act = sim.data.act[sim.model.actuator_actadr[ids]]
+    np.testing.assert_allclose(act, sim.data.ctrl[ids])
+    weight = sim.controller.params.mass[u] * 9.81
+    assert act.sum() == pytest.approx(weight, rel=0.01)
+    worst = 0.0
+    for _ in range(10):
+        sim.step()
+        worst = max(worst, float(np.linalg.norm(sim.nozzle[u] - sim.reference_nozzle()[u])))
+    assert worst < 1e-3
