@@ -3,14 +3,19 @@
     python benchmarks/bench_schedule.py            # dome (8 UAVs x 4 L) and shelter (configs/shelter.yaml)
     python benchmarks/bench_schedule.py --only shelter
     python benchmarks/bench_schedule.py --only plain    # the shelter chunked without the schedule-aware term
+    python benchmarks/bench_schedule.py --only tank     # the shelter in one chunk per tank (8 L), as before
 
-Each case is chunked once (``plain``: the shelter chunked with search.weight_concurrency = 0);
+Each case is chunked once (``plain``: the shelter chunked with search.weight_concurrency = 0;
+``tank``: the shelter chunked without search.max_chunk_volume_l, one 8 L chunk per UAV, with the
+concurrency weight of that setting, 0.3, whose sequential makespan is the paper's baseline without
+the extra round trips of smaller chunks);
 the same plan is then scheduled as configured and in what-if variants that show where the limit
 comes from: the separation rule (a smaller airframe, or no
 separation at all, which leaves only the rests-on DAG). Per row: chunks, rests-on edges,
 conflicting pairs, separation D, parallel and sequential makespans and their ratio, the lower
 bound (max of critical path, work per UAV, one-machine bound over conflicting chunks, and the
-concurrency bound: sets of which at most alpha chunks fit D apart need sum / alpha), the gap
+concurrency bound: sets of which at most alpha chunks fit D apart need sum / alpha, and the
+fractional bound: the same with an LP over independent sets, ancestry counted), the gap
 to it, the most chunks printing at once and the share of print time run alongside another print.
 Wall times are inflated when other work shares the machine.
 """
@@ -35,6 +40,8 @@ def cases() -> dict[str, tuple[str, Config, list[tuple[str, dict]]]]:
     dome = load_config(ROOT / "configs" / "dome.yaml")  # the paper's case: 8 UAVs x 4 L
     shelter = load_config(ROOT / "configs" / "shelter.yaml")
     plain = load_config(ROOT / "configs" / "shelter.yaml", overrides={"search": {"weight_concurrency": 0.0}})
+    tank = load_config(ROOT / "configs" / "shelter.yaml",
+                       overrides={"search": {"max_chunk_volume_l": 0.0, "weight_concurrency": 0.3}})
     return {
         "dome": ("dome", dome, [("as configured", {}), ("no separation (DAG only)", NO_SEPARATION)]),
         "shelter": ("shelter", shelter, [
@@ -43,6 +50,7 @@ def cases() -> dict[str, tuple[str, Config, list[tuple[str, dict]]]]:
             ("no separation (DAG only)", NO_SEPARATION),
         ]),
         "plain": ("shelter", plain, [("chunker without schedule term", {})]),
+        "tank": ("shelter", tank, [("one chunk per tank (8 L)", {})]),
     }
 
 
@@ -77,6 +85,7 @@ def row(case: str, label: str, n_chunks: int, tg: TaskGraph, plan_s: float) -> d
         "ratio": tg.sequential_makespan_s / tg.makespan_s, "lb_h": tg.lower_bound_s / 3600,
         "cp_h": tg.bound.critical_path_s / 3600, "work_h": tg.bound.work_s / 3600,
         "clique_h": tg.bound.conflict_s / 3600, "alpha_h": tg.bound.concurrency_s / 3600,
+        "frac_h": tg.bound.fractional_s / 3600,
         "gap": tg.makespan_s / tg.lower_bound_s - 1,
         "most": most, "shared": shared, "plan_s": plan_s, "max_ratio": tg.sequential_makespan_s / tg.lower_bound_s,
     }
@@ -106,28 +115,35 @@ def main() -> None:
     rows = [r for n, c in cases().items() if not args.only or n in args.only for r in run(n, *c)]
     print(f"\n{'case':8} {'variant':36} {'chunks':>6} {'edges':>5} {'conflicts':>9} {'D m':>5} {'par h':>6} "
           f"{'seq h':>6} {'seq/par':>7} {'LB h':>6} {'CP h':>6} {'work h':>6} {'1-mach h':>8} {'alpha h':>7} "
+          f"{'frac h':>6} "
           f"{'gap':>6} "
           f"{'most':>4} {'shared':>6} {'plan s':>6}")
     for r in rows:
         print(f"{r['case']:8} {r['label']:36} {r['chunks']:6d} {r['edges']:5d} {r['conflicts']:4d}/{r['pairs']:<4d} "
               f"{r['sep_m']:5.2f} {r['par_h']:6.2f} {r['seq_h']:6.2f} {r['ratio']:7.2f} {r['lb_h']:6.2f} "
-              f"{r['cp_h']:6.2f} {r['work_h']:6.2f} {r['clique_h']:8.2f} {r['alpha_h']:7.2f}"
+              f"{r['cp_h']:6.2f} {r['work_h']:6.2f} {r['clique_h']:8.2f} {r['alpha_h']:7.2f} {r['frac_h']:6.2f}"
               f" {100 * max(r['gap'], 0.0):5.1f}%"
               f" {r['most']:4d} "
               f"{100 * r['shared']:5.1f}% {r['plan_s']:6.1f}")
     print("LB = max(CP: critical path, work: total work / UAVs, 1-mach: one-machine bound over pairwise"
-          " conflicting chunks, alpha: sets of which at most alpha chunks print at once); gap = parallel / LB - 1;"
+          " conflicting chunks, alpha: sets of which at most alpha chunks print at once, frac: the fractional"
+          " colouring of such sets, conflicts and ancestry counted); gap = parallel / LB - 1;"
           " seq/LB caps the ratio any schedule can reach;"
           " most: chunks printing at once at most; shared: print time spent alongside another print."
           " Times inflated by other load on the machine.")
+    tank = next((r for r in rows if r["case"] == "tank"), None)
     for r in rows:
-        if r["label"] not in ("as configured", "chunker without schedule term"):
+        if r["label"] not in ("as configured", "chunker without schedule term", "one chunk per tank (8 L)"):
             continue
         print(f"{r['case']} ({r['label']}): parallel {r['ratio']:.2f}x shorter than sequential"
               f" ({'>=' if r['ratio'] >= 2 else '<'} 2x), {100 * max(r['gap'], 0.0):.1f}% above the lower bound"
               f" ({'within' if r['gap'] <= 0.15 else 'NOT within'} 15%); no schedule of this plan can beat"
               f" {r['max_ratio']:.2f}x; {r['conflicts']} of {r['pairs']} chunk pairs are closer than"
               f" D = {r['sep_m']:.2f} m; at most {r['most']} chunk(s) print at once")
+        if tank is not None and r["case"] == "shelter" and r["label"] == "as configured":
+            print(f"shelter against the one-chunk-per-tank plan's sequential {tank['seq_h']:.2f} h:"
+                  f" {tank['seq_h'] / r['par_h']:.2f}x ({'>=' if tank['seq_h'] >= 2 * r['par_h'] else '<'} 2x);"
+                  f" parallel {tank['par_h']:.2f} h -> {r['par_h']:.2f} h")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 # The large shelter: a 3 m dome shell with a 3 cm wall (415 L), printed by 64 UAVs carrying 8 L each
-# (512 L in all, so the chunker makes 52 chunks of about 8 L, one per UAV, 12 UAVs spare).
+# (512 L in all). The chunker makes 156 chunks of 2.66 L (search.max_chunk_volume_l: 3); three fit in
+# one tank, and the scheduler shares them among the UAVs as suits the schedule; see "Chunk size" below.
 #
 # Why this shelter and this fleet. A 3 cm wall (t / R = 1 / 50) is what a thin ferrocement or
 # fibre-reinforced cementitious shell of this span uses (ferrocement shells are typically 25-40 mm).
@@ -20,6 +21,22 @@
 # The chunker's schedule-aware term (search.weight_concurrency) is on: it prefers cuts that leave
 # many ground chunks printable at once (D apart), a ring around the base, with the rest above them.
 #
+# Chunk size. A tank is a capacity, not a chunk size: a UAV may print several chunks, its material
+# used up as it prints. What limits this print is D against the dome, not material: two chunks print
+# at once only when their footprints are D apart, so a chunk's own width adds to D, and near the top
+# (where everything lies within D of everything) smaller chunks let the cap be finished piece by piece
+# while the last of the walls below are still printing. Measured (same fleet, D, seed; parallel /
+# sequential / lower bound in hours, one order search): 52 x 8 L (one per tank, weight 0.3): 11.46 /
+# 20.01 / 9.99; weight 1.0: 104 x 4 L: 10.54 / 20.82 / 9.06; 156 x 2.66 L: 10.23 / 21.63 / 9.12
+# (10.13 with the schedule settings below); 208 x 2 L: 10.02 / 22.69 / 8.69. Each chunk costs one
+# more round trip from the 15 m pad ring (2 x 27 s at 0.5 m/s, 12 % of a 2.66 L chunk's 7.4 min
+# print), which is why the sequential figure grows; 3 L is the finest bound whose schedule stays
+# within 15 % of its lower bound (2 L: 15.3 %). The concurrency term's weight is 1.0 because with
+# 156 chunks each ground chunk earns it a third of what it did with 52; measured against weight 0 on
+# the same 3 L bound: 10.23 h against 10.37 h with one order search, but 10.13 h against 10.11 h
+# with the four below (benchmarks/bench_schedule.py, row "plain"), so at this chunk size the term
+# no longer shortens the schedule.
+#
 #   aerial-print plan --config configs/shelter.yaml --out runs/shelter
 mesh: shelter
 fleet:
@@ -35,10 +52,16 @@ fleet:
     max_rotor_thrust: 60.0
     tank_mass: 0.5
 search:
-  max_rounds: 80
-  time_limit_s: 300.0
-  weight_concurrency: 0.3
+  max_rounds: 300
+  max_chunk_volume_l: 3.0
+  time_limit_s: 600.0
+  weight_concurrency: 1.0
   concurrency_scope: ground
 schedule:
   mode: parallel
   transit_speed: 0.5
+  # 64 UAVs for 156 chunks: which UAV takes a chunk changes only its 27 s flights, so a short
+  # assignment search (bounded by evaluations, well inside its time cap: results do not depend on the
+  # machine's speed) and four seeded order searches from the same start, the best kept.
+  search_evaluations: 300
+  order_restarts: 4

@@ -26,6 +26,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="search and episode seed")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config key, e.g. --set slicer.layer_height=0.01 (repeatable)")
+    p.add_argument("--workers", type=int, default=2,
+                   help="fleet prints at once, one process each (default 2: both controllers in parallel)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=handler)
 
@@ -37,12 +39,14 @@ def handler(args: argparse.Namespace) -> int:
 
     if args.quick_seconds <= 0:
         raise ValueError(f"--quick-seconds must be > 0, got {args.quick_seconds}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     overrides: dict = {}
     for text in args.overrides:
         overrides = merge(overrides, parse_override(text))
     res = run_demo(args.out, quick=args.quick, policy=None if args.no_policy else args.policy,
                    scenario=args.scenario, seed=args.seed, quick_print_s=args.quick_seconds,
-                   progress=not args.quiet, overrides=overrides)
+                   progress=not args.quiet, overrides=overrides, workers=args.workers)
     width = max(len(k) for k in res.headline) if res.headline else 0
     for k, v in res.headline.items():
         print(f"{k:<{width}}  {v}")

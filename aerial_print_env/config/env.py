@@ -15,6 +15,10 @@ class EnvConfig:
     ``residual_acceleration`` into an acceleration added to the SE(3) controller's desired one
     (world frame), the last three scale by ``residual_position`` into an offset of its position
     setpoint (world frame). A zero action reproduces the classical controller exactly.
+
+    ``error_filter_s`` and ``observe_previous_action`` add memory to the observation (a filtered
+    nozzle error estimates a slowly varying bias such as the steady wind, which one noisy
+    snapshot cannot); they change only what the agent sees, never the rollout of a given action.
     """
 
     control_mode: str = choice("classical", ("classical", "residual"))
@@ -25,6 +29,10 @@ class EnvConfig:
                                        doc="actions outside [-1, 1]: error, or clip; NaN always raises")
     lookahead_points: int = bounded(5, lo=0, hi=100, doc="future reference points in the observation")
     lookahead_dt: float = bounded(0.1, lo=0.0, lo_open=True, doc="time between them, s")
+    error_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
+                                    doc="time constant of the low-pass filtered nozzle error observed"
+                                        " after the base fields, s (0: not observed)")
+    observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
     reward_deviation: float = bounded(1.0, lo=0.0, doc="weight of the mean bead deviation / bead width")
     reward_progress: float = bounded(1.0, lo=0.0, doc="weight of the planned extrusion length done / bead width")
     crash_penalty: float = bounded(100.0, lo=0.0)

@@ -18,6 +18,9 @@ class ScheduleConfig:
     mode: str = choice("parallel", ("parallel", "sequential"),
                        doc="parallel: list scheduling on the DAG; sequential: the paper's in-order, one at a time")
     transit_speed: float = bounded(0.5, lo=0.0, lo_open=True, doc="cruise speed between home pad and chunk, m/s")
+    print_time: str = choice("gcode", ("gcode", "flown"),
+                             doc="print time of a sliced chunk: gcode (path length over feed) or flown (the"
+                                 " timed nozzle reference: corners and accelerations included, slower to plan)")
     max_body_tilt_deg: float = bounded(10.0, lo=0.0, hi=45.0,
                                        doc="largest body tilt while printing, widens the arm's reach, degrees")
     ignore_separation: bool = False  # studies only: any two chunks may print at once (unsafe)
@@ -34,6 +37,9 @@ class ScheduleConfig:
     order_evaluations: int = bounded(3000, lo=0, hi=10_000_000,
                                      doc="schedules the local search over the priority order may evaluate"
                                          " (0: none)")
+    order_restarts: int = bounded(1, lo=1, hi=10_000,
+                                  doc="independent order searches from the same start (seeds seed, seed + 1,"
+                                      " ...), the best kept")
     seed: int = bounded(0, lo=0, doc="seed of the priority perturbations and of the order search")
     search_time_limit_s: float = bounded(60.0, lo=0.0, lo_open=True,
                                          doc="safety cap on the local search; reaching it makes results"

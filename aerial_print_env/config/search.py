@@ -35,10 +35,19 @@ class SearchConfig:
                                   doc="separation D the concurrency term uses, m; 0: derived from the fleet"
                                       " as the scheduler does")
     material_factor: float = bounded(1.0, lo=0.0, lo_open=True, doc="material needed per m^3 of chunk")
+    max_chunk_volume_l: float = bounded(0.0, lo=0.0,
+                                        doc="largest chunk's material, litres: the chunker keeps cutting until"
+                                            " every chunk is at most this, so a UAV may print several;"
+                                            " 0: a UAV's tank")
     min_piece_volume: float = bounded(1e-9, lo=0.0, doc="pieces below this volume are dropped as slivers, m^3")
     target_offsets: bool = True
     tie_tolerance: float = bounded(1e-4, lo=0.0, doc="candidates whose costs differ by less are ranked by cut area")
     seed: int = bounded(0, lo=0)
+
+    @property
+    def max_chunk_material_m3(self) -> float | None:
+        """The chunk size bound in m^3 of material, or None when only the tanks bound it."""
+        return self.max_chunk_volume_l * 1e-3 if self.max_chunk_volume_l > 0 else None
 
     def phi_max(self, phi_extr: float) -> float:
         """Effective cut-slope limit: both constraints must hold, so the smaller one (radians)."""

@@ -20,6 +20,18 @@ index        element                                                            
 27+3L        material left in the tank / tank capacity                               -
 ===========  ======================================================================  =======
 
+Optional memory fields follow (``OBS_DIM`` grows by 3 and 6), in this order, each only when enabled:
+
+===========  ======================================================================  =======
++0:3         low-pass filtered nozzle position error (``env.error_filter_s`` > 0):     m
+             f_k = f_{k-1} + (1 - exp(-dt / error_filter_s)) (e_k - f_{k-1}), f_0 = 0,
+             e_k the measured world-frame nozzle error after policy step k, in the
+             measured body frame (an estimate of a slowly varying bias, e.g. the wind)
++0:6         the previous action, a_{k-1} (``env.observe_previous_action``; 0 at reset)  -
+===========  ======================================================================  =======
+
+They need an :class:`ObservationMemory` updated by the environment after each step.
+
 Action of one agent (residual mode): Box [-1, 1]^6 (see :class:`~aerial_print_env.config.env.EnvConfig`):
 ``a[0:3] * residual_acceleration`` is added to the controller's desired acceleration and
 ``a[3:6] * residual_position`` to its position setpoint (world frame). NaN always raises;
@@ -45,6 +57,7 @@ import numpy as np
 from ..config import CONFIG_DIR, Config, ConfigError, load_config
 from ..config.env import EnvConfig
 from ..config.schema import merge
+from ..sim.kernels import observation_block
 from ..sim.metrics import PathDistance
 from ..sim.references import BODY, BODY_VEL, EXTRUDING, NOZZLE
 from ..sim.world import FleetSim
@@ -54,8 +67,45 @@ _SECTIONS = {f.name for f in dataclasses.fields(Config)}
 _ENV_KEYS = {f.name for f in dataclasses.fields(EnvConfig)}
 
 
+def memory_dim(cfg: EnvConfig) -> int:
+    """Number of optional memory fields in the observation (filtered nozzle error, previous action)."""
+    return (3 if cfg.error_filter_s > 0 else 0) + (ACTION_DIM if cfg.observe_previous_action else 0)
+
+
 def obs_dim(cfg: EnvConfig) -> int:
-    return 28 + 3 * cfg.lookahead_points
+    return 28 + 3 * cfg.lookahead_points + memory_dim(cfg)
+
+
+class ObservationMemory:
+    """Per-UAV state behind the optional observation fields: filtered nozzle error, previous action."""
+
+    def __init__(self, n: int, cfg: EnvConfig, dt: float) -> None:
+        self.cfg = cfg
+        self.alpha = 1.0 - np.exp(-dt / cfg.error_filter_s) if cfg.error_filter_s > 0 else 0.0
+        self.error = np.zeros((n, 3))
+        self.action = np.zeros((n, ACTION_DIM))
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Forget the past of all UAVs (or of those where ``mask`` holds): they start on the reference."""
+        sel = slice(None) if mask is None else np.asarray(mask, bool)
+        self.error[sel] = 0.0
+        self.action[sel] = 0.0
+
+    def update(self, sim: FleetSim, action: np.ndarray | None) -> None:
+        """Fold in the state after one policy step and the action (N, 6) that led to it (None: zero)."""
+        if self.alpha > 0:
+            e = sim.measured.nozzle - sim.reference_rows()[:, NOZZLE]
+            self.error += self.alpha * (e - self.error)
+        self.action[:] = 0.0 if action is None else action
+
+    def features(self, rt: np.ndarray, uavs: np.ndarray) -> np.ndarray:
+        """The memory fields (len(uavs), memory_dim) with ``rt`` the (len(uavs), 3, 3) world -> body rotations."""
+        parts = []
+        if self.alpha > 0:
+            parts.append(np.einsum("nij,nj->ni", rt, self.error[uavs]))
+        if self.cfg.observe_previous_action:
+            parts.append(self.action[uavs])
+        return np.concatenate(parts, axis=1) if parts else np.zeros((len(uavs), 0))
 
 
 def scenario_overrides(scenario: str) -> dict:
@@ -126,34 +176,25 @@ def check_action(action: Any, cfg: EnvConfig, agent: str) -> np.ndarray:
     return a
 
 
-def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray) -> np.ndarray:
+def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray,
+                 memory: ObservationMemory | None = None) -> np.ndarray:
     """Observations (len(uavs), OBS_DIM) float32 of the given UAVs (see the module docstring)."""
+    if memory is None and memory_dim(cfg):
+        raise ConfigError(f"env.error_filter_s={cfg.error_filter_s!r} / env.observe_previous_action="
+                          f"{cfg.observe_previous_action!r} need an ObservationMemory, which this environment"
+                          " does not keep (supported by AerialPrint-v0)")
     meas = sim.measured
     rows = sim.reference_rows()
-    rt = np.swapaxes(meas.rotation[uavs], 1, 2)
     L = cfg.lookahead_points
     stride = max(1, int(round(cfg.lookahead_dt / sim.dt)))
-    ahead = sim.reference_nozzle(np.arange(1, L + 1) * stride)[uavs] if L else np.zeros((len(uavs), 0, 3))
-    noz = meas.nozzle[uavs]
-    world = np.concatenate([
-        (noz - rows[uavs, NOZZLE])[:, None, :],
-        (meas.position[uavs] - rows[uavs, BODY])[:, None, :],
-        meas.velocity[uavs][:, None, :],
-        (meas.velocity[uavs] - rows[uavs, BODY_VEL])[:, None, :],
-        ahead - noz[:, None, :],
-    ], axis=1)
-    body = np.einsum("nij,nkj->nki", rt, world)
-    tilt = sim.config.fleet.arm.tilt
-    out = np.concatenate([
-        body[:, 0:4].reshape(len(uavs), 12),
-        meas.rotation[uavs].reshape(len(uavs), 9),
-        meas.angular_velocity[uavs],
-        (meas.arm_angle[uavs] - tilt)[:, None],
-        meas.arm_rate[uavs][:, None],
-        body[:, 4:].reshape(len(uavs), 3 * L),
-        (rows[uavs, EXTRUDING] > 0.5)[:, None].astype(float),
-        (sim.material[uavs] / sim.capacity[uavs])[:, None],
-    ], axis=1)
+    ahead = sim.reference_nozzle(np.arange(1, L + 1) * stride) if L else np.zeros((sim.n, 0, 3))
+    out = np.empty((sim.n, 28 + 3 * L))  # the whole fleet in one compiled call, then the asked-for rows
+    observation_block(meas.nozzle, meas.position, meas.velocity, meas.rotation, meas.angular_velocity,
+                      meas.arm_angle, meas.arm_rate, rows, NOZZLE.start, BODY.start, BODY_VEL.start, EXTRUDING,
+                      ahead, float(sim.config.fleet.arm.tilt), sim.material, sim.capacity, out)
+    out = out[uavs]
+    if memory is not None and memory_dim(cfg):
+        out = np.concatenate([out, memory.features(np.swapaxes(meas.rotation[uavs], 1, 2), uavs)], axis=1)
     return out.astype(np.float32)
 
 

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -97,6 +98,8 @@ class AerialPrintParallelEnv(ParallelEnv):
         self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
             env.time_limit_factor * planned_duration(self.assets, self.sim.dt) + 60.0
         self.agents: list[str] = []
+        self._live: set[str] = set()
+        self._rows_of: dict[tuple[str, ...], np.ndarray] = {}  # agent names -> their UAV rows
         self._viewer = None
 
     # -- spaces ----------------------------------------------------------------------------
@@ -111,43 +114,55 @@ class AerialPrintParallelEnv(ParallelEnv):
         self.sim.reset(seed)
         self.rewards_of.reset()
         self.agents = [a for a in self.possible_agents]
+        self._live = set(self.agents)
         self._finished: set[str] = set()
         obs = self._observe()
-        return obs, {a: self._info(self.agent_index[a]) for a in self.agents}
+        return obs, dict(zip(self.agents, self._infos([self.agent_index[a] for a in self.agents])))
 
     def _observe(self) -> dict:
-        idx = np.array([self.agent_index[a] for a in self.agents], dtype=np.int64)
-        if len(idx) == 0:
+        if not self.agents:
             return {}
+        names = tuple(self.agents)
+        idx = self._rows_of.get(names)
+        if idx is None:
+            idx = self._rows_of.setdefault(names, np.array([self.agent_index[a] for a in names], dtype=np.int64))
         o = observations(self.sim, self.config.env, idx)
         return {a: o[j] for j, a in enumerate(self.agents)}
 
     def _info(self, u: int) -> dict:
+        return self._infos([u])[0]
+
+    def _infos(self, uavs: list[int]) -> list[dict]:
+        """The per-agent info of the given UAVs (arrays read once as lists: this runs every step)."""
         sim = self.sim
-        return {"phase": PHASE_NAMES[int(sim.mission.phase[u])], "chunk": int(sim.mission.chunk[u]),
-                "failure": FAILURE_NAMES[int(sim.failure[u])], "time_s": sim.time,
-                "material_left_l": float(sim.material[u] * 1e3)}
+        phase, chunk, fail = sim.mission.phase.tolist(), sim.mission.chunk.tolist(), sim.failure.tolist()
+        litres = (sim.material * 1e3).tolist()
+        return [{"phase": PHASE_NAMES[phase[u]], "chunk": chunk[u], "failure": FAILURE_NAMES[fail[u]],
+                 "time_s": sim.time, "material_left_l": litres[u]} for u in uavs]
 
     def _residuals(self, actions: dict) -> tuple[np.ndarray | None, np.ndarray | None]:
         env = self.config.env
         if env.control_mode == "classical":
             return None, None
-        unknown = sorted(set(actions) - set(self.agents))
-        if unknown:
-            raise ValueError(f"actions given for agents that are not live: {unknown} (live: {self.agents})")
-        missing = sorted(set(self.agents) - set(actions))
-        if missing:
-            raise ValueError(f"no action for live agents {missing}")
+        if actions.keys() != self._live:
+            unknown = sorted(set(actions) - self._live)
+            if unknown:
+                raise ValueError(f"actions given for agents that are not live: {unknown} (live: {self.agents})")
+            raise ValueError(f"no action for live agents {sorted(self._live - set(actions))}")
         n = self.sim.n
         a = np.zeros((n, ACTION_DIM))
-        names = list(actions)
+        names = tuple(actions)
         try:
             stacked = np.asarray([actions[k] for k in names], dtype=np.float64)
         except (ValueError, TypeError):
             stacked = None
-        if stacked is not None and stacked.shape == (len(names), ACTION_DIM) and np.all(np.isfinite(stacked)) \
-                and (np.all(np.abs(stacked) <= 1.0) or env.action_out_of_bounds == "clip"):
-            a[[self.agent_index[k] for k in names]] = np.clip(stacked, -1.0, 1.0)
+        big = float(np.abs(stacked).max()) if stacked is not None and stacked.shape == (len(names), ACTION_DIM) \
+            else math.nan  # NaN also when an action holds a NaN
+        if big <= 1.0 or (math.isfinite(big) and env.action_out_of_bounds == "clip"):
+            rows = self._rows_of.get(names)
+            if rows is None:
+                rows = self._rows_of.setdefault(names, np.array([self.agent_index[k] for k in names], dtype=np.int64))
+            a[rows] = stacked if big <= 1.0 else np.clip(stacked, -1.0, 1.0)
         else:  # something is wrong: find and name it
             for agent, act in actions.items():
                 a[self.agent_index[agent]] = check_action(act, env, agent)
@@ -165,21 +180,23 @@ class AerialPrintParallelEnv(ParallelEnv):
         nan = bool(sim.nan_reason)
         truncate = sim.time >= self.time_limit - 1e-9
         rewards, terms, truncs, infos = {}, {}, {}, {}
-        for a in self.agents:
-            u = self.agent_index[a]
-            rewards[a] = float(reward[u])
-            finished = sim.mission.phase[u] == _FINISHED
-            done = nan or failed[u] or finished or sim.failure[u] != 0
-            terms[a] = bool(done)
-            truncs[a] = bool(truncate and not done)
-            infos[a] = self._info(u)
+        uavs = [self.agent_index[a] for a in self.agents]
+        phase, fail, hit = sim.mission.phase.tolist(), sim.failure.tolist(), failed.tolist()
+        rew, dev = reward.tolist(), mean_dev.tolist()
+        for a, u, info in zip(self.agents, uavs, self._infos(uavs)):
+            rewards[a] = rew[u]
+            finished = phase[u] == _FINISHED
+            done = nan or hit[u] or finished or fail[u] != 0
+            terms[a] = done
+            truncs[a] = truncate and not done
+            infos[a] = info
             if nan:
-                infos[a]["failure"] = "nan_state"
-                infos[a]["nan_reason"] = sim.nan_reason
+                info["failure"] = "nan_state"
+                info["nan_reason"] = sim.nan_reason
             elif finished:
-                infos[a]["failure"] = ""
-                infos[a]["finished"] = True
-            infos[a]["deviation"] = float(mean_dev[u]) if np.isfinite(mean_dev[u]) else 0.0
+                info["failure"] = ""
+                info["finished"] = True
+            info["deviation"] = dev[u] if math.isfinite(dev[u]) else 0.0
         live = [a for a in self.agents if not (terms[a] or truncs[a])]
         obs = self._observe()
         if not live:
@@ -189,6 +206,7 @@ class AerialPrintParallelEnv(ParallelEnv):
                 infos[a]["metrics"] = whole
                 infos[a]["chunk_metrics"] = per
         self.agents = live
+        self._live = set(live)
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terms, truncs, infos

@@ -11,7 +11,8 @@ UAVs away from it. ``env.max_episode_s`` caps an episode (truncation); it termin
 chunk's print track ends or the UAV fails.
 
 Observation, action (Box [-1, 1]^6, residual on the SE(3) controller) and reward are those of
-one agent of the ParallelEnv (:mod:`aerial_print_env.envs.common`). ``control_mode`` is
+one agent of the ParallelEnv (:mod:`aerial_print_env.envs.common`), plus, when enabled, the
+memory fields (``env.error_filter_s``: the filtered nozzle error; ``env.observe_previous_action``). ``control_mode`` is
 ``residual`` unless set; with ``classical`` the action is ignored. ``info`` holds the phase, the
 chunk, the failure reason, and on the last step ``metrics``: the episode's beads against the
 stretch of G-code its reference covered.
@@ -35,7 +36,7 @@ from ..sim.mission import Phase
 from ..sim.references import SEGMENT
 from ..sim.world import FleetSim
 from . import common
-from .common import ACTION_DIM, RewardTracker, check_action, obs_dim, observations
+from .common import ACTION_DIM, ObservationMemory, RewardTracker, check_action, obs_dim, observations
 from .parallel import make_assets
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
@@ -77,6 +78,7 @@ class AerialPrintEnv(gym.Env):
         self._sims: dict[int, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] = {}
         self.sim: FleetSim | None = None
         self.dt = 1.0 / cfg.env.policy_rate_hz
+        self.memory = ObservationMemory(1, cfg.env, self.dt)
         self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
 
     def _sim_for(self, cid: int) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
@@ -133,6 +135,7 @@ class AerialPrintEnv(gym.Env):
             tracker.covered[cid][hit] = True
         self.first_segment = max(seg, 0)
         self._t0 = sim.time
+        self.memory.reset()
         return self._obs(), self._info()
 
     def _below(self, cid: int) -> list[int]:
@@ -141,7 +144,7 @@ class AerialPrintEnv(gym.Env):
         return sorted(nx.ancestors(self.assets.graph.graph(), cid))
 
     def _obs(self) -> np.ndarray:
-        return observations(self.sim, self.config.env, np.array([0]))[0]
+        return observations(self.sim, self.config.env, np.array([0]), self.memory)[0]
 
     def _info(self) -> dict:
         sim = self.sim
@@ -158,7 +161,8 @@ class AerialPrintEnv(gym.Env):
             a = check_action(action, env, "the agent")[None, :]
             out = self.sim.step(a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position)
         else:
-            out = self.sim.step()
+            a, out = None, self.sim.step()
+        self.memory.update(self.sim, a)
         failed = np.zeros(1, bool)
         failed[out["failed"]] = True
         reward, dev = self.tracker.step(out["beads"], failed)

@@ -6,6 +6,8 @@ Main entry points: :func:`nozzle_reference`, :func:`body_reference_from`, :class
 :class:`FleetState` / :class:`FlatReference` arrays and :mod:`aerial_print_env.sim.mjcf`.
 """
 
+# the sim package first: it picks MuJoCo's offscreen GL backend before the runner imports MuJoCo
+from .. import sim as _sim  # noqa: F401
 from .allocation import Allocation, Allocator, allocation_matrix
 from .controller import ControlInfo, ControlInputError, SE3Controller, flat_feedforward
 from .kinematics import arm_vector, body_position, body_reference, flat_attitude, forward

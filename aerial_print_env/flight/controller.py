@@ -27,20 +27,22 @@ vectorised call), which keeps the per-step cost low; R_d itself always uses the 
 term cancels the gravity torque of a known centre-of-mass offset ``c`` (the hanging arm); it is
 zero when ``params.com`` is zero (pure Lee 2010).
 
-The wrench goes through :class:`~aerial_print_env.flight.allocation.Allocator` (thrust kept
-first, then roll/pitch, then yaw). A non-finite value anywhere in the state or the reference
-makes F or M non-finite; ``compute`` detects that once per call, names the UAV and the field,
-and raises :class:`ControlInputError` (``on_invalid="raise"``) or, with ``"flag"``, commands zero
-thrust to those UAVs and reports them in ``info.invalid``; NaN never reaches the rotors.
+The wrench is allocated to the rotors as :class:`~aerial_print_env.flight.allocation.Allocator`
+does (thrust kept first, then roll/pitch, then yaw). ``compute`` runs the law and the allocation
+for the whole fleet in one compiled call (:mod:`aerial_print_env.flight.kernel`, ~3 us; the
+numpy functions below serve the trajectory-wide feed-forward and the tests). A non-finite value
+anywhere in the state or the reference makes F or M non-finite; the kernel detects that per UAV,
+and ``compute`` names the UAV and the field and raises :class:`ControlInputError`
+(``on_invalid="raise"``) or, with ``"flag"``, commands zero thrust to those UAVs and reports
+them in ``info.invalid``; NaN never reaches the rotors.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..config.flight import FlightConfig
+from . import kernel as K
 from .allocation import Allocator
 from .params import GRAVITY, VehicleParams
 from .state import FlatReference, FleetState
@@ -49,8 +51,12 @@ _EPS = np.zeros((3, 3, 3))
 _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
 _EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 _GE3 = np.array([0.0, 0.0, GRAVITY])
-_VEE_P = np.array([5, 6, 1])  # A12, A20, A01 of a row-major 3x3
-_VEE_M = np.array([7, 2, 3])  # A21, A02, A10
+
+
+def _shapes(n: int) -> tuple:
+    """Shapes of the kernel's state and reference arguments for ``n`` UAVs."""
+    v = (n, 3)
+    return (v, v, (n, 3, 3), v, v, v, v, (n,), v, v)
 
 
 class ControlInputError(ValueError):
@@ -121,20 +127,56 @@ def flat_feedforward(ref: FlatReference) -> tuple[np.ndarray, np.ndarray]:
     return omega, domega
 
 
-@dataclass(frozen=True, eq=False)
 class ControlInfo:
-    """What one controller call computed, per UAV (leading axis N)."""
+    """What one controller call computed, per UAV (leading axis N): read-only views of the
+    kernel's packed output, made on access."""
 
-    thrust: np.ndarray  # (N,) collective thrust f, N
-    moment: np.ndarray  # (N, 3) body moment, N m
-    e_x: np.ndarray
-    e_v: np.ndarray
-    e_R: np.ndarray
-    e_Omega: np.ndarray
-    R_d: np.ndarray
-    Omega_d: np.ndarray
-    saturated: np.ndarray  # (N,) bool: the allocation clipped or scaled the wrench
-    invalid: np.ndarray  # (N,) bool: non-finite input, rotors commanded to zero
+    __slots__ = ("_out", "Omega_d")
+
+    def __init__(self, out: np.ndarray, omega_d: np.ndarray) -> None:
+        self._out = out
+        self.Omega_d = omega_d  # (N, 3) flatness feed-forward angular velocity, frame of R_d
+
+    @property
+    def thrust(self) -> np.ndarray:
+        """(N,) collective thrust f, N."""
+        return self._out[:, K.O_F]
+
+    @property
+    def moment(self) -> np.ndarray:
+        """(N, 3) body moment, N m."""
+        return self._out[:, K.O_M]
+
+    @property
+    def e_x(self) -> np.ndarray:
+        return self._out[:, K.O_EX]
+
+    @property
+    def e_v(self) -> np.ndarray:
+        return self._out[:, K.O_EV]
+
+    @property
+    def e_R(self) -> np.ndarray:
+        return self._out[:, K.O_ER]
+
+    @property
+    def e_Omega(self) -> np.ndarray:
+        return self._out[:, K.O_EW]
+
+    @property
+    def R_d(self) -> np.ndarray:
+        """(N, 3, 3) desired attitude."""
+        return self._out[:, K.O_RD].reshape(-1, 3, 3)
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """(N,) bool: the allocation clipped or scaled the wrench."""
+        return self._out[:, K.O_SAT] > 0.5
+
+    @property
+    def invalid(self) -> np.ndarray:
+        """(N,) bool: non-finite input, rotors commanded to zero."""
+        return self._out[:, K.O_BAD] > 0.5
 
 
 class SE3Controller:
@@ -152,9 +194,10 @@ class SE3Controller:
         self.allocator = Allocator(params.rotor_arm, params.torque_coefficient, params.max_thrust, self.n)
         self.integral = np.zeros((self.n, 3))
         self._last_saturated = np.zeros(self.n, bool)
-        self._b1c = np.zeros((self.n, 3))  # scratch buffers of compute()
-        self._lhs = np.zeros((3, self.n, 3))
-        self._rhs = np.zeros((3, self.n, 3))
+        self._gains = np.zeros(K.GAINS_WIDTH)
+        self._gains[[K.G_KX, K.G_KV, K.G_KR, K.G_KOMEGA, K.G_KI, K.G_ILIM, K.G_GRAVITY]] = (
+            cfg.kx, cfg.kv, cfg.kR, cfg.kOmega, cfg.ki, cfg.integral_limit, GRAVITY)
+        self._gains[K.G_DT] = self.dt
         self.set_params(params)
 
     def set_params(self, params: VehicleParams) -> None:
@@ -162,14 +205,19 @@ class SE3Controller:
         if params.n != self.n:
             raise ValueError(f"params describe {params.n} UAVs, the controller {self.n}")
         self.params = params
-        self._m = params.mass[:, None]
-        self._J = params.inertia
-        self._mgc = params.com * (params.mass * GRAVITY)[:, None]
-        self._lhs[2] = self._mgc
+        mgc = params.com * (params.mass * GRAVITY)[:, None]
+        self._packed = K.pack_params(params.mass, params.inertia, mgc, self.allocator.A_inv,
+                                     self.allocator.max_thrust)
 
     def set_mass(self, mass: np.ndarray, inertia: np.ndarray | None = None) -> None:
         """Update the masses (and inertias) as material is used."""
         self.set_params(self.params.with_mass(mass, inertia))
+
+    def kernel_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The packed parameters, the gains and the (mutable) integral and saturation state, as
+        :func:`aerial_print_env.flight.kernel.lee_fleet` takes them: for compiled callers that fuse
+        the law into a larger per-tick kernel (the fleet simulator)."""
+        return self._packed, self._gains, self.integral, self._last_saturated
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Clear the integral state of all UAVs, or of those where ``mask`` holds."""
@@ -183,64 +231,22 @@ class SE3Controller:
     def compute(self, state: FleetState, ref: FlatReference) -> tuple[np.ndarray, ControlInfo]:
         """Rotor thrusts (N, 4) in newtons for every UAV, and the intermediate quantities.
 
-        Written for low per-call overhead (scratch buffers and slice assignment instead of
-        np.stack), since the single-UAV runner calls it at the controller rate."""
-        cfg, n = self.cfg, self.n
-        e_x = state.position - ref.position
-        e_v = state.velocity - ref.velocity
-        acc = ref.acceleration - cfg.kx * e_x - cfg.kv * e_v + _GE3
-        if cfg.ki > 0.0:
-            grow = ~self._last_saturated[:, None]
-            self.integral = np.clip(self.integral + np.where(grow, e_x * self.dt, 0.0),
-                                    -cfg.integral_limit, cfg.integral_limit)
-            acc -= cfg.ki * self.integral
-        force = self._m * acc
-        rot = state.rotation
-        f = np.einsum("ni,ni->n", force, rot[:, :, 2])
+        One call of the compiled kernel (:func:`aerial_print_env.flight.kernel.lee_fleet`) for
+        the whole fleet; the thrusts and the info are views of a fresh output array."""
         omega_d, domega_d = ref.omega_d, ref.domega_d
         if omega_d is None or domega_d is None:
             omega_d, domega_d = flat_feedforward(ref)
-        b3 = force / np.sqrt(np.einsum("ni,ni->n", force, force))[:, None]
-        b1c = self._b1c  # scratch buffer, z stays 0
-        b1c[:, 0] = np.cos(ref.yaw)
-        b1c[:, 1] = np.sin(ref.yaw)
-        c = cross(b3, b1c)
-        b2 = c / np.sqrt(np.einsum("ni,ni->n", c, c))[:, None]
-        rd = np.empty((n, 3, 3))
-        rd[:, :, 0] = cross(b2, b3)
-        rd[:, :, 1] = b2
-        rd[:, :, 2] = b3
-        a = np.swapaxes(rot, 1, 2) @ rd  # R^T R_d
-        a9 = a.reshape(n, 9)
-        e_r = 0.5 * (a9[:, _VEE_P] - a9[:, _VEE_M])  # 1/2 vee(A^T - A)
-        om = state.angular_velocity
-        w_d = (a @ omega_d[:, :, None])[:, :, 0]
-        dw_d = (a @ domega_d[:, :, None])[:, :, 0]
-        e_w = om - w_d
-        j_om = (self._J @ om[:, :, None])[:, :, 0]
-        lhs, rhs = self._lhs, self._rhs  # scratch buffers; lhs[2] holds m g c
-        lhs[0] = om
-        lhs[1] = om
-        rhs[0] = j_om
-        rhs[1] = w_d
-        rhs[2] = rot[:, 2, :]
-        cr = cross(lhs, rhs)
-        extra = cr[0] + cr[2]
-        inner = cfg.kR * e_r + cfg.kOmega * e_w + cr[1] - dw_d
-        moment = extra - (self._J @ inner[:, :, None])[:, :, 0]
-        invalid = np.zeros(n, bool)
-        raw = self.allocator.unsaturated(f, moment)
-        if not raw[2] and not np.all(np.isfinite(raw[1])):  # every input reaches the moment
-            invalid = ~(np.isfinite(f) & np.isfinite(moment).all(axis=1))
-            if self.on_invalid == "raise":
-                raise ControlInputError(self._describe(state, ref, invalid))
-            f = np.where(invalid, 0.0, f)
-            moment = np.where(invalid[:, None], 0.0, moment)
-            raw = None
-        alloc = self.allocator.allocate(f, moment, raw)
-        self._last_saturated = alloc.saturated
-        return alloc.thrusts, ControlInfo(f, moment, e_x, e_v, e_r, e_w, rd, omega_d,
-                                          alloc.saturated, invalid)
+        out = np.empty((self.n, K.OUT_WIDTH))
+        args = (state.position, state.velocity, state.rotation, state.angular_velocity, ref.position,
+                ref.velocity, ref.acceleration, ref.yaw, omega_d, domega_d)
+        try:
+            bad = K.lee_fleet(*args, self._packed, self._gains, self.integral, self._last_saturated, out)
+        except TypeError:  # another dtype (float32, int) or a 0-d yaw: convert and retry
+            args = tuple(np.asarray(a, np.float64).reshape(s) for a, s in zip(args, _shapes(self.n)))
+            bad = K.lee_fleet(*args, self._packed, self._gains, self.integral, self._last_saturated, out)
+        if bad and self.on_invalid == "raise":
+            raise ControlInputError(self._describe(state, ref, out[:, K.O_BAD] > 0.5))
+        return out[:, K.O_THRUSTS], ControlInfo(out, omega_d)
 
     @staticmethod
     def _describe(state: FleetState, ref: FlatReference, invalid: np.ndarray) -> str:

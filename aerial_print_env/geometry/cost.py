@@ -32,14 +32,20 @@ def coefficient_of_variation(volumes: Sequence[float]) -> float:
     return float(v.std() / v.mean())
 
 
-def fewest_equal_chunks(material: float, capacities: Sequence[float], limit: int = 100000) -> int:
-    """The fewest chunks K of equal material material / K that the fleet can carry between them."""
+def fewest_equal_chunks(material: float, capacities: Sequence[float], limit: int = 100000,
+                        max_chunk: float | None = None) -> int:
+    """The fewest chunks K of equal material material / K that the fleet can carry between them
+    (and, with ``max_chunk``, of at most that much material each)."""
     caps = np.asarray(capacities, dtype=float)
     k = max(1, lower_bound_bins(material, caps))
     if k == 0 or material > caps.sum() * (1 + _TOL):
         raise ValueError(
             f"the fleet carries {caps.sum() / 1e-3:.4g} L, less than the {material / 1e-3:.4g} L of material needed"
         )
+    if max_chunk is not None:
+        if not max_chunk > 0:
+            raise ValueError(f"the largest chunk must hold > 0 m^3 of material, got {max_chunk!r}")
+        k = max(k, math.ceil(material / max_chunk * (1 - _TOL)))
     while k <= limit:
         if np.floor(caps / (material / k) * (1 + _TOL)).sum() >= k:
             return k

@@ -124,6 +124,7 @@ class _Context:
     concurrency: ConcurrencyModel | None = None
     cache: dict = field(default_factory=dict)
     cuts_made: int = 0
+    max_chunk: float | None = None  # largest chunk's material (search.max_chunk_volume_l), m^3; None: the tanks
 
     def schedule_term(self, concurrent: int) -> float:
         """The schedule-aware cost term of a tree with ``concurrent`` leaves printable at once."""
@@ -230,6 +231,8 @@ def _levels(ctx: _Context, piece: Piece) -> np.ndarray:
 def _feasible(ctx: _Context, tree: Tree) -> tuple[int, ...] | None:
     material = tree.volumes * ctx.material_factor
     if material.max() > max(ctx.capacities) * (1 + 1e-9):
+        return None
+    if ctx.max_chunk is not None and material.max() > ctx.max_chunk * (1 + 1e-9):
         return None
     return pack(material, ctx.capacities, time_limit_s=max(1.0, ctx.config.time_limit_s / 10))
 
@@ -437,13 +440,14 @@ def beam_search(
     phi_max = config.phi_max(fleet.extruder.phi_extr)
     phase = 0.0 if config.seed == 0 else float(np.random.default_rng(config.seed).uniform(0, 2 * math.pi))
     normals = sample_normals(config.n_normals, phi_max, phase)
-    k_target = fewest_equal_chunks(material, capacities)
-    max_piece = max(capacities) / config.material_factor
+    max_chunk = config.max_chunk_material_m3
+    k_target = fewest_equal_chunks(material, capacities, max_chunk=max_chunk)
+    max_piece = min(max(capacities), max_chunk or math.inf) / config.material_factor
     cost = CostModel(
         config.cost, volume, volume / k_target, max_piece, config.weight_chunks, config.weight_cut_area
     )
     concurrency = _concurrency_model(solid, config, k_target, separation)
-    ctx = _Context(config, normals, cost, capacities, config.material_factor, concurrency)
+    ctx = _Context(config, normals, cost, capacities, config.material_factor, concurrency, max_chunk=max_chunk)
     root_piece = Piece.of(solid)
     root_count = concurrency.concurrent([root_piece]) if concurrency is not None else 0
     root = Tree(TreeNode(piece=root_piece), (((), root_piece),), 0.0,
@@ -488,6 +492,7 @@ def beam_search(
             f"the chunker reached {stop_reason} after {rounds} rounds and"
             f" {time.monotonic() - start:.1f} s without a feasible tree; best tree found: {best.describe()}"
             f"; the largest UAV carries {max(capacities) / 1e-3:.4g} L"
+            + (f", chunks may hold at most {max_chunk / 1e-3:.4g} L" if max_chunk is not None else "")
         )
     tree, assign = best_feasible
     return SearchResult(

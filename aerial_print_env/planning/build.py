@@ -14,7 +14,7 @@ from ..geometry.plan import ChunkPlan
 from ..slicing.toolpath import Toolpath
 from .assignment import exact_assignment, improve, packable
 from .dependencies import build_dependency_graph, check_print_order, print_order
-from .durations import approach_point, estimate_print_time, print_time_from_toolpath, transit_times
+from .durations import approach_point, estimate_print_time, print_time_flown, print_time_from_toolpath, transit_times
 from .errors import PlanningError
 from .problem import Problem
 from .bounds import conflict_priority, lower_bound
@@ -56,7 +56,10 @@ def _prepare(plan: ChunkPlan, cfg: Config, toolpaths: Mapping[int, Toolpath] | N
         missing = sorted(set(ids) - set(toolpaths))
         if missing:
             raise PlanningError(f"toolpaths given for some chunks but not for chunks {missing}")
-        print_s = np.array([print_time_from_toolpath(toolpaths[cid]) for cid in ids])
+        if sc.print_time == "flown":
+            print_s = np.array([print_time_flown(toolpaths[cid], fleet, cfg.flight) for cid in ids])
+        else:
+            print_s = np.array([print_time_from_toolpath(toolpaths[cid]) for cid in ids])
     else:
         print_s = np.array([estimate_print_time(m, cfg.slicer) for m in material])
     approach = np.array([approach_point(c.mesh, cfg.flight.approach_height) for c in chunks])
@@ -123,7 +126,7 @@ def build_task_graph(
     prep = _prepare(plan, cfg, toolpaths)
     problem, ids = prep.problem, prep.ids
     passes = sc.priority_passes if mode == "parallel" else 0
-    orders = sc.order_evaluations if mode == "parallel" else 0
+    orders = sc.order_evaluations * sc.order_restarts if mode == "parallel" else 0
     with tqdm(total=sc.search_evaluations + passes + orders, desc="scheduling", unit="schedule",
               disable=not progress, leave=False) as bar:
         best, evaluations = _assign(problem, tuple(plan.chunk(cid).uav for cid in ids), mode, sc,
@@ -134,14 +137,20 @@ def build_task_graph(
         if mode == "parallel":
             chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1),
                                         bases=(conflict_priority(problem),))
-            chosen = order_search(problem, best, chosen, orders, sc.seed, on_eval=lambda: bar.update(1))
+            start = chosen
+            for r in range(sc.order_restarts):
+                found = order_search(problem, best, start, sc.order_evaluations, sc.seed + r,
+                                     on_eval=lambda: bar.update(1))
+                if found.makespan < chosen.makespan:
+                    chosen = found
             if chosen.makespan > sequential.makespan:
                 chosen = sequential  # one at a time is itself a valid parallel schedule
-    return _task_graph(plan, cfg, prep, mode, chosen, sequential, evaluations, bool(toolpaths))
+    durations = ("flown" if sc.print_time == "flown" else "toolpath") if toolpaths else "estimate"
+    return _task_graph(plan, cfg, prep, mode, chosen, sequential, evaluations, durations)
 
 
 def _task_graph(plan: ChunkPlan, cfg: Config, prep: _Prepared, mode: str, chosen: Timing, sequential: Timing,
-                evaluations: int, sliced: bool) -> TaskGraph:
+                evaluations: int, durations: str) -> TaskGraph:
     ids, problem, graph = prep.ids, prep.problem, prep.graph
     index = {cid: i for i, cid in enumerate(ids)}
     tasks = []
@@ -164,7 +173,7 @@ def _task_graph(plan: ChunkPlan, cfg: Config, prep: _Prepared, mode: str, chosen
         separation=prep.sep,
         capacities_m3=tuple(float(c) for c in cfg.fleet.capacities_m3),
         pads=tuple(_vec3(p) for p in prep.pads),
-        durations="toolpath" if sliced else "estimate",
+        durations=durations,
         evaluations=evaluations,
     )
 

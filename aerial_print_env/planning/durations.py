@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from ..config.flight import FlightConfig
+from ..config.fleet import FleetConfig
 from ..config.slicer import SlicerConfig
 from ..slicing.toolpath import Toolpath
 
@@ -20,6 +22,19 @@ def print_time_from_toolpath(toolpath: Toolpath) -> float:
             f"toolpath segment {bad} moves {length[bad]:.6g} m with feed {float(toolpath.feed[bad])!r} m/s"
         )
     return float(np.sum(length[moving] / feed))
+
+
+def print_time_flown(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfig) -> float:
+    """Time from the first to the last extruding sample of the timed nozzle reference (the flight
+    stage's junction speeds and acceleration limits, travel moves included), s."""
+    from ..flight.trajectory import nozzle_reference  # the flight stage's own planner, so both agree
+
+    print_time_from_toolpath(toolpath)  # same checks on the feeds
+    ref = nozzle_reference(toolpath, fleet, flight)
+    ext = np.flatnonzero(ref.extruding)
+    if len(ext) == 0:
+        return 0.0
+    return float(ref.t[ext[-1]] - ref.t[ext[0]])
 
 
 def estimate_print_time(material_m3: float, slicer: SlicerConfig) -> float:

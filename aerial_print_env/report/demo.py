@@ -11,7 +11,9 @@ Stages, each through its own stage's public API, each writing into ``out``:
 6. ``report.md`` linking all of it.
 
 ``quick`` keeps every stage but prints only the first ``quick_print_s`` simulated seconds (the
-whole dome is about 75 simulated minutes of printing).
+whole dome is about 75 simulated minutes of printing). With ``workers`` > 1 the fleet prints of
+the two controllers run at once in separate processes (one per core), each with its progress bar.
+The held-out evaluation of ``baselines/results`` (the same seeds and policy) is linked, not re-run.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from ..evaluation.tables import write_tables
 from .index import ReportIndex, write_report
 
 SHIPPED_POLICY = Path(__file__).resolve().parents[2] / "baselines" / "policies" / "residual_ppo_disturbed.zip"
+HELD_OUT_RESULTS = SHIPPED_POLICY.parents[1] / "results" / "results.md"  # evaluate.py on the held-out seeds
 STAGES = ("chunk", "slice", "schedule", "print se3", "print residual", "report")
 
 
@@ -65,6 +68,46 @@ def _load_policy(path: Path | None) -> Callable[[np.ndarray], np.ndarray] | None
     return load_policy(path)
 
 
+def _print_job(cfg: Config, plan_dir: Path, out_dir: Path, name: str, policy_path: Path | None, seed: int,
+               progress: bool, position: int | None) -> Any:
+    """One fleet print in a worker process (one torch thread: the other core runs the other print)."""
+    from .fleet_print import run_fleet_print
+
+    if policy_path is not None:
+        import torch
+
+        torch.set_num_threads(1)
+    return run_fleet_print(cfg, plan_dir, out_dir, name, _load_policy(policy_path), seed=seed,
+                           progress=progress, bar_position=position)
+
+
+def _run_prints(jobs: list[tuple[str, Config, Path | None]], plan_dir: Path, root: Path, seed: int,
+                progress: bool, workers: int) -> dict[str, Any]:
+    """The fleet prints of ``jobs`` (name, config, policy), in ``workers`` processes at once (1: here)."""
+    if workers <= 1 or len(jobs) <= 1:
+        return {name: _print_job(cfg, plan_dir, root / f"print_{name}", name, ppath, seed, progress, None)
+                for name, cfg, ppath in jobs}
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("spawn")  # no inherited rendering contexts
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        futures = {name: pool.submit(_print_job, cfg, plan_dir, root / f"print_{name}", name, ppath, seed,
+                                     progress, i + 1)
+                   for i, (name, cfg, ppath) in enumerate(jobs)}
+        try:
+            return {name: fut.result() for name, fut in futures.items()}
+        except KeyboardInterrupt:  # pass it on (a terminal's Ctrl-C reaches them anyway): each writes what it printed
+            import os
+            import signal
+
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                if proc.is_alive():
+                    os.kill(proc.pid, signal.SIGINT)
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
 def _policy_config(cfg: Config, path: Path | None) -> Config:
     """``cfg`` with the residual scales the policy at ``path`` was trained with (unchanged if none saved)."""
     if path is None:
@@ -78,15 +121,15 @@ def _policy_config(cfg: Config, path: Path | None) -> Config:
 
 def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = SHIPPED_POLICY,
              scenario: str = "disturbed", seed: int = 0, quick_print_s: float = 90.0,
-             progress: bool = True, overrides: Mapping[str, Any] | None = None) -> DemoResult:
-    """Run the whole pipeline into ``out`` and write ``out/report.md`` (``overrides``: config sections)."""
+             progress: bool = True, overrides: Mapping[str, Any] | None = None, workers: int = 2) -> DemoResult:
+    """Run the whole pipeline into ``out`` and write ``out/report.md`` (``overrides``: config sections;
+    ``workers``: fleet prints at once, in separate processes)."""
     from ..geometry import chunk_mesh, save_plan
     from ..geometry.builtins import dome_mesh
     from ..geometry.render import render_chunks, render_tree
     from ..planning import build_task_graph
     from ..planning.render import render_gantt, render_taskgraph
     from ..slicing import read_gcode, slice_plan
-    from .fleet_print import run_fleet_print
     from .plots import plot_controller_bars, plot_tracking
 
     root = Path(out)
@@ -144,16 +187,17 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
                   "Every chunk's G-code is in `plan/gcode/`, its layer previews in `plan/layers_<id>.png`.")
 
         results = Results(meta={"demo": True, "scenario": cfg.scenario.name, "seed": seed, "quick": quick})
-        prints = {}
         controllers = [("se3", None)] + ([("residual", policy_path)] if policy_path is not None else [])
-        for name, ppath in controllers:
-            t0 = stage(f"print {name}")
-            fp = run_fleet_print(_policy_config(cfg, ppath), plan_dir, root / f"print_{name}", name,
-                                 _load_policy(ppath), seed=seed, progress=progress)
-            prints[name] = fp
+        jobs = [(name, _policy_config(cfg, ppath), ppath) for name, ppath in controllers]
+        t0 = stage("print " + " + ".join(name for name, _ in controllers)
+                   + (f" ({min(workers, len(jobs))} processes)" if workers > 1 and len(jobs) > 1 else ""))
+        prints = _run_prints(jobs, plan_dir, root, seed, progress, workers)
+        for name, fp in prints.items():
             whole = fp.metrics["whole"]
             results.add(name, cfg.scenario.name, seed, {**whole, "crashes": float(whole["crashes"])})
-            done(f"print {name}", t0)
+            times[f"print {name}"] = fp.wall_seconds
+            stages.update(1)
+        times["fleet prints"] = time.perf_counter() - t0
         if policy_path is None:
             stages.update(1)
             index.skip("residual fleet print", "no policy given")
@@ -182,6 +226,11 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
         index.add("rms.png", "RMS deviation by controller")
         for name in prints:
             index.add(f"print_{name}/final.png", f"Printed result, {name}")
+        if HELD_OUT_RESULTS.is_file():
+            shutil.copyfile(HELD_OUT_RESULTS, root / "evaluation.md")
+            index.add("evaluation.md", "Held-out evaluation",
+                      "`baselines/evaluate.py` on 10 held-out seeds (10 s windows of the G-code), the shipped"
+                      " policy against both classical controllers (copied from `baselines/results/`).")
         done("report", t0)
     finally:
         stages.close()

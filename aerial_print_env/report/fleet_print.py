@@ -3,6 +3,9 @@
 The classical controller runs the env in ``classical`` mode; a residual policy runs it in
 ``residual`` mode and acts only for UAVs that are printing (the phase it was trained in), with
 the zero residual (exactly the classical controller) while they take off, wait, transit or land.
+A policy trained with the memory fields of the observation (``env.error_filter_s``,
+``env.observe_previous_action``) gets them from an :class:`~aerial_print_env.envs.common.ObservationMemory`
+kept here and cleared while a UAV is not printing, so each print starts from a clear memory as in training.
 The files of ``aerial-print simulate`` (metrics.json, beads.ply, final.png) are written by that
 command's own writer; the bead deviations against time feed the tracking plot.
 """
@@ -38,13 +41,19 @@ class FleetPrint:
 
 def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, controller: str,
                     policy: Callable[[np.ndarray], np.ndarray] | None = None, seed: int = 0,
-                    progress: bool = True) -> FleetPrint:
+                    progress: bool = True, bar_position: int | None = None) -> FleetPrint:
     """Print the plan in ``plan_dir`` with the fleet; ``policy`` None means the classical controller."""
     from ..cli.simulate import write_results
+    from ..envs.common import ObservationMemory, memory_dim
     from ..envs.parallel import AerialPrintParallelEnv
 
     mode = "classical" if policy is None else "residual"
     cfg = from_mapping(Config, merge(to_mapping(config), {"env": {"control_mode": mode}}))
+    with_memory = policy is not None and memory_dim(cfg.env) > 0
+    memory_cfg = cfg.env
+    if with_memory:  # the env observes the base fields; the memory fields are added here
+        cfg = from_mapping(Config, merge(to_mapping(cfg), {"env": {"error_filter_s": 0.0,
+                                                                   "observe_previous_action": False}}))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_setup = time.perf_counter()
@@ -53,8 +62,10 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     obs, infos = env.reset(seed=seed)
     sim = env.sim
     zero = np.zeros(env.action_space(env.possible_agents[0]).shape, dtype=np.float32)
+    memory = ObservationMemory(sim.n, memory_cfg, env.dt) if with_memory else None
+    index = env.agent_index
     bar = tqdm(total=round(env.time_limit), unit="sim s", desc=f"fleet print ({controller})",
-               disable=not progress, dynamic_ncols=True, leave=False)
+               disable=not progress, dynamic_ncols=True, leave=False, position=bar_position)
     steps, interrupted, info = 0, False, {}
     t0 = time.perf_counter()
     try:
@@ -64,9 +75,22 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
                 printing = [a for a in env.agents if infos.get(a, {}).get("phase") == "print"]
                 actions = {a: zero for a in env.agents}
                 if printing:
-                    acts = policy(np.stack([obs[a] for a in printing]))
+                    x = np.stack([obs[a] for a in printing])
+                    if memory is not None:
+                        u = np.array([index[a] for a in printing])
+                        rt = np.swapaxes(sim.measured.rotation[u], 1, 2)
+                        x = np.concatenate([x, memory.features(rt, u)], axis=1).astype(np.float32)
+                    acts = policy(x)
                     actions.update({a: np.clip(acts[j], -1.0, 1.0) for j, a in enumerate(printing)})
             obs, _, _, _, infos = env.step(actions)
+            if memory is not None:
+                taken = np.zeros((sim.n, zero.shape[0]))
+                for a, act in actions.items():
+                    taken[index[a]] = act
+                memory.update(sim, taken)
+                acted = np.zeros(sim.n, bool)
+                acted[[index[a] for a in printing]] = True
+                memory.reset(~acted)  # a print's first observation has a clear memory, as in training
             info = infos
             steps += 1
             if steps % 100 == 0:

@@ -10,9 +10,12 @@ the total bead volume always equals the extruded volume.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+
+from .kernels import lay_beads
 
 _FIELDS = ("centre", "volume", "time", "chunk", "uav")
 
@@ -42,6 +45,7 @@ class Deposition:
         self.last_time = np.zeros(self.n)
         self.last_chunk = np.full(self.n, -1, dtype=np.int32)
         self.extruding = np.zeros(self.n, dtype=bool)
+        self._idle = True
 
     # -- arrays -------------------------------------------------------------------------------
     @property
@@ -68,6 +72,15 @@ class Deposition:
     def uav(self) -> np.ndarray:
         """Index of the UAV that laid each bead (M,)."""
         return self._uav[: self.count]
+
+    @property
+    def idle(self) -> bool:
+        """No extruder running and no material pending: a step without flow lays nothing (kept
+        up to date by every method that changes either, so that asking costs nothing)."""
+        return self._idle
+
+    def _update_idle(self) -> None:
+        self._idle = not self.extruding.any() and not (self.pending > 0).any()
 
     @property
     def total_volume(self) -> float:
@@ -114,6 +127,24 @@ class Deposition:
         previous call); ``extruded`` (K, N): material extruded during each tick, m^3 (0: off);
         ``chunk`` (K, N): chunk being printed during each tick; ``t0``: time of row 0, ``dt``: tick.
         """
+        positions, extruded, chunk = self._checked(positions, extruded, chunk)
+        if not extruded.any():
+            return self._flush_stopped()
+        if not (float(extruded.min()) >= 0.0 and math.isfinite(float(extruded.sum()))):
+            raise ValueError("extruded volumes must be finite and >= 0")
+        start = self.count
+        (centre, vol, when, bead_chunk, bead_uav, self.arc, self.pending, self.last_pos, self.last_time,
+         last_chunk, self.extruding) = lay_beads(positions, extruded, chunk.astype(np.int64), float(t0), float(dt),
+                                                 self.spacing, self.arc, self.pending, self.last_pos,
+                                                 self.last_time, self.last_chunk.astype(np.int64))
+        self.last_chunk = last_chunk.astype(np.int32)
+        self._append(centre, vol, when, bead_chunk, bead_uav)
+        self._update_idle()
+        return np.arange(start, self.count)
+
+    def _checked(self, positions: np.ndarray, extruded: np.ndarray, chunk: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The inputs of :meth:`deposit` as arrays, their shapes checked against the fleet."""
         positions = np.asarray(positions, dtype=float)
         extruded = np.asarray(extruded, dtype=float)
         chunk = np.asarray(chunk)
@@ -123,74 +154,23 @@ class Deposition:
                 f"deposit expects positions (K+1, {self.n}, 3), extruded and chunk (K, {self.n});"
                 f" got {positions.shape}, {extruded.shape}, {chunk.shape}"
             )
-        if not extruded.any():  # nothing flows: only flush what an extruder that just stopped left
-            start = self.count
-            stopped = self.pending > 0
-            if stopped.any():
-                self._flush(np.flatnonzero(stopped))
-            self.extruding[:] = False
-            return np.arange(start, self.count)
-        if np.any(extruded < 0) or not np.all(np.isfinite(extruded)):
-            raise ValueError("extruded volumes must be finite and >= 0")
+        return positions, extruded, chunk
+
+    def _flush_stopped(self) -> np.ndarray:
+        """Nothing flows: lay only what the extruders that just stopped left; the new bead indices."""
         start = self.count
-        on = extruded > 0
-        step = positions[1:] - positions[:-1]
-        seg = np.linalg.norm(step, axis=2) * on  # (K, N) extruding arc per tick
-        cum_arc = self.arc[None, :] + np.cumsum(seg, axis=0)
-        cum_vol = np.cumsum(extruded, axis=0)  # material since the call began
-        s = self.spacing
-        first = np.floor(self.arc / s).astype(np.int64) + 1
-        last = np.floor(cum_arc[-1] / s).astype(np.int64)
-        counts = np.maximum(last - first + 1, 0)
-        total = int(counts.sum())
-        if total:
-            uav = np.repeat(np.arange(n), counts)
-            offsets = np.cumsum(counts) - counts
-            j = np.arange(total) - np.repeat(offsets, counts) + np.repeat(first, counts)
-            arc = j * s
-            # locate each bead's tick: first tick whose cumulative arc reaches the bead's arc
-            span = float(cum_arc[-1].max()) + s + 1.0
-            keyed = (cum_arc.T + span * np.arange(n)[:, None]).ravel()
-            idx = np.searchsorted(keyed, arc + span * uav, side="left")
-            tick = idx - uav * k
-            tick = np.clip(tick, 0, k - 1)
-            seg_b = seg[tick, uav]
-            before = cum_arc[tick, uav] - seg_b
-            frac = np.clip((arc - before) / np.where(seg_b > 0, seg_b, 1.0), 0.0, 1.0)
-            centre = positions[tick, uav] + frac[:, None] * step[tick, uav]
-            vol_before = np.where(tick > 0, cum_vol[np.maximum(tick - 1, 0), uav], 0.0)
-            vol_abs = self.pending[uav] + vol_before + frac * extruded[tick, uav]
-            prev = np.empty(total)
-            prev[1:] = vol_abs[:-1]
-            group_start = np.zeros(total, dtype=bool)
-            group_start[offsets[counts > 0]] = True
-            prev[group_start] = 0.0
-            vol = vol_abs - prev
-            group_end = np.r_[group_start[1:], True]
-            laid = np.zeros(n)
-            laid[uav[group_end]] = vol_abs[group_end]
-            self.pending = self.pending + cum_vol[-1] - laid
-            self._append(centre, vol, t0 + (tick + frac) * dt, chunk[tick, uav], uav)
-        else:
-            self.pending = self.pending + cum_vol[-1]
-        self.arc = cum_arc[-1]
-        # remember where each UAV last extruded, and flush the ones whose extruder stopped
-        any_on = on.any(axis=0)
-        last_on = k - 1 - np.argmax(on[::-1], axis=0)
-        cols = np.arange(n)
-        self.last_pos = np.where(any_on[:, None], positions[last_on + 1, cols], self.last_pos)
-        self.last_time = np.where(any_on, t0 + (last_on + 1) * dt, self.last_time)
-        self.last_chunk = np.where(any_on, chunk[last_on, cols], self.last_chunk)
-        stopped = ~on[-1] & (self.pending > 0)
+        stopped = self.pending > 0
         if stopped.any():
             self._flush(np.flatnonzero(stopped))
-        self.extruding = on[-1]
+        self.extruding[:] = False
+        self._update_idle()
         return np.arange(start, self.count)
 
     def _flush(self, uavs: np.ndarray) -> None:
         self._append(self.last_pos[uavs], self.pending[uavs], self.last_time[uavs],
                      self.last_chunk[uavs], uavs)
         self.pending[uavs] = 0.0
+        self._update_idle()
 
     def finish(self) -> np.ndarray:
         """Lay every UAV's pending material as a last bead; returns the indices of the new beads."""

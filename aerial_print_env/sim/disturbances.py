@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..config.scenario import NoiseConfig, WindConfig
+from .kernels import quadratic_drag
 
 
 class Wind:
@@ -23,6 +24,8 @@ class Wind:
         self.n = n
         self.rng = rng
         self.mean = np.asarray(cfg.mean, dtype=float)
+        self._mean_row = self.mean.reshape(1, 3).copy()
+        self._k_drag = 0.5 * cfg.air_density * cfg.drag_area
         self.std = np.asarray(cfg.gust_std, dtype=float)
         self.enabled_gusts = cfg.gust_model != "none" and bool(np.any(self.std > 0))
         self.shared = np.zeros(3)
@@ -55,11 +58,17 @@ class Wind:
         gust = math.sqrt(c) * self.shared[None, :] + math.sqrt(1.0 - c) * self.own
         return self.mean[None, :] + gust * self.std[None, :]
 
+    def field(self) -> np.ndarray:
+        """Wind velocity rows for :func:`aerial_print_env.sim.kernels.quadratic_drag`: (N, 3) with
+        gusts, else the mean wind as one shared row (1, 3)."""
+        return self.velocity() if self.enabled_gusts else self._mean_row
+
     def force(self, body_velocity: np.ndarray) -> np.ndarray:
         """Quadratic drag 0.5 rho CdA |w - v| (w - v) on each UAV, (N, 3) N."""
-        rel = self.velocity() - body_velocity
-        k = 0.5 * self.cfg.air_density * self.cfg.drag_area
-        return k * np.linalg.norm(rel, axis=1, keepdims=True) * rel
+        wind = self.field()
+        out = np.empty((self.n, 3))
+        quadratic_drag(wind, np.asarray(body_velocity, dtype=np.float64), self._k_drag, out)
+        return out
 
 
 def small_rotations(rotvec: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..config.fleet import FleetConfig
 from ..config.scenario import FailureConfig
+from .kernels import failure_codes
 
 
 class Failure(enum.IntEnum):
@@ -94,9 +95,6 @@ class PartGrid:
         return inside & self.occ[idx[..., 0], idx[..., 1], idx[..., 2]]
 
 
-_PROBES = np.array([[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
-
-
 def detect_failures(
     shape: UAVShape,
     cfg: FailureConfig,
@@ -111,58 +109,30 @@ def detect_failures(
 ) -> np.ndarray:
     """A :class:`Failure` code per UAV (N,) for the ``active`` ones (the others get NONE).
 
-    On the ground: a sphere other than the nozzle's below z = 0, the nozzle tip more than
-    ``ground_penetration`` below it, or the nozzle down on the ground (within ``ground_penetration``)
-    while its reference (``nozzle_ref``) is more than ``ground_drop`` higher: it fell.
+    Checked in this order, the first that holds wins: leaving the site (outside ``site_radius``
+    or above ``ceiling``), a flip (tilt past ``max_tilt_deg``), the ground (a sphere other than
+    the nozzle's below z = 0, the nozzle tip more than ``ground_penetration`` below it, or the
+    nozzle down on the ground, within ``ground_penetration``, while its reference
+    ``nozzle_ref`` is more than ``ground_drop`` higher: it fell), another UAV (any two spheres
+    of two UAVs overlap; both are flagged), the printed part (the centre or one of the six
+    extreme points of a sphere not near the nozzle in an occupied voxel). A non-finite pose is
+    NAN_STATE. One compiled call (:func:`aerial_print_env.sim.kernels.failure_codes`).
     """
+    pos, rot, nozzle = (np.asarray(a, dtype=np.float64) for a in (pos, rot, nozzle))
     n = len(pos)
     code = np.zeros(n, dtype=np.int64)
-    finite = np.isfinite(pos).all(axis=1) & np.isfinite(rot).all(axis=(1, 2)) & np.isfinite(nozzle).all(axis=1)
-    code[active & ~finite] = Failure.NAN_STATE
-    ok = np.flatnonzero(active & finite)
-    if len(ok) == 0:
-        return code
-    p, r, z = pos[ok], rot[ok], nozzle[ok]
-    centres, radii, _ = shape.spheres(p, r, z)
-    found = np.zeros(len(ok), dtype=np.int64)
-
-    def flag(mask: np.ndarray, reason: Failure) -> None:
-        found[mask & (found == 0)] = reason
-
-    flag((p[:, 0] ** 2 + p[:, 1] ** 2 > cfg.site_radius ** 2) | (p[:, 2] > cfg.ceiling), Failure.LEFT_SITE)
-    flag(r[:, 2, 2] < math.cos(math.radians(cfg.max_tilt_deg)), Failure.FLIP)
-    # the ground: no sphere but the nozzle's may reach below z = 0; the nozzle tip may touch, not sink in
-    low = (centres[:, :-1, 2] - radii[None, :-1]).min(axis=1)
-    down = (low < -ground_penetration) | (z[:, 2] < -ground_penetration)
-    if nozzle_ref is not None:
-        zr = nozzle_ref[ok, 2]
-        down |= (z[:, 2] < ground_penetration) & (zr - z[:, 2] > ground_drop)
-    flag(down, Failure.HIT_GROUND)
-    # other UAVs: only pairs whose bodies are close enough for any of their spheres to touch
-    if len(ok) > 1:
-        reach = 2.0 * (float(np.max(np.linalg.norm(shape.fixed, axis=1) + shape.fixed_radius))
-                       + float(np.max(np.linalg.norm(z - p, axis=1))) + shape.arm_radius)
-        dp = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
-        near = np.argwhere(np.triu(dp < reach, 1))
-        if len(near):
-            a, b = near[:, 0], near[:, 1]
-            d = np.linalg.norm(centres[a][:, :, None, :] - centres[b][:, None, :, :], axis=3)
-            touch = (d < radii[None, :, None] + radii[None, None, :]).any(axis=(1, 2))
-            hit_uav = np.zeros(len(ok), bool)
-            hit_uav[a[touch]] = True
-            hit_uav[b[touch]] = True
-            flag(hit_uav, Failure.HIT_UAV)
-    # the printed part: probe each sphere's centre and six extreme points, away from the nozzle
-    if grid is not None and grid.any:
-        lo, hi = grid.lo, grid.lo + grid.voxel * np.array(grid.occ.shape)
-        span = float(np.max(np.linalg.norm(z - p, axis=1))) + 1.0
-        close = np.all((p > lo - span) & (p < hi + span), axis=1)
-        if close.any():
-            c, zc = centres[close], z[close]
-            far = np.linalg.norm(c - zc[:, None, :], axis=2) > shape.exempt_near_nozzle + radii[None, :]
-            probes = c[:, :, None, :] + radii[None, :, None, None] * _PROBES[None, None, :, :]
-            hit = np.zeros(len(ok), bool)
-            hit[close] = (grid.occupied(probes).any(axis=2) & far).any(axis=1)
-            flag(hit, Failure.HIT_PART)
-    code[ok] = found
+    ref = pos if nozzle_ref is None else np.asarray(nozzle_ref, dtype=np.float64)
+    if grid is None:
+        occ, lo, voxel, occupied = _NO_GRID, np.zeros(3), 1.0, False
+    else:
+        occ, lo, voxel, occupied = grid.occ, grid.lo, grid.voxel, grid.any
+    centres = np.empty((n, len(shape.fixed) + len(shape.arm_fraction), 3))
+    failure_codes(pos, rot, nozzle, np.asarray(active, dtype=bool), ref, nozzle_ref is not None,
+                  shape.fixed, shape.fixed_radius, shape.arm_fraction, float(shape.arm_radius),
+                  float(shape.exempt_near_nozzle), float(cfg.site_radius), float(cfg.ceiling),
+                  math.cos(math.radians(cfg.max_tilt_deg)), float(ground_penetration), float(ground_drop),
+                  occ, np.asarray(lo, dtype=np.float64), float(voxel), bool(occupied), centres, code)
     return code
+
+
+_NO_GRID = np.zeros((1, 1, 1), dtype=bool)

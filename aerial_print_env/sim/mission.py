@@ -166,8 +166,8 @@ class Mission:
         k = tick - self.start_tick
         if np.ndim(ahead):
             k = k[:, None] + np.asarray(ahead)[None, :]
-            return self.offset[:, None] + np.clip(k, 0, (self.length - 1)[:, None])
-        return self.offset + np.clip(k + ahead, 0, self.length - 1)
+            return self.offset[:, None] + np.minimum(np.maximum(k, 0), (self.length - 1)[:, None])
+        return self.offset + np.minimum(np.maximum(k + ahead, 0), self.length - 1)
 
     @property
     def printing(self) -> np.ndarray:
@@ -226,11 +226,17 @@ class Mission:
     def update(self, tick: int, t: float) -> list[tuple[int, str, int]]:
         """Advance phases at a policy-step boundary; returns events (uav, what, chunk)."""
         events: list[tuple[int, str, int]] = []
-        done = self.track_done(tick)
-        # only UAVs whose track ended, or who wait on a time or a condition, can change phase
-        waiting = ((self.phase == _DOCKED) & (t + 1e-9 >= self.wake)) | (self.phase == _HOLD)
-        for u in np.flatnonzero((done | waiting) & (self.phase != _FINISHED) & (self.phase != _FAILED)):
-            u = int(u)
+        # only UAVs whose track ended, or who wait on a time or a condition, can change phase; a
+        # docked UAV only once its wake time has come (``fail`` resets every wake time)
+        # (Python lists: for a fleet's handful this beats a dozen small numpy operations)
+        phase, start, length, wake = (self.phase.tolist(), self.start_tick.tolist(), self.length.tolist(),
+                                      self.wake.tolist())
+        due = [u for u in range(self.n) if (t + 1e-9 >= wake[u] if phase[u] == _DOCKED else (
+            phase[u] != _FINISHED and phase[u] != _FAILED and (tick - start[u] >= length[u] - 1 or phase[u] == _HOLD)))]
+        if not due:
+            return events
+        done = [tick - s >= ln - 1 for s, ln in zip(start, length)]  # track_done(tick), as a list
+        for u in due:
             ph = int(self.phase[u])
             if ph in (_FAILED, _FINISHED):
                 continue

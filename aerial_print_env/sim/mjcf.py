@@ -3,7 +3,8 @@
 API (stable; the fleet simulator builds on it)::
 
     xml = fleet_mjcf(fleet, n_uavs=None, pads=None, physics_rate_hz=500.0, arm_mode=None,
-                     material_m3=None, extra_geoms="", extra_assets="", collide_uavs=False)
+                     material_m3=None, extra_geoms="", extra_assets="", collide_uavs=False,
+                     contacts=True)
     model = mujoco.MjModel.from_xml_string(xml)
     idx = FleetIndex.from_model(model, n)     # per-UAV address arrays for vectorised access
     tank = TankMass(model, idx, fleet)        # tank.set(material_m3 (N,)): the tanks empty
@@ -28,10 +29,16 @@ One model holds every UAV. Names, for UAV ``i``:
   in ``rigid`` mode there is no joint and the link is fixed at the tilt.
 - world: ``ground`` plane (the only thing UAVs collide with, unless ``collide_uavs``), visual
   ``pad_{i}`` discs, a light; ``extra_geoms`` (XML) is inserted into the worldbody.
+  ``contacts=False`` switches MuJoCo's collision detection off altogether (``<flag
+  contact="disable"/>``): the fleet simulator detects ground, UAV and part hits geometrically
+  (:mod:`aerial_print_env.sim.failures`) and freezes a UAV that hit something, so the contact
+  pipeline (a third of an 8-UAV step) would only cost time.
 
 Keyframe ``hover``: every UAV level above its pad with the nozzle TAKEOFF_CLEARANCE above it,
-the arm at its tilt, rotors at the hover thrust. Physics at ``physics_rate_hz`` (>= 500 Hz),
-``implicitfast`` integrator (the arm damper is integrated implicitly).
+the arm at its tilt, rotors at the hover thrust. Physics at ``physics_rate_hz`` (>= 500 Hz);
+integrator from :func:`integrator_for`: ``Euler`` (MuJoCo's semi-implicit Euler, which
+integrates the passive arm's joint damper implicitly) for rigid and passive arms,
+``implicitfast`` for the actuated arm (its servo's velocity gain is integrated implicitly).
 """
 
 from __future__ import annotations
@@ -47,8 +54,15 @@ from ..flight.allocation import ROTOR_SPIN, rotor_positions
 from ..flight.kinematics import arm_vector
 from ..flight.params import GRAVITY, VehicleParams, tank_dimensions, tank_inertia
 from ..flight.trajectory import TAKEOFF_CLEARANCE
+from .kernels import tank_masses
 
 MIN_PHYSICS_RATE_HZ = 500.0
+
+
+def integrator_for(arm_mode: str) -> str:
+    """MuJoCo's integrator for an arm mode: semi-implicit Euler (joint damping implicit, the
+    cheapest step) unless the arm servo's velocity gain needs ``implicitfast``."""
+    return "implicitfast" if arm_mode == "actuated" else "Euler"
 MIN_THRUST_TO_WEIGHT = 1.1  # below this a UAV cannot hover with any control margin
 ARM_MODES = ("rigid", "passive", "actuated")
 
@@ -136,8 +150,10 @@ def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3
 def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
                pads: "np.ndarray | list | tuple | None" = None, physics_rate_hz: float = 500.0,
                arm_mode: str | None = None, material_m3: "np.ndarray | float | None" = None,
-               extra_geoms: str = "", extra_assets: str = "", collide_uavs: bool = False) -> str:
-    """One MJCF document with ``n_uavs`` (default ``fleet.count``) UAVs on their pads."""
+               extra_geoms: str = "", extra_assets: str = "", collide_uavs: bool = False,
+               contacts: bool = True) -> str:
+    """One MJCF document with ``n_uavs`` (default ``fleet.count``) UAVs on their pads
+    (``contacts=False``: MuJoCo's collision detection off, see the module docstring)."""
     n = fleet.count if n_uavs is None else int(n_uavs)
     if n < 1:
         raise ValueError(f"n_uavs must be >= 1, got {n}")
@@ -163,6 +179,7 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
             f"(4 x {fleet.uav.max_rotor_thrust:g} N against {float(params.mass.max()):.2f} kg with the tank full);"
             " raise fleet.uav.max_rotor_thrust or lower fleet.capacity_l")
     hover = params.mass * GRAVITY / 4.0
+    integrator = integrator_for(mode)
     for i in range(n):
         pos = pad_xyz[i] + np.array([0.0, 0.0, z0])
         b, a = _uav_xml(i, fleet, pos, mode, float(mat[i]), float(caps[i]), 3 if collide_uavs else 1)
@@ -175,7 +192,8 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
         ' contype="0" conaffinity="0" rgba="0.2 0.5 0.9 0.5"/>' for i in range(n))
     return f"""<mujoco model="aerial_print_fleet">
 <compiler angle="radian" autolimits="true"/>
-<option timestep="{_f(1.0 / physics_rate_hz)}" gravity="0 0 {_f(-GRAVITY)}" integrator="implicitfast"/>
+<option timestep="{_f(1.0 / physics_rate_hz)}" gravity="0 0 {_f(-GRAVITY)}" integrator="{integrator}">
+<flag contact="{'enable' if contacts else 'disable'}"/></option>
 <visual><global offwidth="1280" offheight="720"/><quality shadowsize="2048"/></visual>
 <asset>
 <texture name="grid" type="2d" builtin="checker" width="512" height="512" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7"/>
@@ -269,21 +287,24 @@ class TankMass:
         self._fraction = setconst_fraction
         self._last = model.body_mass[index.tank_body].copy()
         self._inertia_per_kg = tank_inertia(np.ones(n), self.capacity)  # (N, 3), scales with mass
+        self._tank_body = np.ascontiguousarray(index.tank_body, dtype=np.int64)
+        self.capacity = self.capacity.astype(np.float64)
 
     def mass(self, material_m3: np.ndarray) -> np.ndarray:
         return self.empty + self.density * np.asarray(material_m3, float)
 
     def set(self, material_m3: np.ndarray) -> np.ndarray:
         """Set the tanks to hold ``material_m3`` (N,); returns the tank masses (N,)."""
-        mat = np.asarray(material_m3, float)
-        lo, over = float(mat.min()), float((mat - self.capacity * (1 + 1e-9)).max())
-        if not (math.isfinite(lo) and math.isfinite(over)) or lo < -1e-12 or over > 0:
+        mat = np.ascontiguousarray(material_m3, dtype=np.float64).reshape(-1)
+        if mat.shape != self.capacity.shape:
+            raise ValueError(f"tank material needs one value per UAV ({len(self.capacity)}), got {mat.shape}")
+        m = np.empty(len(mat))
+        status = tank_masses(mat, self.capacity, float(self.empty), float(self.density), self._inertia_per_kg,
+                             self.model.body_mass, self.model.body_inertia, self._tank_body, self._last,
+                             float(self._fraction), m)
+        if status < 0:
             raise ValueError(f"tank material must be finite and within [0, capacity], got {mat}")
-        m = np.maximum(self.empty + self.density * np.maximum(mat, 0.0), 1e-6)
-        tb = self.index.tank_body
-        self.model.body_mass[tb] = m
-        self.model.body_inertia[tb] = m[:, None] * self._inertia_per_kg
-        if float((np.abs(m - self._last) - self._fraction * self._last).max()) > 0:
+        if status:
             mujoco.mj_setConst(self.model, self._scratch)
             self._last = m.copy()
         return m

@@ -11,8 +11,18 @@ gather), add the residual, compute the rotor thrusts, apply the wind drag as an 
 pin the docked and the failed UAVs, and step the physics. Per step: lay the beads of the nozzle
 path (:class:`~aerial_print_env.sim.deposition.Deposition`), empty the tanks, detect failures
 (collision spheres, flips, leaving the site: at 10 Hz; a non-finite state: every step), and let
-the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase. Physical
-contact with the ground stays on in MuJoCo; failures themselves are detected geometrically.
+the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase. Failures are
+detected geometrically, so MuJoCo's contact detection is off (``fleet_mjcf(contacts=False)``):
+docked UAVs are held on their pads kinematically and a UAV that hits something is frozen.
+
+Speed: each controller tick is two compiled calls around ``mj_step``
+(:mod:`aerial_print_env.sim.kernels`): :func:`~aerial_print_env.sim.kernels.control_tick` (the
+reference gather with the residuals, the SE(3) law of
+:func:`aerial_print_env.flight.kernel.lee_fleet` with the controller's own parameters and
+integral state, the rotor commands, the drag and the pinning) and
+:func:`~aerial_print_env.sim.kernels.read_fleet` (the state read-out); the failure checks, the
+observation block and the per-step masks are compiled too. ``SE3Controller.compute`` runs the
+same law; ``tests/sim/test_kernels.py`` checks the two paths agree.
 
 A failed UAV is frozen where it failed and takes no further part (its chunks are abandoned); a
 non-finite state ends the episode (``nan_reason``).
@@ -28,20 +38,29 @@ import trimesh
 
 from ..config import Config, ConfigError
 from ..flight.controller import SE3Controller
+from ..flight.kernel import OUT_WIDTH
 from ..flight.params import GRAVITY, VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
 from .disturbances import SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
+from .kernels import (S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH,
+                      all_finite, control_tick, gather_columns_ahead, gather_rows, read_fleet, step_masks)
 from .mission import ChunkState, Mission, Phase
+
+_DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from ..slicing.toolpath import Toolpath
-from .references import FLOW, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows, segment_from_rows
+from .references import (NOZZLE, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows,
+                         segment_from_rows)
 
 MASS_UPDATE_S = 0.5  # the controller's mass model follows the tanks at this period
 FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
-_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+_BAD_WARNING_IDS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                            mujoco.mjtWarning.mjWARN_BADQACC))
+_NONE_FAILED = np.zeros(0, dtype=np.int64)
+_NO_PIN = (_NONE_FAILED, np.zeros(0), _NONE_FAILED, _NONE_FAILED, _NONE_FAILED)
 
 
 def rates(config: Config) -> tuple[float, int, int]:
@@ -121,10 +140,13 @@ class FleetSim:
         self.chunk_ids = [t.id for t in graph.tasks]
         assets, geoms = _mesh_xml(meshes or {})
         xml = fleet_mjcf(fleet, n_uavs=self.n, pads=np.asarray(graph.pads), physics_rate_hz=config.flight.physics_rate_hz,
-                         arm_mode=arm.mode, extra_assets=assets, extra_geoms=geoms)
+                         arm_mode=arm.mode, extra_assets=assets, extra_geoms=geoms, contacts=False)
         self.model = mujoco.MjModel.from_xml_string(xml)
+        self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
         self.index = FleetIndex.from_model(self.model, self.n)
+        self._tree = self.model.body_treeid[self.index.body].astype(np.int64)
+        self._sleep_key = b""
         self.tank = TankMass(self.model, self.index, fleet)
         self.capacity = np.array(fleet.capacities_m3 * self.n)[: self.n] if len(fleet.capacities_m3) == 1 \
             else np.array(fleet.capacities_m3)
@@ -143,20 +165,21 @@ class FleetSim:
         self.deposition = Deposition(self.n, config.env.bead_spacing * self.bead_width)
         self.hover_thrust = None
         self._has_arm = self.index.arm_qpos >= 0
-        self._any_arm = bool(self._has_arm.any())
-        self._arm_qpos = np.maximum(self.index.arm_qpos, 0)
-        self._arm_qvel = np.maximum(self.index.arm_qvel, 0)
         self._tilt = fleet.arm.tilt
-        self._rest_angle = np.full(self.n, fleet.arm.tilt)
-        self._rest_rate = np.zeros(self.n)
-        self._rest_arm = self._arm_vectors(self._rest_angle)
-        self._rot = np.zeros((self.n, 3, 3))
-        self._rot9 = self._rot.reshape(self.n, 9)
+        self._ctrl_idx = np.ascontiguousarray(self.index.ctrl, dtype=np.int64)
+        self._body_idx = np.ascontiguousarray(self.index.body, dtype=np.int64)
+        self._zero3 = np.zeros((self.n, 3))
+        self._k_drag = 0.5 * config.scenario.wind.air_density * config.scenario.wind.drag_area
+        self._qadr = np.ascontiguousarray(self.index.qpos[:, 0], dtype=np.int64)
+        self._vadr = np.ascontiguousarray(self.index.qvel[:, 0], dtype=np.int64)
+        self._arm_q = np.ascontiguousarray(self.index.arm_qpos, dtype=np.int64)
+        self._arm_v = np.ascontiguousarray(self.index.arm_qvel, dtype=np.int64)
         self.failure_every = max(1, int(round(FAILURE_CHECK_S / self.step_dt)))
         self._dock_qpos = np.zeros((self.n, 7))
         self._dock_qpos[:, 0:3] = self.mission.docks
         self._dock_qpos[:, 3] = 1.0
         self._key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover")
+        self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
         self.renderer = None
         self.reset(0)
 
@@ -178,6 +201,8 @@ class FleetSim:
         """
         self.rng = np.random.default_rng(seed)
         sc = self.config.scenario
+        self._pin_cache, self._pin_version = None, 0
+        self._allow_sleep(np.zeros(self.n, bool))
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key)
         self._start_motors_at_ctrl()
         self.material = self.capacity.copy()
@@ -187,6 +212,8 @@ class FleetSim:
         self._next_mass_update = MASS_UPDATE_S
         self.wind = Wind(sc.wind, self.n, self.rng)
         self.noise = SensorNoise(sc.noise, self.n, self.rng)
+        calm = not self.wind.enabled_gusts and not np.any(self.wind.mean)
+        self._drag = not calm or sc.wind.drag_area > 0
         self.mission.reset()
         self.deposition.reset()
         self.grid.reset()
@@ -216,7 +243,7 @@ class FleetSim:
         self.pinned_qpos = self.data.qpos[self.index.qpos].copy()
         self._read_state()
         self.measured = self._measure()
-        self.last_rows = self.pool.gather(self.mission.rows(0))
+        self.last_rows = self._gather(0)
         if print_start:
             self._start_motors_on_command(np.array(sorted(print_start)))
 
@@ -249,24 +276,14 @@ class FleetSim:
 
     # -- state -----------------------------------------------------------------------------
     def _read_state(self) -> None:
-        d, idx = self.data, self.index
-        q = d.qpos[idx.qpos]
-        v = d.qvel[idx.qvel]
-        self.pos = q[:, 0:3]
-        self.quat = q[:, 3:7]
-        self.vel = v[:, 0:3]
-        self.omega = v[:, 3:6]
-        if self._any_arm:
-            self.arm_angle = np.where(self._has_arm, d.qpos[self._arm_qpos], self._tilt)
-            self.arm_rate = np.where(self._has_arm, d.qvel[self._arm_qvel], 0.0)
-            r_arm = self._arm_vectors(self.arm_angle)
-        else:
-            self.arm_angle, self.arm_rate, r_arm = self._rest_angle, self._rest_rate, self._rest_arm
-        rot = self._rot
-        for i in range(self.n):  # MuJoCo's own conversion: cheaper than numpy for a fleet's handful
-            mujoco.mju_quat2Mat(self._rot9[i], self.quat[i])
-        self.rot = rot.copy()
-        self.nozzle = self.pos + (self.rot @ r_arm[:, :, None])[:, :, 0]
+        """The fleet's true state from ``qpos``/``qvel`` (one compiled call; fresh arrays each time)."""
+        arm = self.config.fleet.arm
+        st = np.empty((self.n, STATE_WIDTH))
+        read_fleet(self.data.qpos, self.data.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v,
+                   float(self._tilt), arm.length_to_joint, arm.length_to_nozzle, st)
+        self.pos, self.vel, self.omega, self.quat = st[:, S_POS], st[:, S_VEL], st[:, S_OMEGA], st[:, S_QUAT]
+        self.rot = st[:, S_ROT].reshape(self.n, 3, 3)
+        self.arm_angle, self.arm_rate, self.nozzle = st[:, S_ARM], st[:, S_ARM_RATE], st[:, S_NOZZLE]
 
     def _arm_vectors(self, theta: np.ndarray) -> np.ndarray:
         """The nozzle in the body frame for joint angles theta (N,), (N, 3)."""
@@ -292,90 +309,117 @@ class FleetSim:
         if self.nan_reason:
             raise RuntimeError(f"the episode has ended ({self.nan_reason}); call reset()")
         k_ticks, n = self.ticks_per_step, self.n
-        d, m, idx, mission = self.data, self.model, self.index, self.mission
+        d, m, mission = self.data, self.model, self.mission
         nozzles = np.empty((k_ticks + 1, n, 3))
         nozzles[0] = self.nozzle
         vol = np.zeros((k_ticks, n))
-        chunk = np.tile(mission.chunk, (k_ticks, 1))
+        chunk = np.empty((k_ticks, n), dtype=np.int64)
+        chunk[:] = mission.chunk
         t0 = self.time
-        alive = self.failure == 0
-        pinned = (mission.held | ~alive)
-        any_pinned = bool(pinned.any())
-        printing = mission.printing & alive
-        any_printing = bool(printing.any())
-        calm = not self.wind.enabled_gusts and not np.any(self.wind.mean)
+        masks = np.empty((4, n), dtype=bool)
+        flags = step_masks(mission.phase, self.failure, _DOCKED, _FINISHED, _PRINT, masks)
+        alive, held, pinned, printing = masks
+        any_pinned, any_printing = bool(flags & 1), bool(flags & 2)
+        self._allow_sleep(pinned)
+        drag = self._drag
+        if any_pinned:  # a sleeping UAV stays put by itself; writing its qpos would wake it
+            awake = pinned & (d.tree_asleep[self._tree] < 0)
+            pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = self._pin_targets(awake, held & alive & awake)
+        else:
+            pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
+        has_res = residual_acc is not None or residual_pos is not None
+        res_acc = self._zero3 if residual_acc is None else np.asarray(residual_acc, dtype=np.float64)
+        res_pos = self._zero3 if residual_pos is None else np.asarray(residual_pos, dtype=np.float64)
+        packed, gains, integral, saturated = self.controller.kernel_arguments()
+        pool = self.pool.data
+        ctrl, xfrc, ctrl_idx, body_idx = d.ctrl, d.xfrc_applied, self._ctrl_idx, self._body_idx
+        gusts = drag and self.wind.enabled_gusts
+        wind = self.wind.field()
+        qpos, qvel, tilt = d.qpos, d.qvel, float(self._tilt)
         for k in range(k_ticks):
-            rows = self.pool.gather(mission.rows(self.tick))
-            self.last_rows = rows
-            ref = flat_from_rows(rows, residual_acc, residual_pos)
-            meas = self.measured
-            state = FleetState(meas.position, meas.velocity, meas.rotation, meas.angular_velocity)
-            thrust, _ = self.controller.compute(state, ref)
-            if not alive.all():
-                thrust = np.where(alive[:, None], thrust, 0.0)
-            d.ctrl[idx.ctrl] = thrust
-            if not calm or self.config.scenario.wind.drag_area > 0:
+            rows = np.empty((n, pool.shape[1]))
+            out = np.empty((n, OUT_WIDTH))
+            if gusts:
                 self.wind.step(self.dt)
-                force = self.wind.force(self.vel)
-                if any_pinned:
-                    force = np.where(pinned[:, None], 0.0, force)
-                d.xfrc_applied[idx.body, 0:3] = force
-            if any_printing:
-                flow = np.where(printing, rows[:, FLOW], 0.0) * self.dt
-                vol[k] = np.minimum(flow, np.maximum(self.material - vol.sum(axis=0), 0.0))
-            if any_pinned:
-                self._pin(pinned)
+                wind = self.wind.field()
+            meas = self.measured
+            # reference rows, the law, rotor commands, drag, the pinned UAVs held, the material
+            # extruded: one compiled call
+            control_tick(pool, mission.offset, mission.start_tick, mission.length, self.tick, res_acc, res_pos,
+                         has_res, meas.position, meas.velocity, meas.rotation, meas.angular_velocity, packed,
+                         gains, integral, saturated, out, rows, alive, ctrl, ctrl_idx, drag, wind, self.vel,
+                         self._k_drag, pinned, xfrc, body_idx, qpos, qvel, pin_q, pin_val, pin_v, pin_arm_q,
+                         pin_arm_v, tilt, printing, self.material, vol, k, self.dt)
+            self.last_rows = rows
             mujoco.mj_step(m, d, self.nstep)
             self.tick += 1
             self.time = self.tick * self.dt
             self._read_state()
             nozzles[k + 1] = self.nozzle
             self.measured = self._measure()
-        return self._after_step(nozzles, vol, chunk, t0)
+        return self._after_step(nozzles, vol, chunk, t0, any_printing)
+
+    def _allow_sleep(self, pinned: np.ndarray) -> None:
+        """Let MuJoCo put the pinned UAVs (docked or failed, held still every tick) to sleep, so
+        their dynamics cost nothing; the others may never sleep (a policy change wakes them)."""
+        key = pinned.tobytes()
+        if key == self._sleep_key:
+            return
+        self._sleep_key = key
+        policy = np.where(pinned, int(mujoco.mjtSleepPolicy.mjSLEEP_ALLOWED),
+                          int(mujoco.mjtSleepPolicy.mjSLEEP_NEVER))
+        self.model.tree_sleep_policy[self._tree] = policy
 
     def _bad_count(self) -> int:
-        w = self.data.warning
-        return int(sum(w[int(k)].number for k in _BAD_WARNINGS))
+        a, b, c = self._warnings  # live views of MuJoCo's warning counters
+        return a.number + b.number + c.number
 
-    def _pin(self, pinned: np.ndarray) -> None:
-        """Hold docked UAVs on their dock and failed ones where they failed."""
-        d, idx = self.data, self.index
-        q = np.where((self.mission.held & (self.failure == 0))[:, None], self._dock_qpos, self.pinned_qpos)
-        d.qpos[idx.qpos[pinned]] = q[pinned]
-        d.qvel[idx.qvel[pinned]] = 0.0
-        if self._any_arm:
-            arm = pinned & self._has_arm
-            d.qpos[idx.arm_qpos[arm]] = self._tilt
-            d.qvel[idx.arm_qvel[arm]] = 0.0
+    def _pin_targets(self, pinned: np.ndarray, docked: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Where the pinned UAVs are held this step: ``docked`` ones on their dock, failed ones
+        where they failed, the arm at its tilt (qpos and qvel addresses, qpos values, arm
+        addresses); cached until the pinned set, the docked set or a failure pose changes."""
+        key = (pinned.tobytes(), docked.tobytes(), self._pin_version)
+        if self._pin_cache is not None and self._pin_cache[0] == key:
+            return self._pin_cache[1]
+        idx = self.index
+        q = np.where(docked[:, None], self._dock_qpos, self.pinned_qpos)
+        arm = pinned & self._has_arm
+        i64 = np.int64
+        targets = (idx.qpos[pinned].ravel().astype(i64), np.ascontiguousarray(q[pinned].ravel()),
+                   idx.qvel[pinned].ravel().astype(i64), idx.arm_qpos[arm].astype(i64), idx.arm_qvel[arm].astype(i64))
+        self._pin_cache = (key, targets)
+        return targets
 
-    def _after_step(self, nozzles: np.ndarray, vol: np.ndarray, chunk: np.ndarray, t0: float) -> dict:
-        new = self.deposition.deposit(nozzles, vol, chunk, t0, self.dt)
+    def _after_step(self, nozzles: np.ndarray, vol: np.ndarray, chunk: np.ndarray, t0: float,
+                    any_printing: bool = True) -> dict:
+        dep = self.deposition
+        new = dep.deposit(nozzles, vol, chunk, t0, self.dt) if any_printing or not dep.idle else _NONE_FAILED
         if len(new):
             self.grid.add(self.deposition.centre[new])
-        used = vol.sum(axis=0)
-        self.material = np.maximum(self.material - used, 0.0)
-        self.extruded += used
-        if self.config.scenario.payload_mass_falls and used.any():
+        used = vol.sum(axis=0) if any_printing else None  # nobody printing: no material moved
+        if used is not None:
+            self.material = np.maximum(self.material - used, 0.0)
+            self.extruded += used
+        if used is not None and self.config.scenario.payload_mass_falls and used.any():
             self.tank.set(self.material)
             if self.time >= self._next_mass_update:
                 self.controller.set_params(VehicleParams.from_fleet(self.config.fleet, material_m3=self.material,
                                                                     n=self.n))
                 self._next_mass_update = self.time + MASS_UPDATE_S
-        # failures of the UAVs in flight
-        flying = self.mission.flying & self.alive
-        fc = self.config.scenario.failure
-        self._steps += 1
-        if self._steps % self.failure_every == 0 or not np.isfinite(self.pos).all():
-            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle,
-                                   flying, self.grid, nozzle_from_rows(self.last_rows),
-                                   fc.ground_penetration, fc.ground_drop)
-        else:
-            code = np.zeros(self.n, dtype=np.int64)
-        # MuJoCo resets the data itself when qpos, qvel or qacc go bad, so its warning counters tell
+        # failures of the UAVs in flight; MuJoCo resets the data itself when qpos, qvel or qacc go
+        # bad, so its warning counters tell too
         bad = self._bad_count()
-        finite = bad == self._bad and np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()
+        finite = bad == self._bad and all_finite(self.data.qpos, self.data.qvel)
         self._bad = bad
-        failed_now = np.flatnonzero(code != Failure.NONE)
+        self._steps += 1
+        if self._steps % self.failure_every == 0 or not finite:
+            fc = self.config.scenario.failure
+            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle,
+                                   self.mission.flying & self.alive, self.grid, nozzle_from_rows(self.last_rows),
+                                   fc.ground_penetration, fc.ground_drop)
+            failed_now = np.flatnonzero(code != Failure.NONE)
+        else:
+            code, failed_now = None, _NONE_FAILED
         abandoned: list[int] = []
         for u in failed_now:
             self.failure[u] = code[u]
@@ -385,22 +429,35 @@ class FleetSim:
             self.deposition.finish()
             self.pinned_qpos[u] = np.where(np.isfinite(self.data.qpos[self.index.qpos[u]]),
                                            self.data.qpos[self.index.qpos[u]], self.pinned_qpos[u])
-        if not finite or np.any(code == Failure.NAN_STATE):
+            self._pin_version += 1
+        nan_uavs = np.flatnonzero(code == Failure.NAN_STATE) if code is not None else _NONE_FAILED
+        if not finite or len(nan_uavs):
             self.nan_reason = f"non-finite MuJoCo state at t = {self.time:.3f} s" + (
-                f" (UAV {', '.join(map(str, np.flatnonzero(code == Failure.NAN_STATE)))})"
-                if np.any(code == Failure.NAN_STATE) else "")
+                f" (UAV {', '.join(map(str, nan_uavs))})" if len(nan_uavs) else "")
         events = self.mission.update(self.tick, self.time) if not self.nan_reason else []
         return {"beads": new, "failed": failed_now, "abandoned": abandoned, "events": events}
 
     # -- views -----------------------------------------------------------------------------
+    def _gather(self, tick: int) -> np.ndarray:
+        """Every UAV's pool row at ``tick`` as float64 (N, width), one compiled gather."""
+        ms = self.mission
+        rows = np.empty((self.n, self.pool.data.shape[1]))
+        gather_rows(self.pool.data, ms.offset, ms.start_tick, ms.length, int(tick), rows)
+        return rows
+
     def reference_nozzle(self, ahead: np.ndarray | None = None) -> np.ndarray:
         """Reference nozzle positions: now (N, 3), or ``ahead`` ticks ahead (N, L, 3)."""
         if ahead is None:
-            return nozzle_from_rows(self.pool.gather(self.mission.rows(self.tick)))
-        return nozzle_from_rows(self.pool.gather(self.mission.rows(self.tick, ahead)))
+            return nozzle_from_rows(self._gather(self.tick))
+        ms = self.mission
+        ahead = np.ascontiguousarray(ahead, dtype=np.int64).reshape(-1)
+        out = np.empty((self.n, len(ahead), 3))
+        gather_columns_ahead(self.pool.data, ms.offset, ms.start_tick, ms.length, int(self.tick), ahead,
+                             NOZZLE.start, out)
+        return out
 
     def reference_rows(self) -> np.ndarray:
-        return self.pool.gather(self.mission.rows(self.tick))
+        return self._gather(self.tick)
 
     def segment(self) -> np.ndarray:
         return segment_from_rows(self.reference_rows())

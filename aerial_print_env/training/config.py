@@ -46,7 +46,8 @@ class SACConfig:
     train_freq: int = bounded(1, lo=1)
     gradient_steps: int = bounded(1, lo=-1)
     ent_coef: str = "auto_0.1"
-    log_std_init: float = bounded(-3.0, lo=-20.0, hi=2.0)
+    log_std_init: float = bounded(-3.0, lo=-20.0, hi=2.0, doc="gSDE only (use_sde); see zero_init_mean otherwise")
+    zero_init_mean: bool = False  # start at the zero residual, with log std log_std_init on every input
 
 
 @dataclass(frozen=True)

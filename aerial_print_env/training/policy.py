@@ -10,12 +10,15 @@ from __future__ import annotations
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 ALGOS = ("ppo", "sac")
 RESIDUAL_KEYS = ("residual_acceleration", "residual_position")  # what an action of +-1 means: saved with a policy
+# what the policy observes beyond the base fields (and at which rate): saved with it too
+OBSERVATION_KEYS = ("policy_rate_hz", "lookahead_points", "lookahead_dt", "error_filter_s", "observe_previous_action")
+POLICY_ENV_KEYS = RESIDUAL_KEYS + OBSERVATION_KEYS
 
 
 def stats_path(policy_path: str | Path) -> Path:
@@ -32,15 +35,15 @@ def scales_path(policy_path: str | Path) -> Path:
     return p.with_name(stem + ".residual.json")
 
 
-def policy_env_overrides(policy_path: str | Path) -> dict[str, float]:
-    """The ``env`` settings (residual scales) a saved policy acts in; {} when none were saved with it."""
+def policy_env_overrides(policy_path: str | Path) -> dict[str, float | int | bool]:
+    """The ``env`` settings (residual scales, observation fields) a saved policy acts in; {} when none were saved."""
     import json
 
     path = scales_path(resolve_policy_path(policy_path))
     if not path.is_file():
         return {}
     data = json.loads(path.read_text())
-    return {k: float(data[k]) for k in RESIDUAL_KEYS if k in data}
+    return {k: data[k] for k in POLICY_ENV_KEYS if k in data}
 
 
 def resolve_policy_path(path: str | Path) -> Path:
@@ -56,7 +59,7 @@ def resolve_policy_path(path: str | Path) -> Path:
 
 
 def save_policy(model: Any, vec_normalize: Any | None, path: str | Path,
-                residual_scales: dict[str, float] | None = None) -> Path:
+                residual_scales: dict[str, float | int | bool] | None = None) -> Path:
     """Save the SB3 model to ``path`` (.zip) and, if given, its VecNormalize stats and residual scales beside it."""
     import json
 
@@ -68,7 +71,7 @@ def save_policy(model: Any, vec_normalize: Any | None, path: str | Path,
     if vec_normalize is not None:
         vec_normalize.save(stats_path(p))
     if residual_scales:
-        scales_path(p).write_text(json.dumps({k: float(v) for k, v in residual_scales.items()}, indent=2) + "\n")
+        scales_path(p).write_text(json.dumps(dict(residual_scales), indent=2) + "\n")
     return p
 
 
@@ -93,6 +96,66 @@ def _detect_algo(zip_path: Path) -> str:
     raise ValueError(f"cannot tell the algorithm of the policy {str(zip_path)!r} (neither PPO nor SAC)")
 
 
+NumpyActor = Callable[[np.ndarray], np.ndarray]
+
+
+def _numpy_layers(seq: Any) -> list[tuple[str, Any]] | None:
+    """A torch Sequential of Linear/Tanh/ReLU as numpy steps; None if it holds anything else."""
+    import torch
+
+    steps: list[tuple[str, Any]] = []
+    for m in seq:
+        if isinstance(m, torch.nn.Linear):
+            steps.append(("linear", (m.weight.detach().cpu().numpy().T.astype(np.float64),
+                                     m.bias.detach().cpu().numpy().astype(np.float64))))
+        elif isinstance(m, torch.nn.Tanh):
+            steps.append(("tanh", None))
+        elif isinstance(m, torch.nn.ReLU):
+            steps.append(("relu", None))
+        else:
+            return None
+    return steps
+
+
+def _run_layers(steps: list[tuple[str, Any]], x: np.ndarray) -> np.ndarray:
+    for kind, p in steps:
+        if kind == "linear":
+            x = x @ p[0] + p[1]
+        elif kind == "tanh":
+            x = np.tanh(x)
+        else:
+            x = np.maximum(x, 0.0)
+    return x
+
+
+def numpy_actor(model: Any) -> NumpyActor | None:
+    """The deterministic action of an SB3 PPO or SAC MlpPolicy, evaluated in numpy (batch in, batch out).
+
+    The same arithmetic as ``model.predict(obs, deterministic=True)`` (PPO: the mean clipped to the
+    action space; SAC: tanh of the mean, scaled to the space) without torch's per-call overhead, which
+    dominates a fleet print that asks the policy once per step. None when the policy is not a plain
+    MLP on flat observations (then ``predict`` is used)."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    pol = model.policy
+    space = model.action_space
+    low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+    if hasattr(pol, "actor"):  # SAC
+        actor = pol.actor
+        if getattr(actor, "use_sde", False) or not isinstance(actor.features_extractor, FlattenExtractor):
+            return None
+        body, head = _numpy_layers(actor.latent_pi), _numpy_layers([actor.mu])
+        if body is None or head is None:
+            return None
+        return lambda x: low + (np.tanh(_run_layers(head, _run_layers(body, x))) + 1.0) * 0.5 * (high - low)
+    if getattr(pol, "use_sde", False) or not isinstance(pol.pi_features_extractor, FlattenExtractor):
+        return None
+    body, head = _numpy_layers(pol.mlp_extractor.policy_net), _numpy_layers([pol.action_net])
+    if body is None or head is None:
+        return None
+    return lambda x: np.clip(_run_layers(head, _run_layers(body, x)), low, high)
+
+
 @dataclass
 class ResidualPolicy:
     """A loaded policy: ``policy(obs)`` -> deterministic action for one observation or a batch."""
@@ -102,6 +165,7 @@ class ResidualPolicy:
     clip_obs: float
     epsilon: float
     path: Path
+    actor: NumpyActor | None = None  # numpy inference (see :func:`numpy_actor`); None: model.predict
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self.obs_rms is None:
@@ -111,6 +175,9 @@ class ResidualPolicy:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
+        if self.actor is not None:
+            x = self.normalize(obs).astype(np.float64)
+            return self.actor(x[None] if x.ndim == 1 else x)[0 if x.ndim == 1 else slice(None)].astype(np.float32)
         action, _ = self.model.predict(self.normalize(obs), deterministic=True)
         return np.asarray(action, dtype=np.float32)
 
@@ -135,4 +202,5 @@ def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu") 
             vecnorm = pickle.load(fh)
         if getattr(vecnorm, "norm_obs", False):
             obs_rms, clip_obs, eps = vecnorm.obs_rms, float(vecnorm.clip_obs), float(vecnorm.epsilon)
-    return ResidualPolicy(model=model, obs_rms=obs_rms, clip_obs=clip_obs, epsilon=eps, path=zip_path)
+    return ResidualPolicy(model=model, obs_rms=obs_rms, clip_obs=clip_obs, epsilon=eps, path=zip_path,
+                          actor=numpy_actor(model))

@@ -122,25 +122,29 @@ def _build_model(cfg: TrainConfig, venv: Any) -> Any:
             zero_action_mean(model)
         return model
     s = cfg.sac
-    return SAC(
+    model = SAC(
         "MlpPolicy", venv, learning_rate=s.learning_rate, buffer_size=s.buffer_size,
         learning_starts=s.learning_starts, batch_size=s.batch_size, tau=s.tau, gamma=s.gamma,
         train_freq=s.train_freq, gradient_steps=s.gradient_steps, ent_coef=s.ent_coef,
         policy_kwargs=dict(net_arch=list(cfg.net_arch), activation_fn=act, log_std_init=s.log_std_init),
         **common,
     )
+    if s.zero_init_mean:
+        zero_action_mean_sac(model, s.log_std_init)
+    return model
 
 
-def residual_scales(cfg: TrainConfig) -> dict[str, float]:
-    """The residual scales of the training envs (saved with the policy); {} for a non-AerialPrint env."""
+def residual_scales(cfg: TrainConfig) -> dict[str, float | int | bool]:
+    """The residual scales and observation settings of the training envs (saved with the policy);
+    {} for a non-AerialPrint env."""
     if not cfg.env_id.startswith("AerialPrint"):
         return {}
     from ..envs.common import resolve_config
-    from .policy import RESIDUAL_KEYS
+    from .policy import POLICY_ENV_KEYS
 
     kwargs = default_env_factory(cfg).kwargs if cfg.scenario else dict(cfg.env_kwargs)
     env_cfg = resolve_config(kwargs)[0].env
-    return {k: float(getattr(env_cfg, k)) for k in RESIDUAL_KEYS}
+    return {k: getattr(env_cfg, k) for k in POLICY_ENV_KEYS}
 
 
 def zero_action_mean(model: Any) -> None:
@@ -150,6 +154,22 @@ def zero_action_mean(model: Any) -> None:
     with torch.no_grad():
         model.policy.action_net.weight.zero_()
         model.policy.action_net.bias.zero_()
+
+
+def zero_action_mean_sac(model: Any, log_std: float) -> None:
+    """Zero a SAC actor's mean layer (deterministic action = the zero residual) and start its log std at ``log_std``.
+
+    Without this the random initial actor flies a random residual, and the critic first learns
+    how bad that is before the policy comes back to the classical controller."""
+    import torch
+
+    actor = model.policy.actor
+    with torch.no_grad():
+        actor.mu.weight.zero_()
+        actor.mu.bias.zero_()
+        if isinstance(actor.log_std, torch.nn.Linear):
+            actor.log_std.weight.zero_()
+            actor.log_std.bias.fill_(float(log_std))
 
 
 def _callbacks(cfg: TrainConfig, run_dir: Path, eval_env: Any | None, n_envs: int, progress: bool) -> tuple[list, Any]:

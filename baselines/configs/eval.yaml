@@ -7,5 +7,7 @@ ki: 4.0                     # integral gain of se3_integral (flight.ki), 1/s^3 p
 workers: 2
 env_kwargs:
   overrides:
-    # the residual scales the shipped policy was trained with (no effect on the classical controllers)
-    env: {start: segment, max_episode_s: 10.0, residual_position: 0.008, residual_acceleration: 0.2}
+    # 10 s windows of the G-code from a random extrusion segment. A policy's env also gets the settings
+    # saved with it (<policy>.residual.json: residual scales, memory fields of the observation);
+    # neither changes the classical controllers' rollouts.
+    env: {start: segment, max_episode_s: 10.0}

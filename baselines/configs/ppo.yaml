@@ -3,15 +3,18 @@
 algo: ppo
 seed: 0
 total_timesteps: 2000000     # an upper bound: the time limit ends the run first on 2 cores
-time_limit_s: 1260          # 21 min: within the 30-minute budget on a 2-core machine
+time_limit_s: 1680          # 28 min of learning: the whole run stays within 30 minutes on a 2-core machine
 env_id: AerialPrint-v0
 scenario: disturbed
 env_kwargs:
   overrides:
-    # short, varied episodes (evaluation uses 10 s windows); a finer residual than the env default
-    # (8 mm and 0.2 m/s^2 at |a| = 1 instead of 20 mm and 2 m/s^2): an acceleration residual a shifts
-    # the nozzle by about a / kx, so its scale is kept small; the same scales are in eval.yaml
-    env: {start: segment, max_episode_s: 5.0, residual_position: 0.008, residual_acceleration: 0.2}
+    # short, varied episodes (evaluation uses 10 s windows); a fine residual (8 mm and 0.1 m/s^2 at
+    # |a| = 1): an acceleration residual a shifts the nozzle by about a / kx, and tilts the body (and
+    # the nozzle 0.45 m below it) by a / g, so it is kept small. Memory in the observation: the nozzle
+    # error low-pass filtered over 1 s (the wind's bias, which one noisy snapshot does not show) and
+    # the previous action (so the policy can build up a correction). Saved with the policy.
+    env: {start: segment, max_episode_s: 5.0, residual_position: 0.008, residual_acceleration: 0.1,
+          error_filter_s: 1.0, observe_previous_action: true}
 n_envs: 2                   # one SubprocVecEnv worker per core
 vec_env: subproc
 net_arch: [64, 64]
@@ -28,16 +31,16 @@ tensorboard: true
 torch_threads: 1
 device: cpu
 ppo:
-  learning_rate: 3.0e-5       # small steps: PPO's mean otherwise random-walks on these noisy returns
+  learning_rate: 1.0e-4
   n_steps: 1024               # 2048 samples per update: a less noisy gradient
   batch_size: 256
   n_epochs: 4
-  gamma: 0.95
+  gamma: 0.95                 # 0.4 s horizon: a residual's effect on the beads shows within tenths of a second
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  log_std_init: -1.5          # std 0.22: about 1.8 mm / 0.045 m/s^2 of residual jitter
-  target_kl: 0.005           # stop an update early past this KL: no drift of the mean on noisy returns
-  zero_init_mean: true       # start exactly at the classical controller (zero residual)
+  log_std_init: -2.0          # std 0.14: about 1.1 mm / 0.014 m/s^2 of residual jitter
+  target_kl: 0.01             # stop an update early past this KL: no drift of the mean on noisy returns
+  zero_init_mean: true        # start exactly at the classical controller (zero residual)

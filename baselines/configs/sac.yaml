@@ -7,7 +7,10 @@ env_id: AerialPrint-v0
 scenario: disturbed
 env_kwargs:
   overrides:
-    env: {start: segment, max_episode_s: 5.0}   # short, varied episodes; evaluation uses 10 s windows
+    # short, varied episodes (evaluation uses 10 s windows); the residual scales and observation
+    # memory of ppo.yaml
+    env: {start: segment, max_episode_s: 5.0, residual_position: 0.008, residual_acceleration: 0.1,
+          error_filter_s: 1.0, observe_previous_action: true}
 n_envs: 2
 vec_env: subproc
 net_arch: [64, 64]
@@ -33,4 +36,5 @@ sac:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto_0.1
-  log_std_init: -3.0
+  log_std_init: -2.0          # the actor's initial log std (with zero_init_mean)
+  zero_init_mean: true        # start at the classical controller, not at a random residual

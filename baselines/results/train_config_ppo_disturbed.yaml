@@ -1,7 +1,7 @@
 algo: ppo
 seed: 0
 total_timesteps: 2000000
-time_limit_s: 1260.0
+time_limit_s: 1680.0
 env_id: AerialPrint-v0
 scenario: disturbed
 env_kwargs:
@@ -10,7 +10,9 @@ env_kwargs:
       start: segment
       max_episode_s: 5.0
       residual_position: 0.008
-      residual_acceleration: 0.2
+      residual_acceleration: 0.1
+      error_filter_s: 1.0
+      observe_previous_action: true
 multi_agent: false
 n_envs: 2
 vec_env: subproc
@@ -37,7 +39,7 @@ torch_threads: 1
 device: cpu
 verbose: 0
 ppo:
-  learning_rate: 3.0e-05
+  learning_rate: 0.0001
   n_steps: 1024
   batch_size: 256
   n_epochs: 4
@@ -47,8 +49,8 @@ ppo:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  log_std_init: -1.5
-  target_kl: 0.005
+  log_std_init: -2.0
+  target_kl: 0.01
   zero_init_mean: true
 sac:
   learning_rate: 0.0003
@@ -61,3 +63,4 @@ sac:
   gradient_steps: 1
   ent_coef: auto_0.1
   log_std_init: -3.0
+  zero_init_mean: false

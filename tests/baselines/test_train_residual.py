@@ -62,7 +62,8 @@ def test_normalisation_stats_are_applied_on_reload(tmp_path):
     assert policy.obs_rms is not None
     obs = np.array([0.05, 0.8], np.float32)
     expected, _ = policy.model.predict(policy.normalize(obs), deterministic=True)
-    assert np.array_equal(policy(obs), expected)
+    assert policy.actor is not None  # numpy inference, float64: equal to predict's float32 to rounding
+    np.testing.assert_allclose(policy(obs), expected, atol=1e-6)
     assert not np.allclose(policy.normalize(obs), obs)
 
 
@@ -151,13 +152,36 @@ def test_zero_init_mean_starts_at_the_classical_controller(tmp_path):
         assert np.all(action == 0.0) == zero
 
 
+def test_sac_zero_init_mean_starts_at_the_classical_controller_with_its_log_std():
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from aerial_print_env.training.train import _build_model
+
+    obs = np.random.default_rng(0).normal(size=(16, 2)).astype(np.float32)
+    venv = DummyVecEnv([ToyFactory()])
+    for zero in (False, True):
+        cfg = load_train_config(None, {**TINY, "algo": "sac", "sac": {"zero_init_mean": zero, "log_std_init": -2.0}})
+        model = _build_model(cfg, venv)
+        action, _ = model.predict(obs, deterministic=True)
+        assert np.all(action == 0.0) == zero
+        if zero:
+            with torch.no_grad():
+                _, log_std, _ = model.policy.actor.get_action_dist_params(torch.as_tensor(obs))
+            np.testing.assert_allclose(log_std.numpy(), -2.0)
+
+
 def test_residual_scales_travel_with_the_policy(tmp_path):
     from aerial_print_env.training.policy import policy_env_overrides, save_policy
     from aerial_print_env.training.train import residual_scales
 
-    cfg = load_train_config(None, {"env_kwargs": {"overrides": {"env": {"residual_position": 0.003}}}})
+    cfg = load_train_config(None, {"env_kwargs": {"overrides": {"env": {"residual_position": 0.003,
+                                                                        "error_filter_s": 0.7,
+                                                                        "observe_previous_action": True}}}})
     scales = residual_scales(cfg)
-    assert scales == {"residual_acceleration": 2.0, "residual_position": 0.003}
+    assert scales == {"residual_acceleration": 2.0, "residual_position": 0.003, "policy_rate_hz": 50.0,
+                      "lookahead_points": 5, "lookahead_dt": 0.1, "error_filter_s": 0.7,
+                      "observe_previous_action": True}
     model = train(load_train_config(None, {**TINY, "total_timesteps": 64, "eval_freq": 0, "checkpoint_freq": 0}),
                   tmp_path / "run", env_factory=ToyFactory(), progress=False)
     assert policy_env_overrides(model.policy_path) == {}, "a custom env factory saves no scales"
@@ -165,3 +189,21 @@ def test_residual_scales_travel_with_the_policy(tmp_path):
 
     saved = save_policy(PPO.load(model.policy_path), None, tmp_path / "scaled.zip", scales)
     assert policy_env_overrides(saved) == scales
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_numpy_actor_matches_predict(algo):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from aerial_print_env.training.policy import numpy_actor
+    from aerial_print_env.training.train import _build_model
+
+    venv = DummyVecEnv([ToyFactory()])
+    model = _build_model(load_train_config(None, {**TINY, "algo": algo}), venv)
+    obs = (np.random.default_rng(1).normal(size=(32, 2)) * 3.0).astype(np.float32)
+    expected, _ = model.predict(obs, deterministic=True)
+    actor = numpy_actor(model)
+    assert actor is not None
+    got = actor(obs.astype(np.float64))
+    np.testing.assert_allclose(got, expected, atol=1e-5)
+    assert np.all(np.abs(got) <= 1.0)

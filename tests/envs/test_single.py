@@ -113,3 +113,46 @@ def test_render(kwargs) -> None:
     env.reset(seed=0)
     img = env.render()
     assert img.shape == (64, 96, 3) and img.std() > 5
+
+
+def test_memory_fields_extend_the_observation(kwargs) -> None:
+    base = make(kwargs, start="segment", max_episode_s=1.0)
+    env = make(kwargs, start="segment", max_episode_s=1.0, error_filter_s=0.5, observe_previous_action=True)
+    assert env.observation_space.shape[0] == base.observation_space.shape[0] + 9
+    obs0, _ = env.reset(seed=3)
+    ref0, _ = base.reset(seed=3)
+    np.testing.assert_array_equal(obs0[:-9], ref0)
+    assert not obs0[-9:].any()  # the episode starts on the reference, with no previous action
+    action = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6], np.float32)
+    obs, *_ = env.step(action)
+    np.testing.assert_allclose(obs[-6:], action, rtol=1e-6)
+    u = env.unwrapped
+    alpha = 1.0 - np.exp(-u.dt / 0.5)
+    err = u.sim.measured.nozzle[0] - u.sim.reference_nozzle()[0]
+    expect = u.sim.measured.rotation[0].T @ (alpha * err)
+    np.testing.assert_allclose(obs[-9:-6], expect, rtol=1e-4, atol=1e-9)
+    env.reset(seed=3)
+    assert not env.unwrapped.memory.error.any() and not env.unwrapped.memory.action.any()
+
+
+def test_memory_fields_leave_the_rollout_unchanged(kwargs) -> None:
+    trajs = []
+    for extra in ({}, {"error_filter_s": 0.3, "observe_previous_action": True}):
+        env = make(kwargs, start="segment", max_episode_s=0.5, **extra)
+        env.reset(seed=5)
+        rng = np.random.default_rng(0)
+        for _ in range(10):
+            env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+        trajs.append(env.unwrapped.sim.pos.copy())
+    np.testing.assert_array_equal(trajs[0], trajs[1])
+
+
+def test_memory_fields_need_a_memory(kwargs) -> None:
+    from aerial_print_env.config import ConfigError
+    from aerial_print_env.envs.common import observations
+
+    env = make(kwargs, error_filter_s=0.5)
+    env.reset(seed=0)
+    u = env.unwrapped
+    with pytest.raises(ConfigError, match="error_filter_s"):
+        observations(u.sim, u.config.env, np.array([0]))

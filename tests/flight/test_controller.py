@@ -4,6 +4,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aerial_print_env.config import FleetConfig, FlightConfig
 from aerial_print_env.flight.controller import (ControlInputError, SE3Controller, desired_attitude,
@@ -154,3 +156,86 @@ def test_hat_vee_cross_agree_with_numpy():
     np.testing.assert_allclose(cross(a, b), np.cross(a, b), atol=1e-14)
     np.testing.assert_allclose((hat(a) @ b[:, :, None])[:, :, 0], np.cross(a, b), atol=1e-14)
     np.testing.assert_allclose(vee(hat(a)), a)
+
+
+# -- the compiled law against an independent, per-UAV numpy transcription of Lee et al. (2010) --------
+
+def _lee_reference(params, i, cfg, dt, x, v, R, W, xd, vd, ad, yaw, Wd, dWd):
+    """Thrusts (4,), f, M (3,), e_R, e_Omega, R_d of UAV ``i``, written from the paper's equations."""
+    from aerial_print_env.flight.allocation import Allocator, allocation_matrix
+
+    def hat_(a):
+        return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+    def vee_(m):
+        return np.array([m[2, 1], m[0, 2], m[1, 0]])
+
+    m, J, c = params.mass[i], params.inertia[i], params.com[i]
+    e3 = np.array([0.0, 0.0, 1.0])
+    ex, ev = x - xd, v - vd
+    integral = np.clip(ex * dt, -cfg.integral_limit, cfg.integral_limit)
+    F = m * (-cfg.kx * ex - cfg.kv * ev - cfg.ki * integral + GRAVITY * e3 + ad)
+    f = F @ (R @ e3)
+    b3 = F / np.linalg.norm(F)
+    b1c = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    b2 = np.cross(b3, b1c) / np.linalg.norm(np.cross(b3, b1c))
+    Rd = np.column_stack([np.cross(b2, b3), b2, b3])
+    eR = 0.5 * vee_(Rd.T @ R - R.T @ Rd)
+    eW = W - R.T @ Rd @ Wd
+    M = (-cfg.kR * J @ eR - cfg.kOmega * J @ eW + np.cross(W, J @ W)
+         - J @ (hat_(W) @ R.T @ Rd @ Wd - R.T @ Rd @ dWd) + m * GRAVITY * np.cross(c, R.T @ e3))
+    A = allocation_matrix(params.rotor_arm[i], params.torque_coefficient[i])
+    T = np.linalg.solve(A, np.r_[f, M])
+    saturated = bool(np.any(T < 0) or np.any(T > params.max_thrust[i]))
+    if saturated:  # the priority rules of the Allocator (tested on their own in test_allocation)
+        T = Allocator(params.rotor_arm[i], params.torque_coefficient[i], params.max_thrust[i]).allocate(
+            np.array([f]), M[None]).thrusts[0]
+    return T, f, M, eR, eW, Rd, saturated
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1), st.integers(1, 4), st.sampled_from([0.0, 3.0]), st.floats(-4.0, 0.5),
+       st.floats(-4.0, -0.2))
+def test_compiled_law_equals_an_independent_transcription(seed, n, ki, log_scale, log_tilt):
+    """Random states and references, from near hover (the closed-form allocation) to far off
+    (tilted, fast: saturated), with and without the integral term."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    scale, tilt = 10.0 ** log_scale, 10.0 ** log_tilt
+    cfg = FlightConfig(ki=ki)
+    params = VehicleParams.from_fleet(FLEET, n=n, material_m3=rng.uniform(0.0, 1.0, n) * FLEET.capacities_m3[0])
+    ctrl = SE3Controller(params, cfg, on_invalid="raise")
+    yaw = rng.uniform(-np.pi, np.pi, n)
+    rot = (Rotation.from_euler("z", yaw[:, None]) * Rotation.from_rotvec(rng.normal(size=(n, 3)) * tilt)).as_matrix()
+    rate = 0.1 * scale  # the yaw authority is small: larger rate errors saturate the yaw moment
+    state = FleetState(rng.normal(size=(n, 3)), rng.normal(size=(n, 3)) * scale, rot,
+                       rng.normal(size=(n, 3)) * rate)
+    ref = FlatReference(state.position + rng.normal(size=(n, 3)) * 0.2 * scale, rng.normal(size=(n, 3)) * scale,
+                        rng.normal(size=(n, 3)) * 2.0 * scale, np.zeros((n, 3)), np.zeros((n, 3)), yaw,
+                        np.zeros(n), np.zeros(n), rng.normal(size=(n, 3)) * rate, rng.normal(size=(n, 3)) * rate)
+    thrusts, info = ctrl.compute(state, ref)
+    for i in range(n):
+        T, f, M, eR, eW, Rd, sat = _lee_reference(params, i, cfg, ctrl.dt, state.position[i], state.velocity[i],
+                                                  state.rotation[i], state.angular_velocity[i], ref.position[i],
+                                                  ref.velocity[i], ref.acceleration[i], ref.yaw[i], ref.omega_d[i],
+                                                  ref.domega_d[i])
+        for got, want in ((thrusts[i], T), (info.thrust[i], f), (info.moment[i], M), (info.e_R[i], eR),
+                          (info.e_Omega[i], eW), (info.R_d[i], Rd)):
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+        assert bool(info.saturated[i]) == sat
+
+
+def test_other_dtypes_and_layouts_give_the_same_thrusts():
+    rng = np.random.default_rng(3)
+    state = FleetState(rng.normal(size=(2, 3)), rng.normal(size=(2, 3)), np.tile(np.eye(3), (2, 1, 1)),
+                       rng.normal(size=(2, 3)))
+    ref = FlatReference.hover(np.zeros((2, 3)))
+    a, _ = _ctrl(2).compute(state, ref)
+    f32 = FleetState(*(getattr(state, k).astype(np.float32) for k in STATE_FIELDS))
+    b, _ = _ctrl(2).compute(f32, ref)
+    np.testing.assert_allclose(a, b, rtol=1e-5)
+    wide = np.zeros((2, 9))
+    wide[:, 3:6] = state.position  # a strided view, as the fleet simulator's pool rows are
+    c, _ = _ctrl(2).compute(replace(state, position=wide[:, 3:6]), ref)
+    np.testing.assert_array_equal(a, c)

@@ -90,10 +90,12 @@ def _printable_at_once(plan, distance: float, ground_only: bool = False) -> int:
 
 @pytest.mark.slow
 def test_schedule_aware_search_gives_the_shelter_a_shallower_dag() -> None:
-    """configs/shelter.yaml (term on) against the same search with the term off: as many chunks stand
-    D apart, and the rests-on DAG's longest chain is much shorter (measured: 18 chunks against 30)."""
-    aware_cfg = load_config(SHELTER)
-    plain_cfg = load_config(SHELTER, overrides={"search": {"weight_concurrency": 0.0}})
+    """configs/shelter.yaml in one chunk per tank (term on, weight 0.3) against the same search with the
+    term off: as many chunks stand D apart, and the rests-on DAG's longest chain is much shorter
+    (measured: 18 chunks against 30)."""
+    per_tank = {"max_chunk_volume_l": 0.0}
+    aware_cfg = load_config(SHELTER, overrides={"search": {**per_tank, "weight_concurrency": 0.3}})
+    plain_cfg = load_config(SHELTER, overrides={"search": {**per_tank, "weight_concurrency": 0.0}})
     mesh = builtin_mesh("shelter")
     distance = separation(aware_cfg.fleet, math.radians(45), aware_cfg.schedule.max_body_tilt_deg).distance
     aware, plain = chunk_mesh(mesh, aware_cfg), chunk_mesh(mesh, plain_cfg)

@@ -47,3 +47,12 @@ def test_weights_add():
 def test_unknown_kind():
     with pytest.raises(ValueError, match="cost kind"):
         CostModel("entropy", 1.0, 1.0, 1.0)
+
+
+def test_fewest_equal_chunks_with_a_chunk_size_bound():
+    """A chunk bound below the tank gives more, smaller chunks; several then share one UAV's tank."""
+    assert fewest_equal_chunks(V, [4e-3] * 8, max_chunk=2e-3) == 13  # 25.24 / 13 = 1.94 L, 2 per tank
+    assert fewest_equal_chunks(V, [4e-3] * 8, max_chunk=4e-3) == 7  # the tank bound already holds
+    assert fewest_equal_chunks(10e-3, [4e-3] * 3, max_chunk=3e-3) == 5  # 4 x 2.5 L fit one per tank: 5 x 2 L
+    with pytest.raises(ValueError, match="largest chunk must hold > 0"):
+        fewest_equal_chunks(V, [4e-3] * 8, max_chunk=0.0)

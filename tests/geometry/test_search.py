@@ -115,3 +115,22 @@ def test_seed_override(dome):
     cfg = Config(fleet=FleetConfig.uniform(4, 7.0))
     plan = chunk_mesh(builtin_mesh("box"), cfg, seed=5)
     assert plan.seed == 5
+
+
+def test_chunk_size_bound_keeps_cutting(dome):
+    """search.max_chunk_volume_l = 2: the dome becomes 13 chunks of at most 2 L, two to a 4 L tank."""
+    cfg = Config(fleet=FleetConfig.uniform(8, 4.0), search=SearchConfig(max_chunk_volume_l=2.0))
+    plan = chunk_mesh(dome, cfg)
+    _check_plan(plan, dome)
+    assert len(plan.chunks) == 13
+    assert max(plan.volumes_m3) <= 2e-3 * (1 + 1e-9)
+    assert np.bincount([c.uav for c in plan.chunks]).max() >= 2  # a UAV prints several chunks
+
+
+def test_chunk_size_bound_is_validated():
+    from aerial_print_env.config import ConfigError, load_config
+
+    with pytest.raises(ConfigError, match="'search.max_chunk_volume_l' must be >= 0.0, got -1.0"):
+        load_config(overrides={"search": {"max_chunk_volume_l": -1.0}})
+    assert SearchConfig().max_chunk_material_m3 is None
+    assert SearchConfig(max_chunk_volume_l=2.5).max_chunk_material_m3 == pytest.approx(2.5e-3)

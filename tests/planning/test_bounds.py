@@ -1,12 +1,17 @@
-"""Lower bounds: critical path, work per UAV, and the one-machine bound over conflicting chunks."""
+"""Lower bounds: critical path, work per UAV, one-machine, concurrency and fractional bounds, checked against exact optima."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from aerial_print_env.planning.bounds import (
-    conflict_priority, heads_and_tails, independence_number, lower_bound,
+    conflict_priority, heads_and_tails, independence_number, lower_bound, never_together,
 )
+from aerial_print_env.planning.exact import exact_makespan
+from aerial_print_env.planning.problem import Problem
 from aerial_print_env.planning.schedule import list_schedule
 
 from .conftest import problem
@@ -61,3 +66,57 @@ def test_conflict_priority_counts_the_clique_above() -> None:
     assert prio[0] == pytest.approx(10 + 30 + 1)
     assert p.bottom_level[0] == pytest.approx(20)  # the plain critical path sees one chunk above
     assert prio[0] > prio[4]
+
+
+@st.composite
+def small_problems(draw: st.DrawFn) -> Problem:
+    """Up to 5 chunks on up to 3 UAVs: random print and flight times, rests-on DAG, conflicts and tanks."""
+    n = draw(st.integers(1, 5))
+    k = draw(st.integers(1, 3))
+    prints = draw(st.lists(st.integers(1, 20), min_size=n, max_size=n))
+    transit = np.array(draw(st.lists(st.integers(0, 3), min_size=n * k, max_size=n * k)), float).reshape(n, k)
+    preds = [tuple(i for i in range(j) if draw(st.booleans())) for j in range(n)]
+    conflicts = [(i, j) for i in range(n) for j in range(i + 1, n) if draw(st.booleans())]
+    caps = draw(st.lists(st.integers(1, n), min_size=k, max_size=k).filter(lambda c: sum(c) >= n))
+    p = problem(prints, preds, conflicts, k=k, caps=caps)
+    return Problem(p.print_s, transit, p.material_m3, p.capacities_m3, p.preds, p.conflicts)
+
+
+@settings(max_examples=40, deadline=None)
+@given(small_problems())
+def test_every_bound_is_below_the_exact_optimum(p: Problem) -> None:
+    """Each bound (and the fractional one in particular) never exceeds the MILP's proven optimum, and
+    no heuristic schedule beats that optimum."""
+    exact = exact_makespan(p, time_limit_s=20.0)
+    assume(exact is not None and exact.optimal)
+    lb = lower_bound(p)
+    for name, value in lb.to_json().items():
+        assert value <= exact.makespan + 1e-6, name
+    assert list_schedule(p, exact.uav).makespan >= exact.makespan - 1e-6
+
+
+def test_fractional_bound_on_a_five_cycle() -> None:
+    """Five chunks in a 5-cycle of may-print-together pairs: the fractional colouring needs 5/2 slots
+    of 10 (no independent set of 3), so 1 + 25 + 1; the exact optimum is 32 (one slot of 10 more)."""
+    near = [(i, j) for i in range(5) for j in range(i + 1, 5) if (j - i) % 5 not in (1, 4)]
+    p = problem([10] * 5, [()] * 5, conflicts=near, k=5)
+    assert lower_bound(p).fractional_s == pytest.approx(27)
+    assert exact_makespan(p).makespan == pytest.approx(32)
+
+
+def test_fractional_bound_counts_ancestry_as_never_together() -> None:
+    """Chunks 0 and 1 do not conflict but 1 rests on 0, and 2 conflicts with both: the independent sets are
+    singletons, so all three print one after another although no conflict clique holds more than two."""
+    p = problem([10, 10, 10], [(), (0,), ()], conflicts=[(0, 2), (1, 2)], k=3)
+    lb = lower_bound(p)
+    assert lb.fractional_s == pytest.approx(1 + 30 + 1)
+    assert exact_makespan(p).makespan == pytest.approx(32)
+
+
+def test_heads_rise_with_the_span_of_the_ancestors() -> None:
+    """A chunk resting on three pairwise conflicting chunks starts after their serial print, 30 after the
+    first flight in: never_together holds the conflicts and the ancestry."""
+    p = problem([10, 10, 10, 5], [(), (), (), (0, 1, 2)], conflicts=[(0, 1), (0, 2), (1, 2)], k=4)
+    never = never_together(p)
+    assert never[3] == {0, 1, 2} and never[0] == {1, 2, 3}
+    assert lower_bound(p).fractional_s == pytest.approx(1 + 30 + 5 + 1)

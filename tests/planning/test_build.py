@@ -119,3 +119,31 @@ def test_ignoring_the_separation_lets_close_chunks_overlap() -> None:
     assert free.conflicts == ()
     assert_valid_schedule(free)
     assert free.makespan_s < safe.makespan_s / 3
+
+
+def test_order_restarts_keep_the_best_and_stay_reproducible() -> None:
+    """More order searches (seeds 0, 1, 2) never give a longer schedule than one, and the same again."""
+    plan = tower_grid(3, 2, 2, spacing=1.2)
+    quick = {"order_evaluations": 40, "search_evaluations": 20, "priority_passes": 10}
+    one = build_task_graph(plan, cfg(6, 6.0, **quick))
+    three = build_task_graph(plan, cfg(6, 6.0, **quick, order_restarts=3))
+    again = build_task_graph(plan, cfg(6, 6.0, **quick, order_restarts=3))
+    assert_valid_schedule(three)
+    assert three.makespan_s <= one.makespan_s + 1e-9
+    assert three.to_json() == again.to_json()
+
+
+def test_order_restarts_are_validated() -> None:
+    from aerial_print_env.config import ConfigError
+
+    with pytest.raises(ConfigError, match="'schedule.order_restarts' must be >= 1, got 0"):
+        cfg(2, 4.0, order_restarts=0)
+
+
+def test_flown_print_times_when_asked() -> None:
+    plan = slab_stack(2)
+    paths = {0: _line_toolpath(3.0, 0.1), 1: _line_toolpath(1.0, 0.1)}
+    tg = build_task_graph(plan, cfg(2, 4.0, print_time="flown"), toolpaths=paths)
+    assert tg.durations == "flown"
+    assert tg.tasks[0].print_s > 30.0 and tg.tasks[1].print_s > 10.0
+    assert_valid_schedule(tg)

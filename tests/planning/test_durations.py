@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aerial_print_env.config import SlicerConfig
+from aerial_print_env.config import FleetConfig, FlightConfig, SlicerConfig
 from aerial_print_env.planning.durations import (
-    approach_point, estimate_print_time, print_time_from_toolpath, transit_times,
+    approach_point, estimate_print_time, print_time_flown, print_time_from_toolpath, transit_times,
 )
 from aerial_print_env.slicing.toolpath import Toolpath
 
@@ -46,3 +46,13 @@ def test_transits_from_pads() -> None:
     assert t[0] == pytest.approx([2.5 / 0.5, 2.0 / 0.5])
     with pytest.raises(ValueError, match="transit speed"):
         transit_times(p[None], np.zeros((1, 3)), 0.0)
+
+
+def test_flown_print_time_counts_the_accelerations() -> None:
+    """A 1 m line at 0.1 m/s: 10 s by the G-code, longer flown (the nozzle accelerates from rest and stops)."""
+    line = Toolpath(np.zeros((1, 3)), np.array([[1.0, 0, 0]]), np.array([1e-6]), np.array([0.1]),
+                    np.zeros(1, int), np.ones(1, np.int8), np.array([[0.0, 0, 1]]))
+    gcode = print_time_from_toolpath(line)
+    flown = print_time_flown(line, FleetConfig(), FlightConfig())
+    assert gcode == pytest.approx(10.0)
+    assert gcode < flown < 2 * gcode

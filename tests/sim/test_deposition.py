@@ -126,3 +126,92 @@ def test_ply_round_trip_and_trimesh_reads_it(tmp_path) -> None:
     cloud = trimesh.load(path)
     assert len(cloud.vertices) == dep.count
     assert len(np.unique(back["color"], axis=0)) == 2
+
+
+class _NumpyDeposition(Deposition):
+    """Deposition with the numpy ``deposit`` that :func:`aerial_print_env.sim.kernels.lay_beads` replaced."""
+
+    def deposit(self, positions: np.ndarray, extruded: np.ndarray, chunk: np.ndarray, t0: float,
+                dt: float) -> np.ndarray:
+        """The vectorised numpy formulation the compiled kernel replaced, kept as the reference."""
+        positions, extruded, chunk = self._checked(positions, extruded, chunk)
+        k, n = extruded.shape
+        if not extruded.any():
+            return self._flush_stopped()
+        if np.any(extruded < 0) or not np.all(np.isfinite(extruded)):
+            raise ValueError("extruded volumes must be finite and >= 0")
+        start = self.count
+        on = extruded > 0
+        step = positions[1:] - positions[:-1]
+        seg = np.linalg.norm(step, axis=2) * on  # (K, N) extruding arc per tick
+        cum_arc = self.arc[None, :] + np.cumsum(seg, axis=0)
+        cum_vol = np.cumsum(extruded, axis=0)  # material since the call began
+        s = self.spacing
+        first = np.floor(self.arc / s).astype(np.int64) + 1
+        last = np.floor(cum_arc[-1] / s).astype(np.int64)
+        counts = np.maximum(last - first + 1, 0)
+        total = int(counts.sum())
+        if total:
+            uav = np.repeat(np.arange(n), counts)
+            offsets = np.cumsum(counts) - counts
+            j = np.arange(total) - np.repeat(offsets, counts) + np.repeat(first, counts)
+            arc = j * s
+            # locate each bead's tick: first tick whose cumulative arc reaches the bead's arc
+            span = float(cum_arc[-1].max()) + s + 1.0
+            keyed = (cum_arc.T + span * np.arange(n)[:, None]).ravel()
+            idx = np.searchsorted(keyed, arc + span * uav, side="left")
+            tick = idx - uav * k
+            tick = np.clip(tick, 0, k - 1)
+            seg_b = seg[tick, uav]
+            before = cum_arc[tick, uav] - seg_b
+            frac = np.clip((arc - before) / np.where(seg_b > 0, seg_b, 1.0), 0.0, 1.0)
+            centre = positions[tick, uav] + frac[:, None] * step[tick, uav]
+            vol_before = np.where(tick > 0, cum_vol[np.maximum(tick - 1, 0), uav], 0.0)
+            vol_abs = self.pending[uav] + vol_before + frac * extruded[tick, uav]
+            prev = np.empty(total)
+            prev[1:] = vol_abs[:-1]
+            group_start = np.zeros(total, dtype=bool)
+            group_start[offsets[counts > 0]] = True
+            prev[group_start] = 0.0
+            vol = vol_abs - prev
+            group_end = np.r_[group_start[1:], True]
+            laid = np.zeros(n)
+            laid[uav[group_end]] = vol_abs[group_end]
+            self.pending = self.pending + cum_vol[-1] - laid
+            self._append(centre, vol, t0 + (tick + frac) * dt, chunk[tick, uav], uav)
+        else:
+            self.pending = self.pending + cum_vol[-1]
+        self.arc = cum_arc[-1]
+        # remember where each UAV last extruded, and flush the ones whose extruder stopped
+        any_on = on.any(axis=0)
+        last_on = k - 1 - np.argmax(on[::-1], axis=0)
+        cols = np.arange(n)
+        self.last_pos = np.where(any_on[:, None], positions[last_on + 1, cols], self.last_pos)
+        self.last_time = np.where(any_on, t0 + (last_on + 1) * dt, self.last_time)
+        self.last_chunk = np.where(any_on, chunk[last_on, cols], self.last_chunk)
+        stopped = ~on[-1] & (self.pending > 0)
+        if stopped.any():
+            self._flush(np.flatnonzero(stopped))
+        self.extruding = on[-1]
+        self._update_idle()
+        return np.arange(start, self.count)
+
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1))
+def test_compiled_beads_equal_the_numpy_reference(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, spacing = int(rng.integers(1, 5)), float(rng.uniform(0.002, 0.02))
+    fast, ref = Deposition(n, spacing), _NumpyDeposition(n, spacing)
+    pos, t0 = rng.normal(0.0, 0.01, (1, n, 3)), 0.0
+    for _ in range(int(rng.integers(1, 6))):
+        k = int(rng.integers(1, 4))
+        p = np.concatenate([pos[-1:], pos[-1:] + np.cumsum(rng.normal(0.0, 0.01, (k, n, 3)), 0)])
+        ext = np.where(rng.random((k, n)) < 0.7, rng.uniform(0.0, 1e-7, (k, n)), 0.0)
+        chunk = rng.integers(0, 3, (k, n))
+        np.testing.assert_array_equal(fast.deposit(p, ext, chunk, t0, 0.01), ref.deposit(p, ext, chunk, t0, 0.01))
+        for name in ("centre", "volume", "time", "chunk", "uav", "arc", "pending", "last_pos", "last_time",
+                     "last_chunk", "extruding"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+        pos, t0 = p, t0 + k * 0.01

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aerial_print_env.config import FleetConfig
 from aerial_print_env.config.scenario import FailureConfig
@@ -74,3 +78,97 @@ def test_hitting_the_part_but_not_printing_on_it() -> None:
     # body sunk so the arm passes through the block: a hit
     sunk = [[0.0, 0.0, 0.05 + HANG]]
     assert codes(sunk, grid=grid) == [Failure.HIT_PART]
+
+
+# -- the compiled checks against the numpy implementation they replaced ----------------------------
+
+_PROBES = np.array([[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+
+
+def _reference_codes(
+    shape: UAVShape,
+    cfg: FailureConfig,
+    pos: np.ndarray,
+    rot: np.ndarray,
+    nozzle: np.ndarray,
+    active: np.ndarray,
+    grid: PartGrid | None = None,
+    nozzle_ref: np.ndarray | None = None,
+    ground_penetration: float = 0.01,
+    ground_drop: float = 0.02,
+) -> np.ndarray:
+    """The numpy implementation the compiled kernel replaced, kept here as the reference."""
+    n = len(pos)
+    code = np.zeros(n, dtype=np.int64)
+    finite = np.isfinite(pos).all(axis=1) & np.isfinite(rot).all(axis=(1, 2)) & np.isfinite(nozzle).all(axis=1)
+    code[active & ~finite] = Failure.NAN_STATE
+    ok = np.flatnonzero(active & finite)
+    if len(ok) == 0:
+        return code
+    p, r, z = pos[ok], rot[ok], nozzle[ok]
+    centres, radii, _ = shape.spheres(p, r, z)
+    found = np.zeros(len(ok), dtype=np.int64)
+
+    def flag(mask: np.ndarray, reason: Failure) -> None:
+        found[mask & (found == 0)] = reason
+
+    flag((p[:, 0] ** 2 + p[:, 1] ** 2 > cfg.site_radius ** 2) | (p[:, 2] > cfg.ceiling), Failure.LEFT_SITE)
+    flag(r[:, 2, 2] < math.cos(math.radians(cfg.max_tilt_deg)), Failure.FLIP)
+    # the ground: no sphere but the nozzle's may reach below z = 0; the nozzle tip may touch, not sink in
+    low = (centres[:, :-1, 2] - radii[None, :-1]).min(axis=1)
+    down = (low < -ground_penetration) | (z[:, 2] < -ground_penetration)
+    if nozzle_ref is not None:
+        zr = nozzle_ref[ok, 2]
+        down |= (z[:, 2] < ground_penetration) & (zr - z[:, 2] > ground_drop)
+    flag(down, Failure.HIT_GROUND)
+    # other UAVs: only pairs whose bodies are close enough for any of their spheres to touch
+    if len(ok) > 1:
+        reach = 2.0 * (float(np.max(np.linalg.norm(shape.fixed, axis=1) + shape.fixed_radius))
+                       + float(np.max(np.linalg.norm(z - p, axis=1))) + shape.arm_radius)
+        dp = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+        near = np.argwhere(np.triu(dp < reach, 1))
+        if len(near):
+            a, b = near[:, 0], near[:, 1]
+            d = np.linalg.norm(centres[a][:, :, None, :] - centres[b][:, None, :, :], axis=3)
+            touch = (d < radii[None, :, None] + radii[None, None, :]).any(axis=(1, 2))
+            hit_uav = np.zeros(len(ok), bool)
+            hit_uav[a[touch]] = True
+            hit_uav[b[touch]] = True
+            flag(hit_uav, Failure.HIT_UAV)
+    # the printed part: probe each sphere's centre and six extreme points, away from the nozzle
+    if grid is not None and grid.any:
+        lo, hi = grid.lo, grid.lo + grid.voxel * np.array(grid.occ.shape)
+        span = float(np.max(np.linalg.norm(z - p, axis=1))) + 1.0
+        close = np.all((p > lo - span) & (p < hi + span), axis=1)
+        if close.any():
+            c, zc = centres[close], z[close]
+            far = np.linalg.norm(c - zc[:, None, :], axis=2) > shape.exempt_near_nozzle + radii[None, :]
+            probes = c[:, :, None, :] + radii[None, :, None, None] * _PROBES[None, None, :, :]
+            hit = np.zeros(len(ok), bool)
+            hit[close] = (grid.occupied(probes).any(axis=2) & far).any(axis=1)
+            flag(hit, Failure.HIT_PART)
+    code[ok] = found
+    return code
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 2 ** 32 - 1), st.booleans(), st.booleans())
+def test_compiled_checks_equal_the_numpy_reference(n, seed, with_grid, with_ref) -> None:
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform([-1.0, -1.0, 0.2], [1.0, 1.0, 1.6], (n, 3))
+    pos[rng.random(n) < 0.1] *= 6.0  # some leave the site
+    rot = small_rotations(rng.normal(0.0, 0.6, (n, 3)))
+    theta = rng.uniform(-0.6, 0.6, n)
+    arm = np.stack([-FLEET.arm.length_to_nozzle * np.sin(theta), np.zeros(n),
+                    -FLEET.arm.length_to_joint - FLEET.arm.length_to_nozzle * np.cos(theta)], 1)
+    nozzle = pos + np.einsum("nij,nj->ni", rot, arm)
+    active = rng.random(n) < 0.9
+    ref = nozzle + rng.normal(0.0, 0.05, (n, 3)) if with_ref else None
+    grid = None
+    if with_grid:
+        grid = PartGrid(np.array([-0.6, -0.6, 0.0]), np.array([0.6, 0.6, 0.8]), 0.01)
+        grid.add(rng.uniform([-0.6, -0.6, 0.0], [0.6, 0.6, 0.8], (20000, 3)))
+    cfg = FailureConfig()
+    got = detect_failures(SHAPE, cfg, pos, rot, nozzle, active, grid, ref)
+    want = _reference_codes(SHAPE, cfg, pos, rot, nozzle, active, grid, ref)
+    np.testing.assert_array_equal(got, want)

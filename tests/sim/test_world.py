@@ -151,3 +151,23 @@ def test_lagged_motors_start_mid_print_in_trim(plan, tmp_path) -> None:
         sim.step()
         worst = max(worst, float(np.linalg.norm(sim.nozzle[u] - sim.reference_nozzle()[u])))
     assert worst < 1e-3
+
+
+def test_docked_uavs_sleep_and_wake_to_print(plan, tmp_path) -> None:
+    """A UAV waiting on its pad sleeps in MuJoCo (no dynamics to pay for) and stays on its dock;
+    it wakes when its mission releases it, and prints its chunk."""
+    sim = make_sim(plan, tmp_path)
+    last = max(sim.mission.slots.values(), key=lambda s: s.start_s)
+    late, cid = int(last.uav), last.chunk_id
+    tree = sim.model.body_treeid[sim.index.body[late]]
+    dock = sim._dock_qpos[late].copy()
+    slept = False
+    while sim.mission.phase[late] in (Phase.DOCKED,) and sim.time < 60.0:
+        sim.step()
+        slept |= bool(sim.data.tree_asleep[tree] >= 0)
+        np.testing.assert_allclose(sim.data.qpos[sim.index.qpos[late]], dock, atol=1e-9)
+    assert slept
+    sim.step()
+    assert sim.data.tree_asleep[tree] < 0  # released: awake from its first step on
+    run_until(sim, lambda: sim.mission.log[cid].state == ChunkState.DONE)
+    assert sim.mission.log[cid].state == ChunkState.DONE and not sim.failure.any()

@@ -1,0 +1,91 @@
+"""The error budget of plain SE(3) in ``disturbed``: each disturbance alone, on the evaluation's seeds.
+
+    python baselines/error_budget.py --out out/error_budget              # 10 held-out seeds, 10 s windows
+    python baselines/error_budget.py --seeds 1000-1003 --workers 2
+
+Each scenario is ``configs/nominal.yaml`` plus one part of ``configs/disturbed.yaml`` (wind and
+gusts; the passive arm; sensor noise, also split into position/velocity and attitude/rates/arm;
+motor lag), then all of ``disturbed`` but the noise, and ``disturbed`` itself. The falling
+payload mass is in both scenarios. The same evaluation as ``evaluate.py`` (``results.md`` in
+``--out``) writes the tables; the printed budget lists the bead RMS deviation per scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import yaml
+
+from aerial_print_env.config import CONFIG_DIR
+from aerial_print_env.config.schema import merge, read_yaml
+from aerial_print_env.evaluation.cli_args import default_config_path, parse_seeds
+from aerial_print_env.evaluation.config import load_eval_config
+from aerial_print_env.evaluation.controllers import ControllerSpec
+from aerial_print_env.evaluation.runner import evaluate
+
+QUIET_NOISE = {k: 0.0 for k in ("position_std", "velocity_std", "attitude_std", "angular_velocity_std",
+                                "arm_angle_std")}
+
+
+def budget_scenarios() -> dict[str, dict]:
+    """Scenario sections: nominal plus each disturbance of ``disturbed`` alone, then combinations."""
+    nominal = read_yaml(CONFIG_DIR / "nominal.yaml")["scenario"]
+    dist = read_yaml(CONFIG_DIR / "disturbed.yaml")["scenario"]
+    noise = dist["noise"]
+    parts = {
+        "wind": {"wind": dist["wind"]},
+        "arm": {"arm_mode": dist["arm_mode"]},
+        "noise": {"noise": noise},
+        "noise_position": {"noise": {**QUIET_NOISE, "position_std": noise.get("position_std", 0.0),
+                                     "velocity_std": noise.get("velocity_std", 0.0)}},
+        "noise_attitude": {"noise": {**noise, "position_std": 0.0, "velocity_std": 0.0}},
+        "motor_lag": {"motor_time_constant": dist["motor_time_constant"]},
+        "all_but_noise": {**{k: v for k, v in dist.items() if k != "noise"}, "noise": QUIET_NOISE},
+    }
+    out = {"nominal": dict(nominal)}
+    for name, part in parts.items():
+        out[name] = merge(dict(nominal), part)
+    out["disturbed"] = dict(dist)
+    for name, sc in out.items():
+        sc["name"] = name
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", default=None, help="evaluation seeds (default: those of baselines/configs/eval.yaml)")
+    p.add_argument("--workers", type=int, default=None, help="episodes in parallel processes")
+    p.add_argument("--out", type=Path, default=Path("out/error_budget"))
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    over: dict = {}
+    if args.seeds:
+        over["seeds"] = parse_seeds(args.seeds)
+    if args.workers is not None:
+        over["workers"] = args.workers
+    sc_dir = args.out / "scenarios"
+    sc_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, sc in budget_scenarios().items():
+        path = sc_dir / f"{name}.yaml"
+        path.write_text(yaml.safe_dump({"scenario": sc}, sort_keys=False))
+        paths.append(str(path))
+    cfg = load_eval_config(default_config_path(), {**over, "scenarios": paths})
+    res = evaluate([ControllerSpec("se3")], cfg, args.out, progress=not args.no_progress)
+    print(budget_table(res, len(cfg.seeds)))
+    return 0
+
+
+def budget_table(res: object, n_seeds: int) -> str:
+    """Markdown: bead RMS and largest deviation, coverage of plain SE(3) per scenario."""
+    lines = [f"| scenario (plain SE(3), {n_seeds} seeds) | RMS mm | max mm | coverage |", "|---|---:|---:|---:|"]
+    for sc in res.scenarios:
+        lines.append(f"| {sc} | {res.mean('se3', sc, 'rms_mm'):.2f} | {res.mean('se3', sc, 'max_mm'):.2f} |"
+                     f" {res.mean('se3', sc, 'coverage'):.3f} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
