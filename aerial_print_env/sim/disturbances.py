@@ -13,7 +13,16 @@ import math
 import numpy as np
 
 from ..config.scenario import NoiseConfig, WindConfig
-from .kernels import quadratic_drag
+from .kernels import MEASURED_WIDTH, noisy_state, quadratic_drag
+
+#: standard normals are drawn for this many values at once (ticks x UAVs x components), so that a
+#: tick costs no generator call; the draws, and so an episode, still follow from the seed alone
+_DRAW_BLOCK = 8192
+
+
+def _block_ticks(width: int) -> int:
+    """How many ticks of ``width`` normals one draw holds (at least one)."""
+    return max(1, _DRAW_BLOCK // max(width, 1))
 
 
 class Wind:
@@ -30,6 +39,9 @@ class Wind:
         self.enabled_gusts = cfg.gust_model != "none" and bool(np.any(self.std > 0))
         self.shared = np.zeros(3)
         self.own = np.zeros((n, 3))
+        self._draws = np.empty((0, n + 1, 3))
+        self._next = 0
+        self._velocity: np.ndarray | None = None
         if self.enabled_gusts:
             self.shared = rng.standard_normal(3)
             self.own = rng.standard_normal((n, 3))
@@ -47,21 +59,33 @@ class Wind:
             return
         a = math.exp(-dt / self.time_constant)
         b = math.sqrt(1.0 - a * a)
-        self.shared = a * self.shared + b * self.rng.standard_normal(3)
-        self.own = a * self.own + b * self.rng.standard_normal((self.n, 3))
+        if self._next >= len(self._draws):
+            self._draws = self.rng.standard_normal((_block_ticks(3 * (self.n + 1)), self.n + 1, 3))
+            self._next = 0
+        z = self._draws[self._next]
+        self._next += 1
+        self.shared = a * self.shared + b * z[0]
+        self.own = a * self.own + b * z[1:]
+        self._velocity = None
 
     def velocity(self) -> np.ndarray:
         """Wind velocity at each UAV, (N, 3) m/s: mean plus unit-variance gusts scaled by gust_std."""
         if not self.enabled_gusts:
             return np.broadcast_to(self.mean, (self.n, 3)).copy()
-        c = self.cfg.gust_shared
-        gust = math.sqrt(c) * self.shared[None, :] + math.sqrt(1.0 - c) * self.own
-        return self.mean[None, :] + gust * self.std[None, :]
+        return self._gusty().copy()
+
+    def _gusty(self) -> np.ndarray:
+        """The gusty wind (N, 3), computed once per :meth:`step`."""
+        if self._velocity is None:
+            c = self.cfg.gust_shared
+            gust = math.sqrt(c) * self.shared[None, :] + math.sqrt(1.0 - c) * self.own
+            self._velocity = self.mean[None, :] + gust * self.std[None, :]
+        return self._velocity
 
     def field(self) -> np.ndarray:
         """Wind velocity rows for :func:`aerial_print_env.sim.kernels.quadratic_drag`: (N, 3) with
         gusts, else the mean wind as one shared row (1, 3)."""
-        return self.velocity() if self.enabled_gusts else self._mean_row
+        return self._gusty() if self.enabled_gusts else self._mean_row
 
     def force(self, body_velocity: np.ndarray) -> np.ndarray:
         """Quadratic drag 0.5 rho CdA |w - v| (w - v) on each UAV, (N, 3) N."""
@@ -96,6 +120,29 @@ class SensorNoise:
             v > 0 for v in (cfg.position_std, cfg.velocity_std, cfg.attitude_std,
                             cfg.angular_velocity_std, cfg.arm_angle_std)
         )
+        self.std = np.r_[np.repeat([cfg.position_std, cfg.velocity_std, cfg.attitude_std,
+                                    cfg.angular_velocity_std], 3), cfg.arm_angle_std]
+        self._draws = np.empty((0, n, 13))
+        self._next = 0
+
+    def draw(self) -> np.ndarray:
+        """The next tick's noise (N, 13), scaled: position, velocity, attitude (rotation vector),
+        body rates, arm angle."""
+        if self._next >= len(self._draws):
+            self._draws = self.rng.standard_normal((_block_ticks(13 * self.n), self.n, 13))
+            self._next = 0
+        z = self._draws[self._next] * self.std
+        self._next += 1
+        return z
+
+    def measure(self, pos: np.ndarray, vel: np.ndarray, rot: np.ndarray, omega: np.ndarray, arm: np.ndarray,
+                length_to_joint: float, length_to_nozzle: float) -> np.ndarray:
+        """The noisy state and the nozzle it implies, packed (N, MEASURED_WIDTH) as
+        :func:`~aerial_print_env.sim.kernels.noisy_state` writes it (one compiled call)."""
+        out = np.empty((self.n, MEASURED_WIDTH))
+        noisy_state(pos, vel, rot, omega, np.ascontiguousarray(arm, dtype=np.float64), self.draw(),
+                    float(length_to_joint), float(length_to_nozzle), out)
+        return out
 
     def apply(
         self, pos: np.ndarray, vel: np.ndarray, rot: np.ndarray, omega: np.ndarray, arm: np.ndarray
@@ -103,10 +150,6 @@ class SensorNoise:
         """Noisy copies of (pos (N,3), vel (N,3), rot (N,3,3), omega (N,3), arm (N,)); exact when disabled."""
         if not self.enabled:
             return pos, vel, rot, omega, arm
-        c, n, g = self.cfg, self.n, self.rng
-        pos = pos + c.position_std * g.standard_normal((n, 3))
-        vel = vel + c.velocity_std * g.standard_normal((n, 3))
-        rot = rot @ small_rotations(c.attitude_std * g.standard_normal((n, 3)))
-        omega = omega + c.angular_velocity_std * g.standard_normal((n, 3))
-        arm = arm + c.arm_angle_std * g.standard_normal(n)
-        return pos, vel, rot, omega, arm
+        z = self.draw()
+        return (pos + z[:, 0:3], vel + z[:, 3:6], rot @ small_rotations(z[:, 6:9]), omega + z[:, 9:12],
+                arm + z[:, 12])

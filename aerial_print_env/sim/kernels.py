@@ -467,3 +467,37 @@ def tank_masses(material, capacity, empty, density, inertia_per_kg, body_mass, b
         if abs(m - last[i]) - fraction * last[i] > 0:
             changed = 1
     return changed
+
+
+M_POS, M_VEL, M_ROT, M_OMEGA, M_ARM, M_NOZZLE = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 18), 18, slice(19, 22)
+MEASURED_WIDTH = 22
+
+
+@njit("void(float64[:, :], float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64[:, :], float64, float64,"
+      " float64[:, :])", cache=True, nogil=True)
+def noisy_state(pos, vel, rot, omega, arm, z, l_ex, l_g, out):  # noqa: ANN001, ANN201
+    """The measured state from the true one and the scaled noise ``z`` (N, 13): position + z[0:3],
+    velocity + z[3:6], R dR with dR the rotation of the vector z[6:9] (Rodrigues), body rates
+    + z[9:12], arm angle + z[12], and the nozzle those give (p + R r(theta)); into ``out``
+    (N, MEASURED_WIDTH), columns ``M_*``."""
+    for i in range(pos.shape[0]):
+        for j in range(3):
+            out[i, j] = pos[i, j] + z[i, j]
+            out[i, 3 + j] = vel[i, j] + z[i, 3 + j]
+            out[i, 15 + j] = omega[i, j] + z[i, 9 + j]
+        vx, vy, vz = z[i, 6], z[i, 7], z[i, 8]
+        theta = math.sqrt(vx * vx + vy * vy + vz * vz)
+        d = np.eye(3)
+        if theta > 1e-12:
+            kx, ky, kz = vx / theta, vy / theta, vz / theta
+            s, c = math.sin(theta), 1.0 - math.cos(theta)
+            k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+            d = d + s * k + c * (k @ k)
+        for r in range(3):
+            for col in range(3):
+                out[i, 6 + 3 * r + col] = rot[i, r, 0] * d[0, col] + rot[i, r, 1] * d[1, col] + rot[i, r, 2] * d[2, col]
+        a = arm[i] + z[i, 12]
+        out[i, 18] = a
+        ax, az = -l_g * math.sin(a), -l_ex - l_g * math.cos(a)
+        for r in range(3):
+            out[i, 19 + r] = out[i, r] + out[i, 6 + 3 * r] * ax + out[i, 6 + 3 * r + 2] * az

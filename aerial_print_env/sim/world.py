@@ -45,7 +45,7 @@ from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
 from .disturbances import SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
-from .kernels import (S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH,
+from .kernels import (M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH,
                       all_finite, control_tick, gather_columns_ahead, gather_rows, read_fleet, step_masks)
 from .mission import ChunkState, Mission, Phase
 
@@ -294,9 +294,13 @@ class FleetSim:
         return out
 
     def _measure(self) -> Measured:
-        p, v, r, w, a = self.noise.apply(self.pos, self.vel, self.rot, self.omega, self.arm_angle)
-        nozzle = p + (r @ self._arm_vectors(a)[:, :, None])[:, :, 0] if self.noise.enabled else self.nozzle
-        return Measured(p, v, r, w, a, self.arm_rate, nozzle)
+        if not self.noise.enabled:
+            return Measured(self.pos, self.vel, self.rot, self.omega, self.arm_angle, self.arm_rate, self.nozzle)
+        arm = self.config.fleet.arm
+        m = self.noise.measure(self.pos, self.vel, self.rot, self.omega, self.arm_angle, arm.length_to_joint,
+                               arm.length_to_nozzle)
+        return Measured(m[:, M_POS], m[:, M_VEL], m[:, M_ROT].reshape(self.n, 3, 3), m[:, M_OMEGA], m[:, M_ARM],
+                        self.arm_rate, m[:, M_NOZZLE])
 
     @property
     def alive(self) -> np.ndarray:

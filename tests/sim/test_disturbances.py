@@ -90,3 +90,25 @@ def test_small_rotations_are_rotations() -> None:
     r = small_rotations(rv)
     np.testing.assert_allclose(np.linalg.det(r), 1.0)
     np.testing.assert_allclose(np.einsum("nij,nj->ni", r, rv), rv, atol=1e-12)  # the axis is fixed
+
+
+def test_compiled_measurement_matches_the_numpy_noise_and_arm() -> None:
+    """SensorNoise.measure (one compiled call) gives what apply() and the arm's forward map give
+    for the same draws; draws come in blocks but follow from the seed alone."""
+    n, l_ex, l_g = 5, 0.05, 0.4
+    cfg = NoiseConfig(position_std=0.01, velocity_std=0.1, attitude_std=0.05, angular_velocity_std=0.02,
+                      arm_angle_std=0.05)
+    rng = np.random.default_rng(11)
+    pos, vel, om = rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    rot, arm = small_rotations(rng.normal(size=(n, 3))), rng.normal(0.3, 0.1, n)
+    a, b = SensorNoise(cfg, n, np.random.default_rng(5)), SensorNoise(cfg, n, np.random.default_rng(5))
+    for _ in range(3):
+        m = a.measure(pos, vel, rot, om, arm, l_ex, l_g)
+        p, v, r, w, t = b.apply(pos, vel, rot, om, arm)
+        nozzle = p + np.einsum("nij,nj->ni", r, np.c_[-l_g * np.sin(t), np.zeros(n), -l_ex - l_g * np.cos(t)])
+        np.testing.assert_allclose(m[:, 0:3], p, atol=1e-12)
+        np.testing.assert_allclose(m[:, 3:6], v, atol=1e-12)
+        np.testing.assert_allclose(m[:, 6:15].reshape(n, 3, 3), r, atol=1e-12)
+        np.testing.assert_allclose(m[:, 15:18], w, atol=1e-12)
+        np.testing.assert_allclose(m[:, 18], t, atol=1e-12)
+        np.testing.assert_allclose(m[:, 19:22], nozzle, atol=1e-12)
