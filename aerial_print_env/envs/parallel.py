@@ -19,7 +19,8 @@ from ..sim.mission import Phase
 from ..sim.world import FleetSim
 from . import common
 from .assets import WorldAssets, build_assets, load_plan_dir
-from .common import ACTION_DIM, RewardTracker, check_action, episode_metrics, obs_dim, observations
+from .common import (ACTION_DIM, ObservationMemory, RewardTracker, check_action, episode_metrics, memory_dim, obs_dim,
+                     observations)
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
 PHASE_NAMES = [p.name.lower() for p in Phase]
@@ -95,6 +96,8 @@ class AerialPrintParallelEnv(ParallelEnv):
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
         self.dt = self.sim.step_dt
         env = cfg.env
+        # the optional memory fields of the observation, kept over the whole episode for every UAV
+        self.memory = ObservationMemory(self.sim.n, env, self.dt) if memory_dim(env) else None
         self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
             env.time_limit_factor * planned_duration(self.assets, self.sim.dt) + 60.0
         self.agents: list[str] = []
@@ -113,6 +116,8 @@ class AerialPrintParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         self.sim.reset(seed)
         self.rewards_of.reset()
+        if self.memory is not None:
+            self.memory.reset()
         self.agents = [a for a in self.possible_agents]
         self._live = set(self.agents)
         self._finished: set[str] = set()
@@ -126,7 +131,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         idx = self._rows_of.get(names)
         if idx is None:
             idx = self._rows_of.setdefault(names, np.array([self.agent_index[a] for a in names], dtype=np.int64))
-        o = observations(self.sim, self.config.env, idx)
+        o = observations(self.sim, self.config.env, idx, self.memory)
         return {a: o[j] for j, a in enumerate(self.agents)}
 
     def _info(self, u: int) -> dict:
@@ -140,10 +145,12 @@ class AerialPrintParallelEnv(ParallelEnv):
         return [{"phase": PHASE_NAMES[phase[u]], "chunk": chunk[u], "failure": FAILURE_NAMES[fail[u]],
                  "time_s": sim.time, "material_left_l": litres[u]} for u in uavs]
 
-    def _residuals(self, actions: dict) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def _residuals(self, actions: dict) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """The residual acceleration and position setpoint (N, 3) each, and the actions (N, 6) they
+        come from (all None in classical mode)."""
         env = self.config.env
         if env.control_mode == "classical":
-            return None, None
+            return None, None, None
         if actions.keys() != self._live:
             unknown = sorted(set(actions) - self._live)
             if unknown:
@@ -166,13 +173,15 @@ class AerialPrintParallelEnv(ParallelEnv):
         else:  # something is wrong: find and name it
             for agent, act in actions.items():
                 a[self.agent_index[agent]] = check_action(act, env, agent)
-        return a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position
+        return a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position, a
 
     def step(self, actions: dict) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset()")
-        acc, pos = self._residuals(actions or {})
+        acc, pos, taken = self._residuals(actions or {})
         info = self.sim.step(acc, pos)
+        if self.memory is not None:
+            self.memory.update(self.sim, taken)
         failed = np.zeros(self.sim.n, bool)
         failed[info["failed"]] = True
         reward, mean_dev = self.rewards_of.step(info["beads"], failed)
