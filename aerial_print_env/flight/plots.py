@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .runner import TrackResult  # noqa: E402
+from ..figures import save_figure  # noqa: E402
 
 
 def busiest_layer(result: TrackResult) -> int:
@@ -49,11 +50,7 @@ def plot_track(result: TrackResult, path: str | Path, layer: int | None = None, 
                  f"{result.arm_mode} arm")
     ax.legend(loc="best", fontsize=8)
     zoom.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_error(result: TrackResult, path: str | Path) -> Path:
@@ -70,8 +67,4 @@ def plot_error(result: TrackResult, path: str | Path) -> Path:
     ax.set_ylim(0, ymax * 1.05 if ymax > 0 else 1.0)
     ax.set_xlim(result.t[0], result.t[-1])
     ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

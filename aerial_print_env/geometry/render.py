@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from .plan import BSPNode, ChunkPlan  # noqa: E402
+from ..figures import save_figure  # noqa: E402
 
 __all__ = ["render_chunks", "render_tree"]
 
@@ -56,11 +57,7 @@ def render_chunks(plan: ChunkPlan, path: str | Path, views: tuple[tuple[float, f
     labels = [f"#{c.order} chunk {c.id}: {c.volume_m3 / 1e-3:.2f} L, UAV {c.uav}" for c in plan.chunks]
     fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8)
     fig.suptitle(f"{len(plan.chunks)} chunks, CV {plan.cv:.2g}, mesh {plan.mesh_volume_m3 / 1e-3:.2f} L")
-    fig.tight_layout(rect=(0, 0.08 + 0.03 * (len(labels) // 4), 1, 0.95))
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110, rect=(0, 0.08 + 0.03 * (len(labels) // 4), 1, 0.95))
 
 
 def _layout(node: BSPNode, depth: int, xs: list[float], pos: dict[int, tuple[float, float]]) -> float:
@@ -109,8 +106,4 @@ def render_tree(plan: ChunkPlan, path: str | Path) -> Path:
     xs = [p[0] for p in pos.values()]
     ax.set_xlim(min(xs) - 0.8, max(xs) + 0.8)
     ax.set_ylim(-depth - 0.6, 0.6)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)

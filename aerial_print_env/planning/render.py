@@ -12,6 +12,7 @@ import networkx as nx  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from .taskgraph import Schedule, TaskGraph  # noqa: E402
+from ..figures import save_figure  # noqa: E402
 
 
 def _uav_colour(q: int, n: int):  # noqa: ANN202
@@ -55,10 +56,7 @@ def render_taskgraph(tg: TaskGraph, path: str | Path) -> Path:
     ax.set_ylim(min(ys) - 0.3 * span, max(ys) + 0.12 * span)  # room below for the bent edges
     ax.axis("off")
     fig.subplots_adjust(left=0.02, right=0.86 if len(used) <= 12 else 0.98, top=0.88, bottom=0.02)
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130, layout=False)
 
 
 def _bar(ax, row: float, s, colour, unit: float, height: float = 0.6) -> None:  # noqa: ANN001
@@ -132,8 +130,4 @@ def render_gantt(tg: TaskGraph, path: str | Path) -> Path:
                         Patch(color=_uav_colour(0, tg.n_uavs),
                               label="printing (bar labelled by chunk id, colour: UAV)")],
                loc="lower center", ncol=2, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130, rect=(0, 0.03, 1, 1))

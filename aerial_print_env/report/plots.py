@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..evaluation.results import Results  # noqa: E402
+from ..figures import save_figure  # noqa: E402
 
 
 def plot_controller_bars(results: Results, path: str | Path, metric: str = "rms_mm",
@@ -37,11 +38,7 @@ def plot_controller_bars(results: Results, path: str | Path, metric: str = "rms_
     ax.set_ylabel(label)
     ax.legend(frameon=False, fontsize=8)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def read_progress(csv_path: str | Path) -> dict[str, np.ndarray]:
@@ -85,11 +82,7 @@ def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
             handles.append(line)
             labels.append(line.get_label())
     ax.legend(handles, labels, frameon=False, fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def plot_tracking(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
@@ -115,11 +108,7 @@ def plot_tracking(traces: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str
         ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(frameon=False, fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def plot_layer_previews(layers: Sequence[tuple[str, np.ndarray]], path: str | Path, cols: int = 3) -> Path:
@@ -144,8 +133,4 @@ def plot_layer_previews(layers: Sequence[tuple[str, np.ndarray]], path: str | Pa
         ax.set_title(name, fontsize=8)
         ax.set_axis_on()
         ax.tick_params(labelsize=6)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

@@ -163,7 +163,6 @@ class FleetSim:
         self.bead_width = config.slicer.bead_width
         self.grid = PartGrid(lo, hi, self.bead_width)
         self.deposition = Deposition(self.n, config.env.bead_spacing * self.bead_width)
-        self.hover_thrust = None
         self._has_arm = self.index.arm_qpos >= 0
         self._tilt = fleet.arm.tilt
         self._ctrl_idx = np.ascontiguousarray(self.index.ctrl, dtype=np.int64)
@@ -284,14 +283,6 @@ class FleetSim:
         self.pos, self.vel, self.omega, self.quat = st[:, S_POS], st[:, S_VEL], st[:, S_OMEGA], st[:, S_QUAT]
         self.rot = st[:, S_ROT].reshape(self.n, 3, 3)
         self.arm_angle, self.arm_rate, self.nozzle = st[:, S_ARM], st[:, S_ARM_RATE], st[:, S_NOZZLE]
-
-    def _arm_vectors(self, theta: np.ndarray) -> np.ndarray:
-        """The nozzle in the body frame for joint angles theta (N,), (N, 3)."""
-        arm = self.config.fleet.arm
-        out = np.zeros((len(theta), 3))
-        out[:, 0] = -arm.length_to_nozzle * np.sin(theta)
-        out[:, 2] = -arm.length_to_joint - arm.length_to_nozzle * np.cos(theta)
-        return out
 
     def _measure(self) -> Measured:
         if not self.noise.enabled:

@@ -9,6 +9,7 @@ import numpy as np
 
 from .layers import frame_basis
 from .toolpath import MoveType, Toolpath
+from ..figures import save_figure
 
 STYLE = {  # kind: (colour, line width in points, alpha, label)
     MoveType.WALL_OUTER: ("#1f3b8c", 1.6, 1.0, "outer wall"),
@@ -91,9 +92,4 @@ def preview_layers(toolpath: Toolpath, path: str | Path, *, layers: Sequence[int
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=9, frameon=False)
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.05, 1, 0.96 if title else 1))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110, rect=(0, 0.05, 1, 0.96 if title else 1))
