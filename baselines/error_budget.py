@@ -1,13 +1,13 @@
-"""The error budget of plain SE(3) in ``disturbed``: each disturbance alone, on the evaluation's seeds.
+"""Error budget of plain SE(3): each disturbance of ``noisy`` alone, on the evaluation's seeds.
 
     python baselines/error_budget.py --out out/error_budget              # 10 held-out seeds, 10 s windows
     python baselines/error_budget.py --seeds 1000-1003 --workers 2
 
-Each scenario is ``configs/nominal.yaml`` plus one part of ``configs/disturbed.yaml`` (wind and
-gusts; the passive arm; sensor noise, also split into position/velocity and attitude/rates/arm;
-motor lag), then all of ``disturbed`` but the noise, and ``disturbed`` itself. The falling
-payload mass is in both scenarios. The same evaluation as ``evaluate.py`` (``results.md`` in
-``--out``) writes the tables; the printed budget lists the bead RMS deviation per scenario.
+Each scenario is ``configs/nominal.yaml`` plus one part of ``configs/noisy.yaml`` (wind and gusts;
+the passive arm; sensor noise, also split into position/velocity and attitude/rates/arm; motor
+lag), then ``disturbed`` (all of them but the noise) and ``noisy`` itself. The falling payload
+mass is in every scenario. The same evaluation as ``evaluate.py`` (``results.md`` in ``--out``)
+writes the tables; the printed budget lists the bead RMS deviation per scenario.
 """
 
 from __future__ import annotations
@@ -30,24 +30,24 @@ QUIET_NOISE = {k: 0.0 for k in ("position_std", "velocity_std", "attitude_std", 
 
 
 def budget_scenarios() -> dict[str, dict]:
-    """Scenario sections: nominal plus each disturbance of ``disturbed`` alone, then combinations."""
+    """Scenario sections: nominal plus each disturbance of ``noisy`` alone, then ``disturbed`` and ``noisy``."""
     nominal = read_yaml(CONFIG_DIR / "nominal.yaml")["scenario"]
-    dist = read_yaml(CONFIG_DIR / "disturbed.yaml")["scenario"]
-    noise = dist["noise"]
+    noisy = read_yaml(CONFIG_DIR / "noisy.yaml")["scenario"]
+    noise = noisy["noise"]
     parts = {
-        "wind": {"wind": dist["wind"]},
-        "arm": {"arm_mode": dist["arm_mode"]},
+        "wind": {"wind": noisy["wind"]},
+        "arm": {"arm_mode": noisy["arm_mode"]},
         "noise": {"noise": noise},
         "noise_position": {"noise": {**QUIET_NOISE, "position_std": noise.get("position_std", 0.0),
                                      "velocity_std": noise.get("velocity_std", 0.0)}},
         "noise_attitude": {"noise": {**noise, "position_std": 0.0, "velocity_std": 0.0}},
-        "motor_lag": {"motor_time_constant": dist["motor_time_constant"]},
-        "all_but_noise": {**{k: v for k, v in dist.items() if k != "noise"}, "noise": QUIET_NOISE},
+        "motor_lag": {"motor_time_constant": noisy["motor_time_constant"]},
     }
     out = {"nominal": dict(nominal)}
     for name, part in parts.items():
         out[name] = merge(dict(nominal), part)
-    out["disturbed"] = dict(dist)
+    out["disturbed"] = read_yaml(CONFIG_DIR / "disturbed.yaml")["scenario"]
+    out["noisy"] = dict(noisy)
     for name, sc in out.items():
         sc["name"] = name
     return out

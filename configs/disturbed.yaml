@@ -1,5 +1,6 @@
-# The disturbed scenario: a 1.4 m/s breeze with Dryden-like gusts, a swinging (passive) arm,
-# a falling payload mass, noisy state estimates (mocap-grade: 2 mm, 0.3 deg) and 30 ms motor lag.
+# The disturbed scenario of the baselines (issue #7): a 1.4 m/s breeze with Dryden-like gusts, a
+# swinging (passive) arm, a falling payload mass, and 30 ms motor lag; the state is measured exactly.
+# configs/noisy.yaml is the same world seen through noisy state estimates.
 scenario:
   name: disturbed
   wind:
@@ -10,11 +11,11 @@ scenario:
     gust_shared: 0.5
     drag_area: 0.08
   noise:
-    position_std: 0.002
-    velocity_std: 0.01
-    attitude_std: 0.005
-    angular_velocity_std: 0.01
-    arm_angle_std: 0.005
+    position_std: 0.0
+    velocity_std: 0.0
+    attitude_std: 0.0
+    angular_velocity_std: 0.0
+    arm_angle_std: 0.0
   arm_mode: passive
   payload_mass_falls: true
   motor_time_constant: 0.03

@@ -19,6 +19,9 @@ class EnvConfig:
     ``error_filter_s`` and ``observe_previous_action`` add memory to the observation (a filtered
     nozzle error estimates a slowly varying bias such as the steady wind, which one noisy
     snapshot cannot); they change only what the agent sees, never the rollout of a given action.
+    With ``error_filter_reference = "commanded"`` the filtered error is taken from where the
+    residual asked the nozzle to be, so it shows the disturbance the controller leaves whatever the
+    policy already corrects (a disturbance observer), not the remaining error.
     """
 
     control_mode: str = choice("classical", ("classical", "residual"))
@@ -32,6 +35,9 @@ class EnvConfig:
     error_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
                                     doc="time constant of the low-pass filtered nozzle error observed"
                                         " after the base fields, s (0: not observed)")
+    error_filter_reference: str = choice("plan", ("plan", "commanded"),
+                                         doc="what the filtered error is measured from: the planned nozzle, or"
+                                             " the planned nozzle moved by the residual's setpoint offset")
     observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
     reward_deviation: float = bounded(1.0, lo=0.0, doc="weight of the mean bead deviation / bead width")
     reward_progress: float = bounded(1.0, lo=0.0, doc="weight of the planned extrusion length done / bead width")

@@ -1,7 +1,7 @@
 """The simulated world's disturbances and failure limits: wind, sensor noise, arm, payload, motors.
 
-A scenario is what changes between a ``nominal`` and a ``disturbed`` run of the same plan; every
-random part of it is drawn from the generator seeded by the environment's ``reset(seed)``.
+A scenario is what changes between a ``nominal``, a ``disturbed`` and a ``noisy`` run of the same
+plan; every random part of it is drawn from the generator seeded by the environment's ``reset(seed)``.
 """
 
 from __future__ import annotations
@@ -21,6 +21,10 @@ class WindConfig:
     same process with the time constant of the first-order Dryden form, L / V with V the mean wind
     speed (at least 1 m/s) (``dryden``). ``gust_shared`` is the share of gust variance common to the
     whole fleet (1: one gust field for all UAVs, 0: independent gusts per UAV).
+
+    For training that must not learn one wind by heart, ``random_heading`` turns the mean wind
+    about the vertical by a heading drawn per episode, and ``mean_scale`` scales it by a factor
+    drawn per episode (both uniform, from the episode's seed); by default the mean is as given.
     """
 
     mean: tuple[float, float, float] = bounded((0.0, 0.0, 0.0), lo=-50.0, hi=50.0,
@@ -33,6 +37,14 @@ class WindConfig:
     gust_shared: float = bounded(0.5, lo=0.0, hi=1.0, doc="share of gust variance common to the fleet")
     drag_area: float = bounded(0.08, lo=0.0, doc="C_d * A of one UAV with its arm, m^2")
     air_density: float = bounded(1.225, lo=0.0, doc="kg/m^3")
+    random_heading: bool = False  # turn the mean about +z by a heading drawn uniformly in [0, 2 pi) per episode
+    mean_scale: tuple[float, float] = bounded((1.0, 1.0), lo=0.0, hi=10.0,
+                                              doc="scale the mean by a factor drawn uniformly in [lo, hi] per episode")
+
+    def __post_init__(self) -> None:
+        if len(self.mean_scale) != 2 or self.mean_scale[0] > self.mean_scale[1]:
+            raise ConfigError(f"config key 'scenario.wind.mean_scale' must be [lo, hi] with lo <= hi,"
+                              f" got {list(self.mean_scale)!r}")
 
 
 @dataclass(frozen=True)

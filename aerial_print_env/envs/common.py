@@ -26,7 +26,10 @@ Optional memory fields follow (``OBS_DIM`` grows by 3 and 6), in this order, eac
 +0:3         low-pass filtered nozzle position error (``env.error_filter_s`` > 0):     m
              f_k = f_{k-1} + (1 - exp(-dt / error_filter_s)) (e_k - f_{k-1}), f_0 = 0,
              e_k the measured world-frame nozzle error after policy step k, in the
-             measured body frame (an estimate of a slowly varying bias, e.g. the wind)
+             measured body frame (an estimate of a slowly varying bias, e.g. the wind);
+             with ``env.error_filter_reference = "commanded"``, e_k is taken from the
+             reference moved by step k's setpoint offset, a_pos * residual_position +
+             a_acc * residual_acceleration / kx (where the residual sent the nozzle)
 +0:6         the previous action, a_{k-1} (``env.observe_previous_action``; 0 at reset)  -
 ===========  ======================================================================  =======
 
@@ -79,9 +82,12 @@ def obs_dim(cfg: EnvConfig) -> int:
 class ObservationMemory:
     """Per-UAV state behind the optional observation fields: filtered nozzle error, previous action."""
 
-    def __init__(self, n: int, cfg: EnvConfig, dt: float) -> None:
+    def __init__(self, n: int, cfg: EnvConfig, dt: float, kx: float = 1.0) -> None:
         self.cfg = cfg
         self.alpha = 1.0 - np.exp(-dt / cfg.error_filter_s) if cfg.error_filter_s > 0 else 0.0
+        # the nozzle shift an action of 1 commands, per component (setpoint offset; acceleration / kx)
+        self.shift = np.r_[np.full(3, cfg.residual_acceleration / kx), np.full(3, cfg.residual_position)]
+        self.commanded = cfg.error_filter_reference == "commanded"
         self.error = np.zeros((n, 3))
         self.action = np.zeros((n, ACTION_DIM))
 
@@ -95,6 +101,9 @@ class ObservationMemory:
         """Fold in the state after one policy step and the action (N, 6) that led to it (None: zero)."""
         if self.alpha > 0:
             e = sim.measured.nozzle - sim.reference_rows()[:, NOZZLE]
+            if self.commanded and action is not None:
+                shift = action * self.shift
+                e = e - shift[:, :3] - shift[:, 3:]
             self.error += self.alpha * (e - self.error)
         self.action[:] = 0.0 if action is None else action
 
@@ -124,22 +133,23 @@ def scenario_overrides(scenario: str) -> dict:
 def resolve_config(kwargs: Mapping[str, Any], extra_keys: tuple[str, ...] = ()) -> tuple[Config, dict]:
     """A Config from env keyword arguments, and the non-config keywords (``extra_keys``).
 
-    Accepted: ``config`` (YAML path, mapping or Config), ``overrides`` (nested mapping), any
-    top-level config section by name (``fleet={...}``; ``scenario`` may also be a name such as
-    ``"disturbed"`` or a YAML path), and any ``env`` setting by its own name (``control_mode=``).
+    Accepted: ``config`` (YAML path, mapping or Config), ``overrides`` (nested mapping, applied over
+    a named scenario), any top-level config section by name (``fleet={...}``; ``scenario`` may also
+    be a name such as ``"disturbed"`` or a YAML path), and any ``env`` setting by its own name
+    (``control_mode=``).
     Anything else is refused with a ConfigError naming it.
     """
     kwargs = dict(kwargs)
     extras = {k: kwargs.pop(k) for k in extra_keys if k in kwargs}
     base = kwargs.pop("config", None)
     overrides: dict = {}
+    if isinstance(kwargs.get("scenario"), str):  # a named scenario is the base that overrides adjust
+        overrides = merge(overrides, scenario_overrides(kwargs.pop("scenario")))
     if "overrides" in kwargs:
         ov = kwargs.pop("overrides")
         if ov is not None and not isinstance(ov, Mapping):
             raise ConfigError(f"keyword 'overrides' must be a mapping, got {ov!r}")
         overrides = merge(overrides, ov or {})
-    if isinstance(kwargs.get("scenario"), str):
-        overrides = merge(overrides, scenario_overrides(kwargs.pop("scenario")))
     for key in list(kwargs):
         if key in _SECTIONS:
             overrides = merge(overrides, {key: kwargs.pop(key)})

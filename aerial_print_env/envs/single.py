@@ -78,7 +78,7 @@ class AerialPrintEnv(gym.Env):
         self._sims: dict[int, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] = {}
         self.sim: FleetSim | None = None
         self.dt = 1.0 / cfg.env.policy_rate_hz
-        self.memory = ObservationMemory(1, cfg.env, self.dt)
+        self.memory = ObservationMemory(1, cfg.env, self.dt, cfg.flight.kx)
         self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
 
     def _sim_for(self, cid: int) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:

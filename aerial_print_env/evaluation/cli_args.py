@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The evaluation's options on parser ``p``."""
     p.add_argument("--config", type=Path, default=None, help="evaluation YAML (default baselines/configs/eval.yaml if present)")
     p.add_argument("--scenario", action="append", default=None, metavar="NAME",
-                   help="scenario (configs/NAME.yaml or a YAML path); repeatable; default nominal and disturbed")
+                   help="scenario (configs/NAME.yaml or a YAML path); repeatable; default nominal, disturbed and noisy")
     p.add_argument("--seeds", type=str, default=None, help="evaluation seeds, e.g. 1000-1009")
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
                    help="a trained residual policy (SB3 .zip with its .vecnormalize.pkl, or a run folder); repeatable")

@@ -21,7 +21,7 @@ class EvalConfig:
     """
 
     env_id: str = "AerialPrint-v0"
-    scenarios: tuple[str, ...] = ("nominal", "disturbed")
+    scenarios: tuple[str, ...] = ("nominal", "disturbed", "noisy")
     seeds: tuple[int, ...] = bounded(tuple(range(1000, 1010)), lo=0)
     ki: float = bounded(DEFAULT_KI, lo=0.0, lo_open=True, doc="integral gain of the se3_integral controller")
     env_kwargs: dict = dataclasses.field(default_factory=dict)

@@ -7,7 +7,7 @@ from typing import Any
 
 from ..config import CONFIG_DIR, ConfigError
 
-SCENARIOS: tuple[str, ...] = ("nominal", "disturbed")
+SCENARIOS: tuple[str, ...] = ("nominal", "disturbed", "noisy")
 
 
 def scenario_path(scenario: str) -> Path:

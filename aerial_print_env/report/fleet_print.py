@@ -62,7 +62,7 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     obs, infos = env.reset(seed=seed)
     sim = env.sim
     zero = np.zeros(env.action_space(env.possible_agents[0]).shape, dtype=np.float32)
-    memory = ObservationMemory(sim.n, memory_cfg, env.dt) if with_memory else None
+    memory = ObservationMemory(sim.n, memory_cfg, env.dt, sim.config.flight.kx) if with_memory else None
     index = env.agent_index
     bar = tqdm(total=round(env.time_limit), unit="sim s", desc=f"fleet print ({controller})",
                disable=not progress, dynamic_ncols=True, leave=False, position=bar_position)

@@ -81,7 +81,7 @@ def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
             ax2.set_ylabel("RMS ratio (target 0.8)", color="tab:red")
             handles.append(line)
             labels.append(line.get_label())
-    ax.legend(handles, labels, frameon=False, fontsize=8)
+    ax.legend(handles, labels, frameon=False, fontsize=8, loc="center right")
     return save_figure(fig, path, dpi=130)
 
 

@@ -25,6 +25,25 @@ def _block_ticks(width: int) -> int:
     return max(1, _DRAW_BLOCK // max(width, 1))
 
 
+def episode_mean(cfg: WindConfig, rng: np.random.Generator) -> np.ndarray:
+    """The mean wind of one episode (3,): the configured one, turned and scaled as configured.
+
+    Nothing is drawn unless ``random_heading`` or a ``mean_scale`` range is set, so the gusts of
+    a fixed-wind episode do not depend on these options.
+    """
+    mean = np.asarray(cfg.mean, dtype=float).copy()
+    lo, hi = cfg.mean_scale
+    if cfg.random_heading:
+        heading = rng.uniform(0.0, 2.0 * np.pi)
+        c, s = np.cos(heading), np.sin(heading)
+        mean[:2] = c * mean[0] - s * mean[1], s * mean[0] + c * mean[1]
+    if lo != hi:
+        mean *= rng.uniform(lo, hi)
+    elif lo != 1.0:
+        mean *= lo
+    return mean
+
+
 class Wind:
     """Steady wind plus first-order Gauss-Markov gusts per UAV; gives the drag force on each body."""
 
@@ -32,7 +51,7 @@ class Wind:
         self.cfg = cfg
         self.n = n
         self.rng = rng
-        self.mean = np.asarray(cfg.mean, dtype=float)
+        self.mean = episode_mean(cfg, rng)
         self._mean_row = self.mean.reshape(1, 3).copy()
         self._k_drag = 0.5 * cfg.air_density * cfg.drag_area
         self.std = np.asarray(cfg.gust_std, dtype=float)

@@ -17,7 +17,8 @@ import numpy as np
 ALGOS = ("ppo", "sac")
 RESIDUAL_KEYS = ("residual_acceleration", "residual_position")  # what an action of +-1 means: saved with a policy
 # what the policy observes beyond the base fields (and at which rate): saved with it too
-OBSERVATION_KEYS = ("policy_rate_hz", "lookahead_points", "lookahead_dt", "error_filter_s", "observe_previous_action")
+OBSERVATION_KEYS = ("policy_rate_hz", "lookahead_points", "lookahead_dt", "error_filter_s", "error_filter_reference",
+                    "observe_previous_action")
 POLICY_ENV_KEYS = RESIDUAL_KEYS + OBSERVATION_KEYS
 
 

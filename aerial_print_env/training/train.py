@@ -264,10 +264,21 @@ def train(
     )
     (run / "train_result.json").write_text(json.dumps(
         {k: (str(v) if isinstance(v, Path) else v) for k, v in result.__dict__.items()}, indent=2) + "\n")
+    _plot_curve(run)
     for env in (venv, eval_venv):
         if env is not None:
             close_vec_env(env, force=interrupted)
     return result
+
+
+def _plot_curve(run: Path) -> None:
+    """``training_curve.png`` in the run folder: returns and the held-out RMS ratio against steps."""
+    from ..report.plots import plot_training_curve
+
+    try:
+        plot_training_curve(run, run / "training_curve.png")
+    except (FileNotFoundError, ValueError):  # a run too short to have logged a row
+        pass
 
 
 def close_vec_env(venv: Any, force: bool) -> None:

@@ -7,10 +7,11 @@ env_id: AerialPrint-v0
 scenario: disturbed
 env_kwargs:
   overrides:
-    # short, varied episodes (evaluation uses 10 s windows); the residual scales and observation
-    # memory of ppo.yaml
-    env: {start: segment, max_episode_s: 5.0, residual_position: 0.008, residual_acceleration: 0.1,
-          error_filter_s: 1.0, observe_previous_action: true}
+    # the episodes, policy rate, residual scales, observation memory, reward and wind of ppo.yaml
+    env: {start: segment, max_episode_s: 5.0, policy_rate_hz: 10.0, residual_position: 0.008,
+          residual_acceleration: 0.1, error_filter_s: 1.0, error_filter_reference: commanded,
+          observe_previous_action: true, reward_progress: 0.1}
+    scenario: {wind: {random_heading: true, mean_scale: [0.0, 1.5]}}
 n_envs: 2
 vec_env: subproc
 net_arch: [64, 64]
@@ -22,7 +23,7 @@ eval_freq: 50000
 n_eval_episodes: 2
 eval_seed: 10000
 checkpoint_freq: 50000
-target_freq: 25000          # RMS vs plain SE(3) on held-out seeds 20000..20003 -> target.csv
+target_freq: 10000          # RMS vs plain SE(3) on held-out seeds 20000..20003 -> target.csv
 tensorboard: true
 torch_threads: 1
 device: cpu
@@ -32,7 +33,7 @@ sac:
   learning_starts: 2000
   batch_size: 256
   tau: 0.005
-  gamma: 0.95                 # 0.4 s horizon: a residual's effect on the beads shows within tenths of a second
+  gamma: 0.9                  # 1 s horizon at 10 Hz, as ppo.yaml
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto_0.1

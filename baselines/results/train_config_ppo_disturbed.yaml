@@ -9,10 +9,19 @@ env_kwargs:
     env:
       start: segment
       max_episode_s: 5.0
+      policy_rate_hz: 10.0
       residual_position: 0.008
       residual_acceleration: 0.1
       error_filter_s: 1.0
+      error_filter_reference: commanded
       observe_previous_action: true
+      reward_progress: 0.1
+    scenario:
+      wind:
+        random_heading: true
+        mean_scale:
+        - 0.0
+        - 1.5
 multi_agent: false
 n_envs: 2
 vec_env: subproc
@@ -23,11 +32,11 @@ activation: tanh
 normalize_obs: true
 normalize_reward: true
 clip_obs: 10.0
-eval_freq: 50000
+eval_freq: 20000
 n_eval_episodes: 2
 eval_seed: 10000
-checkpoint_freq: 25000
-target_freq: 25000
+checkpoint_freq: 10000
+target_freq: 10000
 target_seeds:
 - 20000
 - 20001
@@ -39,18 +48,18 @@ torch_threads: 1
 device: cpu
 verbose: 0
 ppo:
-  learning_rate: 0.0001
-  n_steps: 1024
-  batch_size: 256
-  n_epochs: 4
-  gamma: 0.95
+  learning_rate: 0.0003
+  n_steps: 512
+  batch_size: 128
+  n_epochs: 10
+  gamma: 0.9
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  log_std_init: -2.0
-  target_kl: 0.01
+  log_std_init: -1.2
+  target_kl: 0.03
   zero_init_mean: true
 sac:
   learning_rate: 0.0003

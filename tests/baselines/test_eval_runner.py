@@ -13,7 +13,7 @@ from aerial_print_env.config import ConfigError
 
 
 def toy_maker(scenario, spec):
-    push = {"nominal": 0.1, "disturbed": 0.8}[scenario]
+    push = {"nominal": 0.1, "disturbed": 0.8, "noisy": 1.2}[scenario]
     return ToyPrintEnv(push=push, overrides={"flight": {"ki": spec.ki}})
 
 
@@ -21,16 +21,16 @@ def _cfg(**kw):
     return load_eval_config(None, {"seeds": [1, 2, 3], "ki": 2.0, **kw})
 
 
-def test_classical_pair_on_both_scenarios(tmp_path):
+def test_classical_pair_on_the_default_scenarios(tmp_path):
     res = evaluate(classical_controllers(2.0), _cfg(), tmp_path, maker=toy_maker, progress=False)
     data = json.loads((tmp_path / "results.json").read_text())
     assert {(c["controller"], c["scenario"]) for c in data["results"]} == {
-        (c, s) for c in ("se3", "se3_integral") for s in ("nominal", "disturbed")}
+        (c, s) for c in ("se3", "se3_integral") for s in ("nominal", "disturbed", "noisy")}
     assert all(c["seeds"] == [1, 2, 3] for c in data["results"])
     # the integral action removes the toy's steady push
     assert res.mean("se3_integral", "disturbed", "rms_mm") < res.mean("se3", "disturbed", "rms_mm")
     assert res.mean("se3", "nominal", "rms_mm") < res.mean("se3", "disturbed", "rms_mm")
-    assert (tmp_path / "results.md").read_text().count("| `se3") == 4
+    assert (tmp_path / "results.md").read_text().count("| `se3") == 6
 
 
 def test_same_seed_same_episode():

@@ -36,7 +36,8 @@ def test_train_save_reload_evaluate(tmp_path, algo):
     cfg = load_train_config(None, {**TINY, "algo": algo, "sac": {"learning_starts": 64, "batch_size": 32}})
     result = train(cfg, tmp_path / "run", env_factory=ToyFactory(), progress=False)
     assert result.timesteps >= 256 and not result.interrupted
-    for name in ("policy.zip", "policy.vecnormalize.pkl", "config.yaml", "progress.csv", "train_result.json"):
+    for name in ("policy.zip", "policy.vecnormalize.pkl", "config.yaml", "progress.csv", "train_result.json",
+                 "training_curve.png"):
         assert (tmp_path / "run" / name).is_file(), name
     assert list((tmp_path / "run" / "checkpoints").glob("*.zip"))
     assert (tmp_path / "run" / "eval" / "evaluations.npz").is_file()
@@ -177,11 +178,12 @@ def test_residual_scales_travel_with_the_policy(tmp_path):
 
     cfg = load_train_config(None, {"env_kwargs": {"overrides": {"env": {"residual_position": 0.003,
                                                                         "error_filter_s": 0.7,
+                                                                        "error_filter_reference": "commanded",
                                                                         "observe_previous_action": True}}}})
     scales = residual_scales(cfg)
     assert scales == {"residual_acceleration": 2.0, "residual_position": 0.003, "policy_rate_hz": 50.0,
                       "lookahead_points": 5, "lookahead_dt": 0.1, "error_filter_s": 0.7,
-                      "observe_previous_action": True}
+                      "error_filter_reference": "commanded", "observe_previous_action": True}
     model = train(load_train_config(None, {**TINY, "total_timesteps": 64, "eval_freq": 0, "checkpoint_freq": 0}),
                   tmp_path / "run", env_factory=ToyFactory(), progress=False)
     assert policy_env_overrides(model.policy_path) == {}, "a custom env factory saves no scales"

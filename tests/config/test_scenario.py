@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from aerial_print_env.config import CONFIG_DIR, ConfigError, load_config
@@ -15,7 +17,7 @@ def test_defaults_are_calm() -> None:
     assert cfg.env.control_mode == "classical"
 
 
-@pytest.mark.parametrize("name", ["nominal", "disturbed"])
+@pytest.mark.parametrize("name", ["nominal", "disturbed", "noisy"])
 def test_shipped_scenarios_load(name: str) -> None:
     cfg = load_config(CONFIG_DIR / f"{name}.yaml")
     assert cfg.scenario.name == name
@@ -26,7 +28,14 @@ def test_disturbed_scenario_disturbs() -> None:
     assert sc.wind.gust_model == "dryden" and max(sc.wind.gust_std) > 0
     assert sc.effective_arm_mode("rigid") == "passive"
     assert sc.effective_motor_time_constant(0.0) == pytest.approx(0.03)
-    assert sc.noise.position_std > 0
+    assert sc.noise.position_std == 0.0  # sensing is exact; configs/noisy.yaml adds the noise
+
+
+def test_noisy_scenario_is_disturbed_plus_noise() -> None:
+    disturbed = load_config(CONFIG_DIR / "disturbed.yaml").scenario
+    noisy = load_config(CONFIG_DIR / "noisy.yaml").scenario
+    assert noisy.noise.position_std > 0 and noisy.noise.attitude_std > 0
+    assert dataclasses.replace(noisy, name="disturbed", noise=disturbed.noise) == disturbed
 
 
 def test_fleet_arm_mode_kept_by_default() -> None:
@@ -40,6 +49,8 @@ def test_fleet_arm_mode_kept_by_default() -> None:
         ({"scenario": {"wind": {"gust_model": "turbulent"}}}, "scenario.wind.gust_model"),
         ({"scenario": {"noise": {"position_std": -1.0}}}, "scenario.noise.position_std"),
         ({"scenario": {"windy": 1}}, "scenario.windy"),
+        ({"scenario": {"wind": {"mean_scale": [1.5, 0.5]}}}, "scenario.wind.mean_scale"),
+        ({"scenario": {"wind": {"mean_scale": [-1.0, 1.0]}}}, "scenario.wind.mean_scale"),
         ({"scenario": {"arm_mode": "floppy"}}, "scenario.arm_mode"),
         ({"env": {"control_mode": "learned"}}, "env.control_mode"),
         ({"env": {"policy_rate_hz": 0.0}}, "env.policy_rate_hz"),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from aerial_print_env.config.scenario import NoiseConfig, WindConfig
-from aerial_print_env.sim.disturbances import SensorNoise, Wind, small_rotations
+from aerial_print_env.sim.disturbances import SensorNoise, Wind, episode_mean, small_rotations
 
 
 def test_calm_wind_gives_pure_drag() -> None:
@@ -64,6 +64,26 @@ def test_gusts_are_seeded() -> None:
             w.step(0.02)
         runs.append(w.velocity())
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_fixed_mean_wind_draws_nothing() -> None:
+    rng = np.random.default_rng(5)
+    before = rng.bit_generator.state
+    np.testing.assert_array_equal(episode_mean(WindConfig(mean=(1.2, 0.8, 0.1)), rng), [1.2, 0.8, 0.1])
+    assert rng.bit_generator.state == before  # fixed-wind episodes keep their gusts
+    np.testing.assert_allclose(episode_mean(WindConfig(mean=(1.0, 0.0, 0.0), mean_scale=(0.5, 0.5)), rng), [0.5, 0, 0])
+
+
+def test_random_heading_and_scale_keep_the_wind_plausible() -> None:
+    cfg = WindConfig(mean=(1.2, 0.8, 0.3), random_heading=True, mean_scale=(0.0, 1.5))
+    means = np.array([episode_mean(cfg, np.random.default_rng(seed)) for seed in range(400)])
+    scale = means[:, 2] / 0.3
+    assert 0.0 <= scale.min() and scale.max() <= 1.5 and scale.std() > 0.3
+    np.testing.assert_allclose(np.linalg.norm(means[:, :2], axis=1), scale * math.hypot(1.2, 0.8), rtol=1e-12)
+    headings = np.arctan2(means[:, 1], means[:, 0])
+    assert np.histogram(headings, bins=4, range=(-math.pi, math.pi))[0].min() > 60  # all around
+    again = episode_mean(cfg, np.random.default_rng(7))
+    np.testing.assert_array_equal(again, means[7])
 
 
 def test_noise_off_is_exact_and_on_has_the_right_spread() -> None:
