@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from aerial_print_env.planning.bounds import (
@@ -82,8 +82,15 @@ def small_problems(draw: st.DrawFn) -> Problem:
     return Problem(p.print_s, transit, p.material_m3, p.capacities_m3, p.preds, p.conflicts)
 
 
+# found by hypothesis in CI: HiGHS returned 44.000045 for an optimum of 44 (within its MIP gap)
+_GAP_CASE = Problem(np.array([16.0, 9.0, 17.0, 9.0]), np.array([[1.0, 1.0], [3.0, 1.0], [1.0, 3.0], [3.0, 1.0]]),
+                    np.ones(4), np.array([3.0, 3.0]), ((), (0,), (), (1, 2)),
+                    (frozenset({2, 3}), frozenset({3}), frozenset({0}), frozenset({0, 1})))
+
+
 @settings(max_examples=40, deadline=None)
 @given(small_problems())
+@example(_GAP_CASE)
 def test_every_bound_is_below_the_exact_optimum(p: Problem) -> None:
     """Each bound (and the fractional one in particular) never exceeds the MILP's proven optimum, and
     no heuristic schedule beats that optimum."""
@@ -92,7 +99,9 @@ def test_every_bound_is_below_the_exact_optimum(p: Problem) -> None:
     lb = lower_bound(p)
     for name, value in lb.to_json().items():
         assert value <= exact.makespan + 1e-6, name
-    assert list_schedule(p, exact.uav).makespan >= exact.makespan - 1e-6
+    # HiGHS proves optimality to its relative MIP gap (1e-4 by default): the MILP's makespan may sit
+    # that far above the true optimum, which the list schedule of the same assignment can then reach
+    assert list_schedule(p, exact.uav).makespan >= exact.makespan * (1.0 - 1e-4) - 1e-6
 
 
 def test_fractional_bound_on_a_five_cycle() -> None:
