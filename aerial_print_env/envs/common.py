@@ -80,9 +80,13 @@ def obs_dim(cfg: EnvConfig) -> int:
 
 
 class ObservationMemory:
-    """Per-UAV state behind the optional observation fields: filtered nozzle error, previous action."""
+    """Per-UAV state behind the optional observation fields: filtered nozzle error, previous action.
 
-    def __init__(self, n: int, cfg: EnvConfig, dt: float, kx: float = 1.0) -> None:
+    ``dt`` is the policy step, ``kx`` the controller's position gain per kg (an acceleration
+    residual a moves the nozzle's equilibrium by a / kx).
+    """
+
+    def __init__(self, n: int, cfg: EnvConfig, dt: float, kx: float) -> None:
         self.cfg = cfg
         self.alpha = 1.0 - np.exp(-dt / cfg.error_filter_s) if cfg.error_filter_s > 0 else 0.0
         # the nozzle shift an action of 1 commands, per component (setpoint offset; acceleration / kx)

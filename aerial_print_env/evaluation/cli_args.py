@@ -11,6 +11,7 @@ from ..config.schema import ConfigError, merge
 from ..training.config import parse_override
 from .config import EvalConfig, load_eval_config
 from .controllers import ControllerSpec, classical_controllers
+from .scenarios import SCENARIOS
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -36,7 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The evaluation's options on parser ``p``."""
     p.add_argument("--config", type=Path, default=None, help="evaluation YAML (default baselines/configs/eval.yaml if present)")
     p.add_argument("--scenario", action="append", default=None, metavar="NAME",
-                   help="scenario (configs/NAME.yaml or a YAML path); repeatable; default nominal, disturbed and noisy")
+                   help=f"scenario (configs/NAME.yaml or a YAML path); repeatable; default {', '.join(SCENARIOS)}")
     p.add_argument("--seeds", type=str, default=None, help="evaluation seeds, e.g. 1000-1009")
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
                    help="a trained residual policy (SB3 .zip with its .vecnormalize.pkl, or a run folder); repeatable")

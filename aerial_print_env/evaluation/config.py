@@ -9,6 +9,7 @@ from typing import Any, Mapping
 
 from ..config.schema import ConfigError, bounded, from_mapping, merge, read_yaml
 from .controllers import DEFAULT_KI
+from .scenarios import SCENARIOS
 
 
 @dataclass(frozen=True)
@@ -21,7 +22,7 @@ class EvalConfig:
     """
 
     env_id: str = "AerialPrint-v0"
-    scenarios: tuple[str, ...] = ("nominal", "disturbed", "noisy")
+    scenarios: tuple[str, ...] = SCENARIOS
     seeds: tuple[int, ...] = bounded(tuple(range(1000, 1010)), lo=0)
     ki: float = bounded(DEFAULT_KI, lo=0.0, lo_open=True, doc="integral gain of the se3_integral controller")
     env_kwargs: dict = dataclasses.field(default_factory=dict)

@@ -7,7 +7,7 @@ from typing import Any
 
 from ..config import CONFIG_DIR, ConfigError
 
-SCENARIOS: tuple[str, ...] = ("nominal", "disturbed", "noisy")
+SCENARIOS: tuple[str, ...] = ("nominal", "disturbed", "noisy")  # what an evaluation runs by default
 
 
 def scenario_path(scenario: str) -> Path:

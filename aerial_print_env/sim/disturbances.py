@@ -37,11 +37,7 @@ def episode_mean(cfg: WindConfig, rng: np.random.Generator) -> np.ndarray:
         heading = rng.uniform(0.0, 2.0 * np.pi)
         c, s = np.cos(heading), np.sin(heading)
         mean[:2] = c * mean[0] - s * mean[1], s * mean[0] + c * mean[1]
-    if lo != hi:
-        mean *= rng.uniform(lo, hi)
-    elif lo != 1.0:
-        mean *= lo
-    return mean
+    return mean * (rng.uniform(lo, hi) if lo != hi else lo)
 
 
 class Wind:
