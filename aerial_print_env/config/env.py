@@ -39,8 +39,19 @@ class EnvConfig:
                                          doc="what the filtered error is measured from: the planned nozzle, or"
                                              " the planned nozzle moved by the residual's setpoint offset")
     observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
-    reward_deviation: float = bounded(1.0, lo=0.0, doc="weight of the mean bead deviation / bead width")
-    reward_progress: float = bounded(1.0, lo=0.0, doc="weight of the planned extrusion length done / bead width")
+    reward_deviation: float = bounded(1.0, lo=0.0,
+                                      doc="weight of the material laid in a step, scored by its deviation / bead"
+                                          " width, per planned material of the step")
+    reward_tracking: float = bounded(1.0, lo=0.0,
+                                     doc="weight of the nozzle's distance to its reference / bead width, every"
+                                         " step the reference extrudes (a step without beads is not free)")
+    reward_progress: float = bounded(1.0, lo=0.0,
+                                     doc="weight of the planned path the material laid stands for / bead"
+                                         " width, less the farther it lies from its move")
+    within_mm: tuple[float, ...] = bounded((1.0, 2.5), lo=0.0, lo_open=True,
+                                           doc="tolerances of the within_<x>mm metrics (share of material), mm")
+    coverage_mm: float = bounded(2.5, lo=0.0, lo_open=True,
+                                 doc="deviation up to which material counts as covering its planned path, mm")
     crash_penalty: float = bounded(100.0, lo=0.0)
     bead_spacing: float = bounded(0.5, lo=0.05, hi=2.0, doc="distance between bead centres / bead width")
     max_episode_s: float = bounded(0.0, lo=0.0, doc="cap on simulated seconds per episode (0: none)")

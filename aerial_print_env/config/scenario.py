@@ -71,13 +71,30 @@ class FailureConfig:
 
 
 @dataclass(frozen=True)
+class SupportConfig:
+    """How fresh material settles under gravity (:mod:`aerial_print_env.sim.support`).
+
+    A bead is supported when at least ``min_fraction`` of its footprint (a disc of the bead width)
+    has material (the ground, the part printed before, earlier beads) whose top lies within
+    ``tolerance`` layer heights below the bead's bottom; otherwise it falls onto the highest
+    material below it and counts as unsupported.
+    """
+
+    tolerance: float = bounded(0.5, lo=0.0, lo_open=True, doc="largest fall of a supported bead / layer height")
+    min_fraction: float = bounded(0.25, lo=0.0, hi=1.0, lo_open=True,
+                                  doc="share of the bead's footprint that must rest on material")
+
+
+@dataclass(frozen=True)
 class ScenarioConfig:
-    """Everything that perturbs the nominal print: wind, noise, arm, payload, motor lag, failure limits."""
+    """Everything that perturbs the nominal print: wind, noise, arm, payload, motor lag, failure limits,
+    and how the material settles (support)."""
 
     name: str = "nominal"
     wind: WindConfig = nested(WindConfig)
     noise: NoiseConfig = nested(NoiseConfig)
     failure: FailureConfig = nested(FailureConfig)
+    support: SupportConfig = nested(SupportConfig)
     arm_mode: str = choice("fleet", ("fleet", "rigid", "passive", "actuated"),
                            doc="'fleet' keeps fleet.arm.mode; otherwise it overrides it")
     payload_mass_falls: bool = True

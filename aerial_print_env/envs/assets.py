@@ -28,7 +28,7 @@ from ..sim.references import Track, print_track
 from ..sim.world import rates
 from ..slicing.toolpath import Toolpath
 
-CACHE_VERSION = 2
+CACHE_VERSION = 3  # 3: reference rows gained PATH_S
 CACHE_KEEP = 4  # newest asset files kept on disk (a dome's assets are ~90 MB)
 _MEMORY: dict[str, "WorldAssets"] = {}
 

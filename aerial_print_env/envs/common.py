@@ -40,13 +40,23 @@ Action of one agent (residual mode): Box [-1, 1]^6 (see :class:`~aerial_print_en
 ``a[3:6] * residual_position`` to its position setpoint (world frame). NaN always raises;
 values outside [-1, 1] raise or are clipped, as ``env.action_out_of_bounds`` says.
 
-Reward of agent i for one step (w: bead width; B_i: beads laid by UAV i this step; d_b: bead b's
-distance to the nearest planned extrusion segment of its chunk; dL_i: planned extrusion length
-newly covered, within w/2, by those beads):
+Reward of agent i for one step (w: bead width; h: layer height; B_i: the beads UAV i laid this
+step, v_b a bead's material and d_b its deviation from the planned move it was meant to be, the
+move at the reference's path position when its material left the nozzle; e_i: the distance of
+UAV i's true nozzle from its reference after the step; ds_i: how far its reference advanced
+along the chunk's extrusion path this step)::
 
-    r_i = - reward_deviation * mean_{b in B_i}(d_b) / w   (0 when B_i is empty)
-          + reward_progress * dL_i / w
-          - crash_penalty * [UAV i failed this step]
+    r_i = - reward_deviation * sum_{b in B_i} (v_b / (w h)) / w * d_b / w      (deposition)
+          - reward_tracking  * ds_i / w * e_i / w                               (tracking)
+          + reward_progress  * sum_{b in B_i} (v_b / (w h)) / w * max(0, 1 - 2 d_b / w)   (progress)
+          - crash_penalty    * [UAV i failed this step]                         (failure)
+
+Material and path are both counted in bead widths of planned path (v_b / (w h) is the length of
+path a bead's material plans for), so a step that lays the planned material at deviation d
+scores about -2 d / w per bead width of path, plus 1 - 2 d / w for the path it stands for (smooth
+in d, so that no tolerance makes the reward jump); a step without beads while the reference
+extrudes still pays for the nozzle's distance from it and gains no progress.
+Each term is returned in ``info`` as ``reward_<name>`` (as Gymnasium's MuJoCo environments do).
 """
 
 from __future__ import annotations
@@ -62,12 +72,30 @@ from ..config.env import EnvConfig
 from ..config.schema import merge
 from ..sim.kernels import observation_block
 from ..sim.metrics import PathDistance
-from ..sim.references import BODY, BODY_VEL, EXTRUDING, NOZZLE
+from ..sim.references import BODY, BODY_VEL, EXTRUDING, NOZZLE, PATH_S
 from ..sim.world import FleetSim
 
 ACTION_DIM = 6
 _SECTIONS = {f.name for f in dataclasses.fields(Config)}
 _ENV_KEYS = {f.name for f in dataclasses.fields(EnvConfig)}
+
+
+def observation_structure(cfg: EnvConfig) -> dict[str, slice]:
+    """The named layout of one agent's observation for these settings (the table in the module
+    docstring): field name -> slice of the vector. Kernels, actors, docs and tests use it rather
+    than offsets written by hand (as Gymnasium's Ant declares ``observation_structure``)."""
+    L = cfg.lookahead_points
+    layout = {"nozzle_error": slice(0, 3), "body_error": slice(3, 6), "velocity": slice(6, 9),
+              "velocity_error": slice(9, 12), "rotation": slice(12, 21), "angular_velocity": slice(21, 24),
+              "arm_angle": slice(24, 25), "arm_rate": slice(25, 26), "lookahead": slice(26, 26 + 3 * L),
+              "extruding": slice(26 + 3 * L, 27 + 3 * L), "material": slice(27 + 3 * L, 28 + 3 * L)}
+    at = 28 + 3 * L
+    if cfg.error_filter_s > 0:
+        layout["filtered_error"] = slice(at, at + 3)
+        at += 3
+    if cfg.observe_previous_action:
+        layout["previous_action"] = slice(at, at + ACTION_DIM)
+    return layout
 
 
 def memory_dim(cfg: EnvConfig) -> int:
@@ -212,52 +240,68 @@ def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray,
     return out.astype(np.float32)
 
 
+#: the terms of the step reward, in the order they are added; ``info["reward_<name>"]`` holds each
+REWARD_TERMS: tuple[str, ...] = ("deposition", "tracking", "progress", "failure")
+
+
 class RewardTracker:
-    """Per-UAV step rewards from the beads laid, and the covered share of each chunk's plan."""
+    """Per-UAV step rewards (module docstring): the material laid scored by its correspondence
+    deviation, the nozzle's tracking of its reference while it extrudes, the planned path the
+    material stands for, counted less the farther it lies, and the failure penalty; kept apart as
+    ``REWARD_TERMS``."""
 
     def __init__(self, sim: FleetSim, paths: dict[int, PathDistance], cfg: EnvConfig) -> None:
         self.sim, self.paths, self.cfg = sim, paths, cfg
         self.w = sim.bead_width
+        self.bead_area = sim.bead_width * sim.config.slicer.layer_height  # cross-section of a planned bead
         self.reset()
 
     def reset(self) -> None:
-        self.covered = {cid: np.zeros(len(p.samples), dtype=bool) for cid, p in self.paths.items()}
-        self.deviation_sum = np.zeros(self.sim.n)
-        self.bead_count = np.zeros(self.sim.n, dtype=np.int64)
+        rows = self.sim.reference_rows()
+        self._s = rows[:, PATH_S].copy()
+        self._chunk = self.sim.mission.chunk.copy()
 
-    def step(self, new_beads: np.ndarray, failed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rewards (N,) and mean normalised deviation (N,) (NaN: no bead) of this step."""
-        n, w, cfg = self.sim.n, self.w, self.cfg
-        reward = np.zeros(n)
+    def step(self, new_beads: np.ndarray, failed: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Rewards (N,), the volume-weighted mean correspondence deviation / w of the beads laid
+        (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step."""
+        n, w, cfg, sim = self.sim.n, self.w, self.cfg, self.sim
+        terms = {name: np.zeros(n) for name in REWARD_TERMS}
         mean_dev = np.full(n, np.nan)
         if len(new_beads):
-            dep = self.sim.deposition
+            dep = sim.deposition
             centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
+            vol, ref = dep.volume[new_beads], dep.ref[new_beads]
             dist = np.full(len(new_beads), np.nan)
-            gained = np.zeros(n)
             for cid in np.unique(chunk):
                 sel = chunk == cid
                 path = self.paths.get(int(cid))
-                if path is None:
-                    continue
-                dist[sel] = path.distance(centre[sel])
-                for u in np.unique(uav[sel]):
-                    mine = sel & (uav == u)
-                    hit = path.samples_near(centre[mine])
-                    fresh = hit[~self.covered[int(cid)][hit]]
-                    self.covered[int(cid)][fresh] = True
-                    gained[u] += path.sample_weight[fresh].sum()
-            ok = np.isfinite(dist)
-            sums = np.bincount(uav[ok], weights=dist[ok] / w, minlength=n)
-            counts = np.bincount(uav[ok], minlength=n)
-            self.deviation_sum += sums * w
-            self.bead_count += counts
-            has = counts > 0
-            mean_dev[has] = sums[has] / counts[has]
-            reward -= cfg.reward_deviation * np.where(has, mean_dev, 0.0)
-            reward += cfg.reward_progress * gained / w
-        reward[failed] -= cfg.crash_penalty
-        return reward, mean_dev
+                if path is not None:
+                    dist[sel] = path.corresponding(centre[sel], ref[sel])
+            ok = np.isfinite(dist) & (uav >= 0)
+            # the material of a bead as the path length it plans for (volume / planned cross-section)
+            length = vol[ok] / self.bead_area
+            scored = np.bincount(uav[ok], weights=length / w * dist[ok] / w, minlength=n)
+            # progress: the planned path the material stands for, in full when it lies on its own
+            # move, less the farther it lies, nothing from half a bead width on (smooth in d)
+            quality = np.clip(1.0 - dist[ok] / (0.5 * w), 0.0, 1.0)
+            gained = np.bincount(uav[ok], weights=length * quality, minlength=n)
+            laid = np.bincount(uav[ok], weights=vol[ok], minlength=n)
+            has = laid > 0
+            mean_dev[has] = np.bincount(uav[ok], weights=vol[ok] * dist[ok] / w, minlength=n)[has] / laid[has]
+            terms["deposition"] = -cfg.reward_deviation * scored
+            terms["progress"] = cfg.reward_progress * gained / w
+        # tracking: the true nozzle against its reference, per path length the reference advanced
+        rows = sim.reference_rows()
+        s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
+        same = (chunk_now == self._chunk) & (self._s >= 0) & (s_now >= 0)
+        advance = np.where(same, np.maximum(s_now - self._s, 0.0), 0.0)
+        err = np.linalg.norm(sim.nozzle - rows[:, NOZZLE], axis=1)
+        err = np.where(np.isfinite(err), err, 0.0)
+        terms["tracking"] = -cfg.reward_tracking * (advance / w) * (err / w)
+        self._s, self._chunk = s_now.copy(), chunk_now.copy()
+        terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
+        reward = terms["deposition"] + terms["tracking"] + terms["progress"] + terms["failure"]
+        return reward, mean_dev, terms
 
 
 def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[int] | None = None
@@ -268,7 +312,10 @@ def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[
 
     dep = sim.deposition
     use = paths if chunks is None else {c: paths[c] for c in chunks}
-    per, total = print_metrics(use, dep.centre, dep.volume, dep.time, dep.chunk, sim.bead_width)
+    env = sim.config.env
+    per, total = print_metrics(use, dep.centre, dep.volume, dep.time, dep.chunk, sim.bead_width, ref=dep.ref,
+                               unsupported=dep.unsupported, spacing=dep.spacing, within_mm=env.within_mm,
+                               coverage_mm=env.coverage_mm)
     states = sim.chunk_states()
     crashes = [
         {"uav": int(u), "reason": Failure(int(sim.failure[u])).reason, "time_s": float(sim.failure_time[u]),

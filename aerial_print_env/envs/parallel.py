@@ -55,11 +55,10 @@ class AerialPrintParallelEnv(ParallelEnv):
     the next L reference nozzle points relative to the nozzle, the extrusion flag, the material
     left.
 
-    **Reward** of agent i per step, w the bead width::
-
-        r_i = - env.reward_deviation * mean over UAV i's new beads of (distance to the plan / w)
-              + env.reward_progress * (planned extrusion length newly covered within w/2) / w
-              - env.crash_penalty * [UAV i failed this step]
+    **Reward** of agent i per step: deposition (the material laid, scored by its deviation from
+    the G-code move it was meant to be), tracking (the nozzle against its reference while that
+    extrudes), progress (planned path newly covered correctly), failure; each term also in
+    ``info["reward_<term>"]`` (formula in :mod:`aerial_print_env.envs.common`).
 
     **Termination and truncation.** An agent terminates when its UAV fails (``info["failure"]``:
     hit_ground, hit_uav, hit_part, flip, left_site) or when it has printed its chunks and is back
@@ -67,9 +66,10 @@ class AerialPrintParallelEnv(ParallelEnv):
     (``"nan_state"``). All agents are truncated at ``env.max_episode_s`` (when > 0) or at
     ``env.time_limit_factor`` times the schedule's makespan (lengthened by how much longer the
     flown print tracks take than the schedule's print times) plus a minute. On the last step
-    every agent's info holds ``metrics`` (the whole print: ``rms_mm``, ``max_mm``, ``coverage``,
-    ``precision``, ``material_used_l``, ``material_planned_l``, ``material_ratio``,
-    ``print_time_s``, ``crashes``, ...) and ``chunk_metrics`` (the same per chunk).
+    every agent's info holds ``metrics`` (the whole print: ``rms_mm``, ``shape_rms_mm``,
+    ``p95_mm``, ``within_1mm``, ``within_2p5mm``, ``coverage``, ``extrusion_error``,
+    ``unsupported``, ``material_used_l``, ``print_time_s``, ``crashes``, ...; see
+    :class:`aerial_print_env.sim.metrics.PrintMetrics`) and ``chunk_metrics`` (the same per chunk).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "name": "aerial_print_v0", "is_parallelizable": True,
@@ -184,7 +184,8 @@ class AerialPrintParallelEnv(ParallelEnv):
             self.memory.update(self.sim, taken)
         failed = np.zeros(self.sim.n, bool)
         failed[info["failed"]] = True
-        reward, mean_dev = self.rewards_of.step(info["beads"], failed)
+        reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed)
+        term_lists = {"reward_" + k: v.tolist() for k, v in reward_terms.items()}
         sim = self.sim
         nan = bool(sim.nan_reason)
         truncate = sim.time >= self.time_limit - 1e-9
@@ -206,10 +207,12 @@ class AerialPrintParallelEnv(ParallelEnv):
                 info["failure"] = ""
                 info["finished"] = True
             info["deviation"] = dev[u] if math.isfinite(dev[u]) else 0.0
+            for key, values in term_lists.items():
+                info[key] = values[u]
         live = [a for a in self.agents if not (terms[a] or truncs[a])]
         obs = self._observe()
         if not live:
-            self.sim.deposition.finish()
+            self.sim.finish()
             whole, per = episode_metrics(sim, self.paths)
             for a in infos:
                 infos[a]["metrics"] = whole

@@ -31,15 +31,16 @@ from ..config import Config
 from ..config.schema import from_mapping, merge, to_mapping
 from ..planning.taskgraph import Schedule, Slot, TaskGraph
 from ..sim.failures import Failure
-from ..sim.metrics import PathDistance, print_metrics
+from ..sim.metrics import PathDistance, PrintMetrics, print_metrics, within_key
 from ..sim.mission import Phase
-from ..sim.references import SEGMENT
+from ..sim.references import PATH_S, SEGMENT
 from ..sim.world import FleetSim
 from . import common
 from .common import ACTION_DIM, ObservationMemory, RewardTracker, check_action, obs_dim, observations
 from .parallel import make_assets
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
+METRIC_KEYS_OF_PRINT = tuple(k for k in PrintMetrics.__dataclass_fields__ if k not in ("beads", "within"))
 
 
 def single_chunk_graph(graph: TaskGraph, cid: int) -> tuple[TaskGraph, int]:
@@ -130,11 +131,9 @@ class AerialPrintEnv(gym.Env):
             before[cid] = tp.select(np.arange(len(tp)) < seg)
         sim.reset(int(rng.integers(2**31)), print_start={0: (cid, row)}, prelaid=before)
         tracker.reset()
-        if cid in before:
-            hit = paths[cid].samples_near(sim.deposition.centre[sim.deposition.chunk == cid])
-            tracker.covered[cid][hit] = True
         self.first_segment = max(seg, 0)
         self._t0 = sim.time
+        self._s0 = max(float(sim.reference_rows()[0, PATH_S]), 0.0)
         self.memory.reset()
         return self._obs(), self._info()
 
@@ -165,12 +164,14 @@ class AerialPrintEnv(gym.Env):
         self.memory.update(self.sim, a)
         failed = np.zeros(1, bool)
         failed[out["failed"]] = True
-        reward, dev = self.tracker.step(out["beads"], failed)
+        reward, dev, terms = self.tracker.step(out["beads"], failed)
         sim = self.sim
         terminated = bool(failed[0] or sim.nan_reason or sim.mission.phase[0] != Phase.PRINT)
         truncated = bool(not terminated and sim.time - self._t0 >= self.time_limit - 1e-9)
         info = self._info()
         info["deviation"] = float(dev[0]) if np.isfinite(dev[0]) else 0.0
+        for name, value in terms.items():
+            info["reward_" + name] = float(value[0])
         if sim.nan_reason:
             info["failure"], info["nan_reason"] = "nan_state", sim.nan_reason
         if terminated or truncated:
@@ -180,23 +181,29 @@ class AerialPrintEnv(gym.Env):
     def metrics(self) -> dict:
         """The episode's beads against the G-code moves its reference went through."""
         sim = self.sim
-        sim.deposition.finish()
+        sim.finish()
         dep = sim.deposition
         tp = self.assets.toolpaths[self.cid]
         last = max(int(sim.segment()[0]), self.first_segment)
         if sim.mission.phase[0] != Phase.PRINT and not sim.failure[0]:
             last = len(tp) - 1
         idx = np.arange(len(tp))
-        part = tp.select((idx >= self.first_segment) & (idx <= last))
+        moves = (idx >= self.first_segment) & (idx <= last)
         mine = dep.uav >= 0
         w = self.config.slicer.bead_width
-        if part.extruding.any():
-            per, total = print_metrics({self.cid: PathDistance(part, w)}, dep.centre[mine], dep.volume[mine],
-                                       dep.time[mine], dep.chunk[mine], w)
+        env = self.config.env
+        s1 = float(sim.reference_rows()[0, PATH_S])
+        if s1 < 0 or sim.mission.phase[0] != Phase.PRINT:  # finished: the whole rest of the chunk
+            s1 = float(np.where(tp.extruding, tp.length, 0.0).sum())
+        if (moves & tp.extruding).any() and s1 > self._s0 + 1e-9:
+            per, total = print_metrics({self.cid: PathDistance(tp, w, moves=moves, arc=(self._s0, s1))}, dep.centre[mine],
+                                       dep.volume[mine], dep.time[mine], dep.chunk[mine], w, ref=dep.ref[mine],
+                                       unsupported=dep.unsupported[mine], spacing=dep.spacing,
+                                       within_mm=env.within_mm, coverage_mm=env.coverage_mm)
             out = total.to_json()
         else:
-            out = {k: 0.0 for k in ("rms_mm", "max_mm", "mean_normalised", "precision", "coverage",
-                                    "material_used_l", "material_planned_l", "material_ratio", "print_time_s")}
+            out = {k: 0.0 for k in METRIC_KEYS_OF_PRINT}
+            out.update({within_key(mm): 0.0 for mm in env.within_mm})
             out["beads"] = int(mine.sum())
         out["crashes"] = int(sim.failure[0] != Failure.NONE)
         out["sim_time_s"] = float(sim.time - self._t0)

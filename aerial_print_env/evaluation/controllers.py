@@ -1,8 +1,12 @@
-"""The compared controllers: plain SE(3), SE(3) with integral action, and SE(3) plus a learned residual.
+"""The compared controllers: plain SE(3), SE(3) with integral action, SE(3) with a nozzle
+disturbance observer, and SE(3) plus a learned residual.
 
-All three run the same residual-mode environment: the classical ones send a zero residual (which
-reproduces the SE(3) controller exactly), the learned one sends its policy's action. The integral
-controller differs only by ``flight.ki`` in the environment's config.
+All run the same residual-mode environment: ``se3`` and ``se3_integral`` send a zero residual
+(which reproduces the SE(3) controller exactly; the integral controller differs only by
+``flight.ki``), ``se3_dob`` offsets the position setpoint by minus the environment's own
+filtered, commanded-referenced nozzle error (a disturbance observer on the nozzle: the integral
+term acts on the body, so it cannot remove the offset the wind's tilt puts at the end of the
+arm), and a learned controller sends its policy's action.
 """
 
 from __future__ import annotations
@@ -24,21 +28,55 @@ class ControllerSpec:
     name: str
     ki: float = 0.0
     policy: str | None = None
+    observer: bool = False  # the nozzle disturbance observer (se3_dob)
 
     def __post_init__(self) -> None:
         if not self.name:
             raise ValueError("a controller needs a name, got ''")
         if not np.isfinite(self.ki) or self.ki < 0:
             raise ValueError(f"controller {self.name!r}: ki must be finite and >= 0, got {self.ki!r}")
+        if self.observer and self.policy is not None:
+            raise ValueError(f"controller {self.name!r}: a disturbance observer and a policy cannot be combined")
 
     @property
     def learned(self) -> bool:
         return self.policy is not None
 
 
-def classical_controllers(ki: float = DEFAULT_KI) -> list[ControllerSpec]:
-    """Plain SE(3) (``se3``) and SE(3) with integral action on the position error (``se3_integral``)."""
-    return [ControllerSpec("se3", 0.0), ControllerSpec("se3_integral", float(ki))]
+#: the env settings the disturbance observer needs: the filtered nozzle error, measured from where
+#: the residual sent the nozzle (observation only: they never change a rollout)
+OBSERVER_ENV = {"error_filter_s": 1.0, "error_filter_reference": "commanded"}
+
+
+def classical_controllers(ki: float = DEFAULT_KI, observer: bool = True) -> list[ControllerSpec]:
+    """Plain SE(3) (``se3``), SE(3) with integral action on the position error (``se3_integral``)
+    and, unless ``observer`` is False, SE(3) with the nozzle disturbance observer (``se3_dob``)."""
+    specs = [ControllerSpec("se3", 0.0), ControllerSpec("se3_integral", float(ki))]
+    return specs + ([ControllerSpec("se3_dob", observer=True)] if observer else [])
+
+
+def observer_actor(action_space: Any, env_cfg: Any) -> Actor:
+    """The nozzle disturbance observer: the setpoint offset by minus the observation's filtered
+    nozzle error turned into the world frame, ``a[3:6] = clip(-R f / residual_position)``."""
+    from ..envs.common import observation_structure
+
+    layout = observation_structure(env_cfg)
+    if "filtered_error" not in layout or env_cfg.error_filter_reference != "commanded":
+        raise ValueError("se3_dob needs the env's filtered, commanded-referenced nozzle error"
+                         f" (env.error_filter_s > 0 and env.error_filter_reference='commanded'), got"
+                         f" error_filter_s={env_cfg.error_filter_s!r},"
+                         f" error_filter_reference={env_cfg.error_filter_reference!r}")
+    rot, err = layout["rotation"], layout["filtered_error"]
+    scale = float(env_cfg.residual_position)
+    dtype = action_space.dtype
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        a = np.zeros(action_space.shape, dtype=dtype)
+        r = np.asarray(obs[rot], dtype=np.float64).reshape(3, 3)
+        a[3:6] = np.clip(-(r @ np.asarray(obs[err], dtype=np.float64)) / scale, -1.0, 1.0)
+        return a
+
+    return act
 
 
 def zero_actor(action_space: Any) -> Actor:
@@ -47,8 +85,13 @@ def zero_actor(action_space: Any) -> Actor:
     return lambda obs: zero
 
 
-def make_actor(spec: ControllerSpec, action_space: Any) -> Actor:
-    """The action function of a controller for an env with ``action_space``."""
+def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None) -> Actor:
+    """The action function of a controller for an env with ``action_space`` (and ``env_cfg``, its
+    ``EnvConfig``, which the observer reads its observation layout from)."""
+    if spec.observer:
+        if env_cfg is None:
+            raise ValueError(f"controller {spec.name!r} needs the env's EnvConfig")
+        return observer_actor(action_space, env_cfg)
     if spec.policy is None:
         return zero_actor(action_space)
     from ..training.policy import load_policy

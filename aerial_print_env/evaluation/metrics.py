@@ -23,13 +23,20 @@ class Metric:
     label: str
     lower_is_better: bool
     digits: int = 2
+    optional: bool = False  # NaN when an episode does not report it (e.g. other within_* tolerances)
 
 
 METRICS: tuple[Metric, ...] = (
     Metric("rms_mm", "RMS deviation (mm)", True, 2),
-    Metric("max_mm", "max deviation (mm)", True, 2),
+    Metric("shape_rms_mm", "shape RMS (mm)", True, 2),
+    Metric("p95_mm", "p95 (mm)", True, 2),
+    Metric("max_mm", "max (mm)", True, 2),
+    Metric("within_1mm", "within 1 mm", False, 3, optional=True),
+    Metric("within_2p5mm", "within 2.5 mm", False, 3, optional=True),
     Metric("coverage", "coverage", False, 3),
     Metric("precision", "precision", False, 3),
+    Metric("extrusion_error", "extrusion error", True, 3),
+    Metric("unsupported", "unsupported", True, 3),
     Metric("material_used_l", "material used (L)", False, 4),
     Metric("material_ratio", "material used / planned", False, 3),
     Metric("print_time_s", "print time (s)", True, 1),
@@ -48,6 +55,9 @@ def episode_record(metrics: Mapping[str, Any], crashes: int) -> dict[str, float]
     for m in METRICS:
         if m.key == "crashes":
             record[m.key] = float(crashes)
+            continue
+        if m.key not in metrics and m.optional:
+            record[m.key] = math.nan
             continue
         if m.key not in metrics:
             raise MetricsError(

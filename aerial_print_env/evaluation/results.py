@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from .metrics import METRIC_KEYS, relative_change, summarize
+from .metrics import METRIC_KEYS, METRICS, relative_change, summarize
 
 
 @dataclass
@@ -29,7 +29,8 @@ class Cell:
             raise ValueError(f"seed {seed} already evaluated for {self.controller!r} in {self.scenario!r}")
         at = bisect.bisect(self.seeds, int(seed))
         self.seeds.insert(at, int(seed))
-        self.episodes.insert(at, {k: float(record[k]) for k in METRIC_KEYS})
+        self.episodes.insert(at, {m.key: float(record[m.key]) if m.key in record or not m.optional else math.nan
+                                  for m in METRICS})
 
     def summary(self) -> dict[str, dict[str, float]]:
         return summarize(self.episodes)

@@ -20,7 +20,7 @@ import gymnasium as gym
 from tqdm.auto import tqdm
 
 from .config import EvalConfig
-from .controllers import Actor, ControllerSpec, make_actor
+from .controllers import OBSERVER_ENV, Actor, ControllerSpec, make_actor
 from .metrics import episode_record
 from .results import Results
 from .scenarios import env_kwargs, scenario_name
@@ -49,29 +49,61 @@ def run_episode(env: gym.Env, actor: Actor, seed: int, metrics_fn: MetricsFn = i
     return episode_record(metrics, crashes)
 
 
+def shared_env_settings(controllers: list[ControllerSpec]) -> dict[str, Any]:
+    """The ``env`` settings every compared controller runs in: those saved with the policies
+    (residual scales, policy rate, observation fields), which must agree, plus what the nozzle
+    disturbance observer needs to see when one is compared. So that controllers are compared in
+    one world: the classical ones at the policy's rate, with its residual scales."""
+    from ..training.policy import policy_env_overrides
+
+    shared: dict[str, Any] = {}
+    owner: dict[str, str] = {}
+    for spec in controllers:
+        if spec.policy is None:
+            continue
+        for key, value in policy_env_overrides(spec.policy).items():
+            if key in shared and shared[key] != value:
+                raise ValueError(f"policies {owner[key]!r} and {spec.policy!r} were trained with different"
+                                 f" env.{key} ({shared[key]!r} and {value!r}); evaluate them separately so that"
+                                 " every controller is compared in the settings of its policy")
+            shared[key], owner[key] = value, str(spec.policy)
+    return shared
+
+
 class GymEnvMaker:
-    """Builds ``gym.make(env_id, config=<scenario>, overrides={flight.ki}, **extra)`` (picklable).
+    """Builds ``gym.make(env_id, config=<scenario>, overrides={flight.ki, env: shared}, **extra)``
+    (picklable). ``shared`` env settings (:func:`shared_env_settings`) go to every controller; a
+    nozzle disturbance observer also gets its filtered error when ``shared`` has none (an
+    observation field only: its rollouts are otherwise those of the others' world)."""
 
-    A learned controller's env gets the residual scales saved with its policy, if any.
-    """
-
-    def __init__(self, env_id: str, extra: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, env_id: str, extra: Mapping[str, Any] | None = None,
+                 shared: Mapping[str, Any] | None = None) -> None:
         self.env_id = env_id
         self.extra = dict(extra or {})
+        self.shared = dict(shared or {})
 
     def __call__(self, scenario: str, spec: ControllerSpec) -> gym.Env:
+        from ..config.schema import merge
+
         if self.env_id.startswith("AerialPrint"):
             import aerial_print_env.envs  # noqa: F401  (registers the envs)
         ki = spec.ki if spec.ki > 0 else None
         kwargs = env_kwargs(scenario, ki=ki, extra=self.extra)
-        if spec.policy is not None and self.env_id.startswith("AerialPrint"):
-            from ..config.schema import merge
-            from ..training.policy import policy_env_overrides
-
-            scales = policy_env_overrides(spec.policy)  # the policy acts in the scales it was trained with
-            if scales:
-                kwargs["overrides"] = merge(kwargs.get("overrides") or {}, {"env": scales})
+        env_over = dict(self.shared)
+        if spec.observer:
+            base = (kwargs.get("overrides") or {}).get("env", {})
+            if not (env_over.get("error_filter_s", base.get("error_filter_s", 0.0)) or 0) > 0:
+                env_over.update(OBSERVER_ENV)
+            env_over.setdefault("error_filter_reference", OBSERVER_ENV["error_filter_reference"])
+        if env_over and self.env_id.startswith("AerialPrint"):
+            kwargs["overrides"] = merge(kwargs.get("overrides") or {}, {"env": env_over})
         return gym.make(self.env_id, **kwargs)
+
+
+def env_config_of(env: gym.Env) -> Any:
+    """The ``EnvConfig`` of an AerialPrint env (None for another env)."""
+    cfg = getattr(env.unwrapped, "config", None)
+    return getattr(cfg, "env", None)
 
 
 class _Worker:
@@ -85,7 +117,7 @@ class _Worker:
         key = (scenario, spec.name)
         if key not in cls.envs:
             env = maker(scenario, spec)
-            cls.envs[key] = (env, make_actor(spec, env.action_space))
+            cls.envs[key] = (env, make_actor(spec, env.action_space, env_config_of(env)))
         env, actor = cls.envs[key]
         return run_episode(env, actor, seed, metrics_fn)
 
@@ -121,7 +153,9 @@ def evaluation_meta(cfg: EvalConfig, controllers: list[ControllerSpec]) -> dict[
         "env_id": cfg.env_id,
         "env_kwargs": dict(cfg.env_kwargs),
         "seeds": list(cfg.seeds),
-        "controllers": [{"name": c.name, "ki": c.ki, "policy": c.policy} for c in controllers],
+        "controllers": [{"name": c.name, "ki": c.ki, "policy": c.policy, "observer": c.observer}
+                        for c in controllers],
+        "shared_env_settings": shared_env_settings(controllers),
         "versions": {"aerial_print_env": __version__, "mujoco": mujoco.__version__,
                      "stable_baselines3": stable_baselines3.__version__, "python": platform.python_version()},
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -140,7 +174,7 @@ def evaluate(
     names = [c.name for c in controllers]
     if len(set(names)) != len(names):
         raise ValueError(f"controller names must be unique, got {names}")
-    maker = maker or GymEnvMaker(cfg.env_id, cfg.env_kwargs)
+    maker = maker or GymEnvMaker(cfg.env_id, cfg.env_kwargs, shared_env_settings(controllers))
     results = Results(meta=evaluation_meta(cfg, controllers))
     jobs = [(s, c, seed) for s in cfg.scenarios for c in controllers for seed in cfg.seeds]
     for s, c, _ in jobs:
@@ -157,9 +191,11 @@ def evaluate(
 
     try:
         if cfg.workers <= 1:
-            for scenario, spec, seed in jobs:
-                record(scenario, spec, seed, _Worker.run(maker, metrics_fn, scenario, spec, seed))
-            _Worker.close_all()
+            try:
+                for scenario, spec, seed in jobs:
+                    record(scenario, spec, seed, _Worker.run(maker, metrics_fn, scenario, spec, seed))
+            finally:
+                _Worker.close_all()  # an env built for this run never serves another
         else:
             _run_parallel(jobs, cfg.workers, maker, metrics_fn, record)
     except KeyboardInterrupt:

@@ -5,14 +5,15 @@ Stages, each through its own stage's public API, each writing into ``out``:
 1. chunk: ``chunk_mesh`` -> ``plan/plan.json`` (``save_plan``), ``chunks.png``, ``tree.png``;
 2. slice: ``slice_plan`` -> ``plan/gcode/chunk_<id>.gcode``, ``plan/layers_<id>.png``;
 3. schedule: ``build_task_graph`` (G-code print times) -> ``plan/schedule.json``, ``gantt.png``, ``taskgraph.png``;
-4. fleet print in MuJoCo, classical SE(3) and the shipped residual policy, on the same seed ->
+4. fleet print in MuJoCo, classical SE(3), SE(3) with the nozzle disturbance observer and the
+   shipped residual policy, on the same seed and in the same env settings (the policy's) ->
    ``print_<controller>/`` (metrics.json, beads.ply, final.png), ``final.png``, ``tracking.png``;
 5. metrics: ``results.json/csv/md`` (one fleet print per controller) and ``rms.png``;
 6. ``report.md`` linking all of it.
 
 ``quick`` keeps every stage but prints only the first ``quick_print_s`` simulated seconds (the
 whole dome is about 75 simulated minutes of printing). With ``workers`` > 1 the fleet prints of
-the two controllers run at once in separate processes (one per core), each with its progress bar.
+the controllers run in separate processes (one per core), each with its progress bar.
 The held-out evaluation of ``baselines/results`` (the same seeds and policy) is linked, not re-run.
 """
 
@@ -34,7 +35,7 @@ from .index import ReportIndex, write_report
 
 SHIPPED_POLICY = Path(__file__).resolve().parents[2] / "baselines" / "policies" / "residual_ppo_disturbed.zip"
 HELD_OUT_RESULTS = SHIPPED_POLICY.parents[1] / "results" / "results.md"  # evaluate.py on the held-out seeds
-STAGES = ("chunk", "slice", "schedule", "print se3", "print residual", "report")
+STAGES = ("chunk", "slice", "schedule", "print se3", "print se3_dob", "print residual", "report")
 
 
 @dataclass
@@ -60,9 +61,16 @@ def demo_config(scenario: str, quick: bool, quick_print_s: float, seed: int,
     return load_config(None, merge(over, overrides or {}))
 
 
-def _load_policy(path: Path | None) -> Callable[[np.ndarray], np.ndarray] | None:
+OBSERVER = "observer"  # the policy "path" of the se3_dob job
+
+
+def _load_policy(path: Path | str | None, cfg: Config) -> Callable[[np.ndarray], np.ndarray] | None:
     if path is None:
         return None
+    if path == OBSERVER:
+        from .fleet_print import observer_policy
+
+        return observer_policy(cfg.env)
     from ..training.policy import load_policy
 
     return load_policy(path)
@@ -73,11 +81,11 @@ def _print_job(cfg: Config, plan_dir: Path, out_dir: Path, name: str, policy_pat
     """One fleet print in a worker process (one torch thread: the other core runs the other print)."""
     from .fleet_print import run_fleet_print
 
-    if policy_path is not None:
+    if policy_path is not None and policy_path != OBSERVER:
         import torch
 
         torch.set_num_threads(1)
-    return run_fleet_print(cfg, plan_dir, out_dir, name, _load_policy(policy_path), seed=seed,
+    return run_fleet_print(cfg, plan_dir, out_dir, name, _load_policy(policy_path, cfg), seed=seed,
                            progress=progress, bar_position=position)
 
 
@@ -108,15 +116,25 @@ def _run_prints(jobs: list[tuple[str, Config, Path | None]], plan_dir: Path, roo
             raise
 
 
-def _policy_config(cfg: Config, path: Path | None) -> Config:
-    """``cfg`` with the residual scales the policy at ``path`` was trained with (unchanged if none saved)."""
-    if path is None:
-        return cfg
-    from ..config.schema import from_mapping, merge, to_mapping
+def shared_settings(policy: Path | None) -> dict[str, Any]:
+    """The env settings every controller of the demo runs in: the shipped policy's (policy rate,
+    residual scales, observation fields), and the disturbance observer's filtered error."""
+    from ..evaluation.controllers import OBSERVER_ENV
     from ..training.policy import policy_env_overrides
 
-    scales = policy_env_overrides(path)
-    return from_mapping(Config, merge(to_mapping(cfg), {"env": scales})) if scales else cfg
+    shared = dict(policy_env_overrides(policy)) if policy is not None else {}
+    if not shared.get("error_filter_s", 0.0) > 0:
+        shared.update(OBSERVER_ENV)
+    shared.setdefault("policy_rate_hz", 10.0)
+    shared.setdefault("residual_position", 0.008)
+    return shared
+
+
+def _policy_config(cfg: Config, shared: Mapping[str, Any]) -> Config:
+    """``cfg`` in the demo's shared env settings."""
+    from ..config.schema import from_mapping, merge, to_mapping
+
+    return from_mapping(Config, merge(to_mapping(cfg), {"env": dict(shared)}))
 
 
 def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = SHIPPED_POLICY,
@@ -187,8 +205,10 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
                   "Every chunk's G-code is in `plan/gcode/`, its layer previews in `plan/layers_<id>.png`.")
 
         results = Results(meta={"demo": True, "scenario": cfg.scenario.name, "seed": seed, "quick": quick})
-        controllers = [("se3", None)] + ([("residual", policy_path)] if policy_path is not None else [])
-        jobs = [(name, _policy_config(cfg, ppath), ppath) for name, ppath in controllers]
+        controllers: list[tuple[str, Any]] = [("se3", None), ("se3_dob", OBSERVER)]
+        controllers += [("residual", policy_path)] if policy_path is not None else []
+        shared = shared_settings(policy_path)
+        jobs = [(name, _policy_config(cfg, shared), ppath) for name, ppath in controllers]
         t0 = stage("print " + " + ".join(name for name, _ in controllers)
                    + (f" ({min(workers, len(jobs))} processes)" if workers > 1 and len(jobs) > 1 else ""))
         prints = _run_prints(jobs, plan_dir, root, seed, progress, workers)
@@ -217,7 +237,9 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
                           title=f"bead deviation from the G-code, chunk {track_chunk}, {cfg.scenario.name}",
                           ylabel="bead deviation from the plan (mm)")
         for name, fp in prints.items():
-            index.headline[f"RMS deviation, {name}"] = f"{fp.metrics['whole']['rms_mm']:.2f} mm"
+            w = fp.metrics["whole"]
+            index.headline[f"RMS deviation, {name}"] = (f"{w['rms_mm']:.2f} mm (within 1 mm {w['within_1mm']:.2f},"
+                                                        f" unsupported {w['unsupported']:.3f})")
         index.headline["simulated print"] = f"{prints['se3'].sim_seconds / 60:.1f} min" + (" (quick: capped)" if quick else "")
         index.add("final.png", "Printed result", f"Beads coloured by chunk ({shown} controller); the beads are in"
                   f" `print_{shown}/beads.ply`.")
@@ -230,7 +252,7 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
             shutil.copyfile(HELD_OUT_RESULTS, root / "evaluation.md")
             index.add("evaluation.md", "Held-out evaluation",
                       "`baselines/evaluate.py` on 10 held-out seeds (10 s windows of the G-code), the shipped"
-                      " policy against both classical controllers (copied from `baselines/results/`).")
+                      " policy against the classical controllers (copied from `baselines/results/`).")
         done("report", t0)
     finally:
         stages.close()

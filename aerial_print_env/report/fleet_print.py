@@ -1,7 +1,8 @@
 """One fleet print in the ParallelEnv with a given controller, keeping what the report needs.
 
-The classical controller runs the env in ``classical`` mode; a residual policy runs it in
-``residual`` mode and acts only for UAVs that are printing (the phase it was trained in), with
+The classical controller runs the env in ``classical`` mode; a residual policy (or the nozzle
+disturbance observer, :func:`observer_policy`) runs it in ``residual`` mode and acts only for
+UAVs that are printing (the phase it was trained in), with
 the zero residual (exactly the classical controller) while they take off, wait, transit or land.
 A policy trained with the memory fields of the observation (``env.error_filter_s``,
 ``env.observe_previous_action``) gets them from an :class:`~aerial_print_env.envs.common.ObservationMemory`
@@ -22,6 +23,17 @@ from tqdm.auto import tqdm
 
 from ..config import Config
 from ..config.schema import from_mapping, merge, to_mapping
+
+
+def observer_policy(env_cfg: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """The nozzle disturbance observer (``se3_dob``) as a batch policy over observations (M, D)
+    laid out by ``env_cfg`` (which must observe the commanded-referenced filtered error)."""
+    from gymnasium import spaces
+
+    from ..evaluation.controllers import observer_actor
+
+    one = observer_actor(spaces.Box(-1.0, 1.0, (6,), np.float32), env_cfg)
+    return lambda x: np.stack([one(row) for row in np.asarray(x)]) if len(x) else np.zeros((0, 6), np.float32)
 
 
 @dataclass
@@ -112,7 +124,7 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     for cid, path in env.paths.items():
         sel = dep.chunk[:n] == cid
         if sel.any():
-            dev[sel] = path.distance(dep.centre[:n][sel])
+            dev[sel] = path.corresponding(dep.centre[:n][sel], dep.ref[:n][sel])
     result = FleetPrint(controller=controller, out_dir=out, metrics=metrics, bead_time=dep.time[:n].copy(),
                         bead_deviation=dev, bead_chunk=dep.chunk[:n].copy(), sim_seconds=float(sim.time),
                         wall_seconds=wall, interrupted=interrupted)

@@ -6,6 +6,11 @@ the material that flowed since the previous bead, so the flow is set by the extr
 the beads by where the nozzle really went: a nozzle that lingers leaves a larger bead. When the
 extruder stops, the material still pending is laid as one last bead where extrusion ended, so
 the total bead volume always equals the extruded volume.
+
+Each bead also carries its *correspondence*: where the reference was along the chunk's extrusion
+path (arc length, :data:`~aerial_print_env.sim.references.PATH_S`) when its material left the
+nozzle, so that it is measured against the G-code it was meant to be (NaN: not known), and, once
+the :class:`~aerial_print_env.sim.support.SupportMap` has settled it, how far it fell (``drop``).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import numpy as np
 
 from .kernels import lay_beads
 
-_FIELDS = ("centre", "volume", "time", "chunk", "uav")
+_FIELDS = ("centre", "volume", "time", "chunk", "uav", "ref", "drop", "unsupported")
 
 
 class Deposition:
@@ -33,6 +38,9 @@ class Deposition:
         self._time = np.zeros(capacity)
         self._chunk = np.zeros(capacity, dtype=np.int32)
         self._uav = np.zeros(capacity, dtype=np.int32)
+        self._ref = np.full(capacity, np.nan)
+        self._drop = np.zeros(capacity)
+        self._unsupported = np.zeros(capacity, dtype=bool)
         self.count = 0
         self.reset()
 
@@ -44,6 +52,7 @@ class Deposition:
         self.last_pos = np.zeros((self.n, 3))  # where extrusion was last seen, m
         self.last_time = np.zeros(self.n)
         self.last_chunk = np.full(self.n, -1, dtype=np.int32)
+        self.last_ref = np.full(self.n, np.nan)
         self.extruding = np.zeros(self.n, dtype=bool)
         self._idle = True
 
@@ -74,6 +83,26 @@ class Deposition:
         return self._uav[: self.count]
 
     @property
+    def ref(self) -> np.ndarray:
+        """Where the reference was along the chunk's extrusion path when each bead was laid (M,), m (NaN: unknown)."""
+        return self._ref[: self.count]
+
+    @property
+    def drop(self) -> np.ndarray:
+        """How far each bead fell onto what supports it (M,), m (0 until settled; see ``sim.support``)."""
+        return self._drop[: self.count]
+
+    @property
+    def unsupported(self) -> np.ndarray:
+        """Whether each bead fell further than the support tolerance (M,) (False until settled)."""
+        return self._unsupported[: self.count]
+
+    def set_support(self, beads: np.ndarray, drop: np.ndarray, unsupported: np.ndarray) -> None:
+        """Record how the given beads settled (:class:`~aerial_print_env.sim.support.SupportMap`)."""
+        self._drop[beads] = drop
+        self._unsupported[beads] = unsupported
+
+    @property
     def idle(self) -> bool:
         """No extruder running and no material pending: a step without flow lays nothing (kept
         up to date by every method that changes either, so that asking costs nothing)."""
@@ -88,7 +117,7 @@ class Deposition:
         return float(self.volume.sum())
 
     def _append(self, centre: np.ndarray, volume: np.ndarray, time: np.ndarray, chunk: np.ndarray,
-                uav: np.ndarray) -> None:
+                uav: np.ndarray, ref: np.ndarray | float = np.nan) -> None:
         m = len(volume)
         if m == 0:
             return
@@ -97,7 +126,7 @@ class Deposition:
             size = max(need, 2 * len(self._volume))
             for name in _FIELDS:
                 old = getattr(self, "_" + name)
-                new = np.zeros((size, *old.shape[1:]), dtype=old.dtype)
+                new = np.full((size, *old.shape[1:]), np.nan if name == "ref" else 0, dtype=old.dtype)
                 new[: self.count] = old[: self.count]
                 setattr(self, "_" + name, new)
         sl = slice(self.count, need)
@@ -106,26 +135,30 @@ class Deposition:
         self._time[sl] = time
         self._chunk[sl] = chunk
         self._uav[sl] = uav
+        self._ref[sl] = ref
+        self._drop[sl] = 0.0
+        self._unsupported[sl] = False
         self.count = need
 
     # -- laying -------------------------------------------------------------------------------
     def lay(self, centre: np.ndarray, volume: np.ndarray, time: np.ndarray, chunk: np.ndarray,
-            uav: np.ndarray) -> np.ndarray:
+            uav: np.ndarray, ref: np.ndarray | float = np.nan) -> np.ndarray:
         """Add given beads as they are (e.g. a part printed before the episode); returns their indices."""
         start = self.count
         centre = np.asarray(centre, float).reshape(-1, 3)
         m = len(centre)
         self._append(centre, np.broadcast_to(volume, (m,)), np.broadcast_to(time, (m,)),
-                     np.broadcast_to(chunk, (m,)), np.broadcast_to(uav, (m,)))
+                     np.broadcast_to(chunk, (m,)), np.broadcast_to(uav, (m,)), np.broadcast_to(ref, (m,)))
         return np.arange(start, self.count)
 
     def deposit(self, positions: np.ndarray, extruded: np.ndarray, chunk: np.ndarray, t0: float,
-                dt: float) -> np.ndarray:
+                dt: float, ref: np.ndarray | None = None) -> np.ndarray:
         """Lay the beads of K ticks for all UAVs at once; returns the indices of the new beads.
 
         ``positions`` (K+1, N, 3): nozzle positions at the tick boundaries (row 0 = end of the
         previous call); ``extruded`` (K, N): material extruded during each tick, m^3 (0: off);
-        ``chunk`` (K, N): chunk being printed during each tick; ``t0``: time of row 0, ``dt``: tick.
+        ``chunk`` (K, N): chunk being printed during each tick; ``t0``: time of row 0, ``dt``: tick;
+        ``ref`` (K, N): the reference's extrusion-path position at each tick, m (None: unknown).
         """
         positions, extruded, chunk = self._checked(positions, extruded, chunk)
         if not extruded.any():
@@ -133,12 +166,15 @@ class Deposition:
         if not (float(extruded.min()) >= 0.0 and math.isfinite(float(extruded.sum()))):
             raise ValueError("extruded volumes must be finite and >= 0")
         start = self.count
-        (centre, vol, when, bead_chunk, bead_uav, self.arc, self.pending, self.last_pos, self.last_time,
-         last_chunk, self.extruding) = lay_beads(positions, extruded, chunk.astype(np.int64), float(t0), float(dt),
-                                                 self.spacing, self.arc, self.pending, self.last_pos,
-                                                 self.last_time, self.last_chunk.astype(np.int64))
+        ref = np.full(extruded.shape, np.nan) if ref is None else np.asarray(ref, dtype=np.float64)
+        if ref.shape != extruded.shape:
+            raise ValueError(f"deposit expects ref of shape {extruded.shape}, got {ref.shape}")
+        (centre, vol, when, bead_chunk, bead_uav, bead_ref, self.arc, self.pending, self.last_pos, self.last_time,
+         last_chunk, self.last_ref, self.extruding) = lay_beads(
+            positions, extruded, chunk.astype(np.int64), ref, float(t0), float(dt), self.spacing, self.arc,
+            self.pending, self.last_pos, self.last_time, self.last_chunk.astype(np.int64), self.last_ref)
         self.last_chunk = last_chunk.astype(np.int32)
-        self._append(centre, vol, when, bead_chunk, bead_uav)
+        self._append(centre, vol, when, bead_chunk, bead_uav, bead_ref)
         self._update_idle()
         return np.arange(start, self.count)
 
@@ -168,22 +204,32 @@ class Deposition:
 
     def _flush(self, uavs: np.ndarray) -> None:
         self._append(self.last_pos[uavs], self.pending[uavs], self.last_time[uavs],
-                     self.last_chunk[uavs], uavs)
+                     self.last_chunk[uavs], uavs, self.last_ref[uavs])
         self.pending[uavs] = 0.0
         self._update_idle()
 
-    def finish(self) -> np.ndarray:
-        """Lay every UAV's pending material as a last bead; returns the indices of the new beads."""
+    def finish(self, uavs: np.ndarray | list[int] | None = None) -> np.ndarray:
+        """Lay the pending material of ``uavs`` (default: every UAV) as a last bead each, and stop
+        their extruders; returns the indices of the new beads."""
         start = self.count
-        todo = np.flatnonzero(self.pending > 0)
+        sel = np.zeros(self.n, bool)
+        if uavs is None:
+            sel[:] = True
+        else:
+            sel[np.asarray(uavs, dtype=np.int64)] = True
+        todo = np.flatnonzero(sel & (self.pending > 0))
         if len(todo):
             self._flush(todo)
+        if uavs is not None:
+            self.extruding[sel] = False
+            self._update_idle()
         return np.arange(start, self.count)
 
     # -- output -------------------------------------------------------------------------------
     def save_ply(self, path: str | Path, colors: np.ndarray | None = None) -> Path:
-        """Write the beads as a binary PLY point cloud with volume, time, chunk and uav per vertex."""
-        return write_beads_ply(path, self.centre, self.volume, self.time, self.chunk, self.uav, colors)
+        """Write the beads as a binary PLY point cloud with volume, time, chunk, uav, reference and drop per vertex."""
+        return write_beads_ply(path, self.centre, self.volume, self.time, self.chunk, self.uav, colors,
+                               ref=self.ref, drop=self.drop, unsupported=self.unsupported)
 
 
 def chunk_colors(chunk: np.ndarray) -> np.ndarray:
@@ -196,29 +242,41 @@ def chunk_colors(chunk: np.ndarray) -> np.ndarray:
     return rgb[np.asarray(chunk) % len(rgb)]
 
 
+#: the vertex layout of ``beads.ply`` (binary little endian), one named field per bead property
+PLY_FIELDS: tuple[tuple[str, str, str], ...] = (
+    ("x", "<f4", "float"), ("y", "<f4", "float"), ("z", "<f4", "float"),
+    ("red", "u1", "uchar"), ("green", "u1", "uchar"), ("blue", "u1", "uchar"),
+    ("volume", "<f8", "double"), ("time", "<f8", "double"), ("chunk", "<i4", "int"), ("uav", "<i4", "int"),
+    ("ref", "<f8", "double"), ("drop", "<f8", "double"), ("unsupported", "u1", "uchar"),
+)
+_PLY_TYPES = {"float": "<f4", "double": "<f8", "uchar": "u1", "int": "<i4", "uint": "<u4", "short": "<i2",
+              "ushort": "<u2", "char": "i1", "float32": "<f4", "float64": "<f8", "int32": "<i4", "uint8": "u1"}
+
+
 def write_beads_ply(path: str | Path, centre: np.ndarray, volume: np.ndarray, time: np.ndarray,
-                    chunk: np.ndarray, uav: np.ndarray, colors: np.ndarray | None = None) -> Path:
-    """Binary little-endian PLY of bead centres (m) with colour, volume (m^3), time (s), chunk, uav."""
+                    chunk: np.ndarray, uav: np.ndarray, colors: np.ndarray | None = None,
+                    ref: np.ndarray | None = None, drop: np.ndarray | None = None,
+                    unsupported: np.ndarray | None = None) -> Path:
+    """Binary little-endian PLY of bead centres (m) with colour, volume (m^3), time (s), chunk, uav,
+    reference path position (m, NaN: unknown), drop onto the support (m) and the unsupported flag."""
     path = Path(path)
     m = len(volume)
     if colors is None:
         colors = chunk_colors(chunk) if m else np.zeros((0, 3), dtype=np.uint8)
-    dtype = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("red", "u1"), ("green", "u1"),
-                      ("blue", "u1"), ("volume", "<f8"), ("time", "<f8"), ("chunk", "<i4"),
-                      ("uav", "<i4")])
-    rows = np.zeros(m, dtype=dtype)
+    rows = np.zeros(m, dtype=np.dtype([(n, t) for n, t, _ in PLY_FIELDS]))
     if m:
         rows["x"], rows["y"], rows["z"] = centre[:, 0], centre[:, 1], centre[:, 2]
         rows["red"], rows["green"], rows["blue"] = colors[:, 0], colors[:, 1], colors[:, 2]
         rows["volume"], rows["time"], rows["chunk"], rows["uav"] = volume, time, chunk, uav
+        rows["ref"] = np.nan if ref is None else ref
+        rows["drop"] = 0.0 if drop is None else drop
+        rows["unsupported"] = 0 if unsupported is None else np.asarray(unsupported, bool)
     header = (
         "ply\nformat binary_little_endian 1.0\n"
-        "comment aerial_print_env beads: centres in m, volume in m^3, time in s\n"
+        "comment aerial_print_env beads: centres in m, volume in m^3, time in s, ref (path position) and drop in m\n"
         f"element vertex {m}\n"
-        "property float x\nproperty float y\nproperty float z\n"
-        "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-        "property double volume\nproperty double time\nproperty int chunk\nproperty int uav\n"
-        "end_header\n"
+        + "".join(f"property {kind} {name}\n" for name, _, kind in PLY_FIELDS)
+        + "end_header\n"
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("wb") as fh:
@@ -227,21 +285,53 @@ def write_beads_ply(path: str | Path, centre: np.ndarray, volume: np.ndarray, ti
     return path
 
 
+class BeadFileError(ValueError):
+    """A beads PLY file that cannot be read: the message names the file and what is wrong."""
+
+
 def read_beads_ply(path: str | Path) -> dict[str, np.ndarray]:
-    """Read a PLY written by :func:`write_beads_ply` back into arrays (centre, volume, time, chunk, uav)."""
-    data = Path(path).read_bytes()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    header = data[:end].decode("ascii")
-    m = int(next(line.split()[2] for line in header.splitlines() if line.startswith("element vertex")))
-    dtype = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("red", "u1"), ("green", "u1"),
-                      ("blue", "u1"), ("volume", "<f8"), ("time", "<f8"), ("chunk", "<i4"),
-                      ("uav", "<i4")])
+    """Read a PLY written by :func:`write_beads_ply` (this or an earlier layout) back into arrays:
+    centre, volume, time, chunk, uav, color, and ref, drop, unsupported (defaults when absent)."""
+    path = Path(path)
+    data = path.read_bytes()
+    marker = b"end_header\n"
+    if not data.startswith(b"ply\n") or marker not in data:
+        raise BeadFileError(f"{path}: not a PLY file (no 'ply' magic or no end_header)")
+    end = data.index(marker) + len(marker)
+    header = data[:end].decode("ascii", errors="replace")
+    if "binary_little_endian" not in header:
+        raise BeadFileError(f"{path}: expected a binary little-endian PLY")
+    try:
+        m = int(next(line.split()[2] for line in header.splitlines() if line.startswith("element vertex")))
+    except (StopIteration, IndexError, ValueError):
+        raise BeadFileError(f"{path}: no 'element vertex N' line in the header") from None
+    fields = []
+    for line in header.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == "property":
+            if parts[1] not in _PLY_TYPES:
+                raise BeadFileError(f"{path}: unsupported PLY property type {parts[1]!r}")
+            fields.append((parts[2], _PLY_TYPES[parts[1]]))
+    dtype = np.dtype(fields)
+    need = m * dtype.itemsize
+    if len(data) - end < need:
+        raise BeadFileError(f"{path}: truncated: the header promises {m} beads ({need} bytes), the file holds"
+                            f" {len(data) - end} bytes after it")
     rows = np.frombuffer(data[end:], dtype=dtype, count=m)
+    names = set(dtype.names or ())
+    missing = {"x", "y", "z", "volume", "time", "chunk", "uav"} - names
+    if missing:
+        raise BeadFileError(f"{path}: lacks the bead properties {sorted(missing)}")
+    zeros = np.zeros(m)
     return {
         "centre": np.stack([rows["x"], rows["y"], rows["z"]], axis=1).astype(float),
-        "volume": rows["volume"].copy(),
-        "time": rows["time"].copy(),
-        "chunk": rows["chunk"].copy(),
-        "uav": rows["uav"].copy(),
-        "color": np.stack([rows["red"], rows["green"], rows["blue"]], axis=1),
+        "volume": rows["volume"].astype(float),
+        "time": rows["time"].astype(float),
+        "chunk": rows["chunk"].astype(np.int64),
+        "uav": rows["uav"].astype(np.int64),
+        "color": (np.stack([rows["red"], rows["green"], rows["blue"]], axis=1) if "red" in names
+                  else np.zeros((m, 3), np.uint8)),
+        "ref": rows["ref"].astype(float) if "ref" in names else np.full(m, np.nan),
+        "drop": rows["drop"].astype(float) if "drop" in names else zeros,
+        "unsupported": rows["unsupported"].astype(bool) if "unsupported" in names else np.zeros(m, bool),
     }

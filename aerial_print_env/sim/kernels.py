@@ -342,17 +342,20 @@ def step_masks(phase, failure, docked, finished, printing, out):  # noqa: ANN001
     return flags
 
 
-@njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], int64[:], float64[:], float64[:], float64[:, :],"
-      " float64[:], int64[:], boolean[:]))(float64[:, :, :], float64[:, :], int64[:, :], float64, float64,"
-      " float64, float64[:], float64[:], float64[:, :], float64[:], int64[:])", cache=True, nogil=True)
-def lay_beads(positions, extruded, chunk, t0, dt, spacing, arc, pending, last_pos, last_time,
-              last_chunk):  # noqa: ANN001, ANN201
+@njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], int64[:], float64[:], float64[:], float64[:],"
+      " float64[:, :], float64[:], int64[:], float64[:], boolean[:]))(float64[:, :, :], float64[:, :], int64[:, :],"
+      " float64[:, :], float64, float64, float64, float64[:], float64[:], float64[:, :], float64[:], int64[:],"
+      " float64[:])", cache=True, nogil=True)
+def lay_beads(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, last_pos, last_time,
+              last_chunk, last_ref):  # noqa: ANN001, ANN201
     """The beads of K ticks for N UAVs (:meth:`aerial_print_env.sim.deposition.Deposition.deposit`):
     a bead every ``spacing`` m of extruding arc length, located by linear interpolation within its
-    tick, its volume the material that flowed since the previous bead; then, for the UAVs whose
-    extruder stopped, one bead with the pending material where extrusion ended. Returns the new
-    beads (centre, volume, time, chunk, uav; by UAV, then in order), and the new arc, pending
-    material, last extrusion position, time and chunk, and extruder state per UAV. The same
+    tick, its volume the material that flowed since the previous bead, its reference ``ref`` (K, N:
+    where the reference was along the extrusion path, :data:`~aerial_print_env.sim.references.PATH_S`)
+    interpolated like its centre; then, for the UAVs whose extruder stopped, one bead with the
+    pending material where extrusion ended. Returns the new beads (centre, volume, time, chunk,
+    uav, ref; by UAV, then in order), and the new arc, pending material, last extrusion position,
+    time, chunk and reference, and extruder state per UAV. The same
     arithmetic, in the same order, as the vectorised numpy formulation it replaced."""
     k, n = extruded.shape
     seg = np.zeros((k, n))
@@ -392,6 +395,7 @@ def lay_beads(positions, extruded, chunk, t0, dt, spacing, arc, pending, last_po
     when = np.empty(total + n)
     bead_chunk = np.empty(total + n, np.int64)
     bead_uav = np.empty(total + n, np.int64)
+    bead_ref = np.empty(total + n)
     for i in range(n):
         prev = 0.0
         vol_abs = 0.0
@@ -412,13 +416,17 @@ def lay_beads(positions, extruded, chunk, t0, dt, spacing, arc, pending, last_po
             volume[m] = vol_abs - prev
             prev = vol_abs
             when[m] = t0 + (t + frac) * dt
+            # ref[t] is the reference at the start of tick t: carry it on over the tick at its rate
+            r0 = ref[t - 1, i] if t > 0 else last_ref[i]
+            rate = ref[t, i] - r0 if math.isfinite(r0) and abs(ref[t, i] - r0) < spacing else 0.0
+            bead_ref[m] = ref[t, i] + frac * rate
             bead_chunk[m] = chunk[t, i]
             bead_uav[m] = i
             m += 1
         if counts[i] > 0:
             new_pending[i] = pending[i] + cum_vol[k - 1, i] - vol_abs
     new_arc = cum_arc[k - 1].copy()
-    lp, lt, lc = last_pos.copy(), last_time.copy(), last_chunk.copy()
+    lp, lt, lc, lr = last_pos.copy(), last_time.copy(), last_chunk.copy(), last_ref.copy()
     extruding = np.empty(n, np.bool_)
     for i in range(n):
         last_on = -1
@@ -430,17 +438,19 @@ def lay_beads(positions, extruded, chunk, t0, dt, spacing, arc, pending, last_po
                 lp[i, j] = positions[last_on + 1, i, j]
             lt[i] = t0 + (last_on + 1) * dt
             lc[i] = chunk[last_on, i]
+        if k > 0:
+            lr[i] = ref[k - 1, i]
         extruding[i] = extruded[k - 1, i] > 0
         stopped[i] = not extruding[i] and new_pending[i] > 0
     for i in range(n):  # flush the extruders that stopped: one bead with what is pending
         if stopped[i]:
             for j in range(3):
                 centre[m, j] = lp[i, j]
-            volume[m], when[m], bead_chunk[m], bead_uav[m] = new_pending[i], lt[i], lc[i], i
+            volume[m], when[m], bead_chunk[m], bead_uav[m], bead_ref[m] = new_pending[i], lt[i], lc[i], i, lr[i]
             new_pending[i] = 0.0
             m += 1
-    return (centre[:m], volume[:m], when[:m], bead_chunk[:m], bead_uav[:m], new_arc, new_pending, lp, lt, lc,
-            extruding)
+    return (centre[:m], volume[:m], when[:m], bead_chunk[:m], bead_uav[:m], bead_ref[:m], new_arc, new_pending, lp,
+            lt, lc, lr, extruding)
 
 
 @njit("int64(float64[:], float64[:], float64, float64, float64[:, :], float64[:], float64[:, :], int64[:],"

@@ -1,44 +1,129 @@
-"""Print quality against the plan: bead deviation from the G-code, coverage, precision, material.
+"""Print quality against the plan: deviation by correspondence, shape, material distribution, support.
 
-The plan of a chunk is the set of extrusion segments of its toolpath. A bead's deviation is its
-exact distance to the nearest of those segments, found with a k-d tree over samples of the
-segments and an exact point-segment distance on the candidates the tree returns.
+The plan of a chunk is its *extrusion path*: its extruding moves end to end, each point named by
+its arc length s along that path (:func:`aerial_print_env.sim.references.extrusion_arc`). Every
+bead knows where the reference was on that path when its material left the nozzle (``ref``), so
+its **deviation** is its distance to the move of the path at that s: a bead one layer too high
+scores a layer height, a bead on the neighbouring line their spacing. The **shape** distance is
+the distance to the nearest extruding move of the whole chunk (what a scan of the finished part
+would show; a bead on the wrong line scores nearly 0 there). Every figure is weighted by the
+beads' material volume. The **material distribution** compares, per fixed length of path (2 bead
+widths), the material deposited there (each bead at the path point nearest to it, spread over
+its own length) with the material planned there; its relative L1 difference is the extrusion
+error, so lingering, racing ahead and stalling all show. Exact point-segment distances, found
+with a k-d tree over samples of the moves.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 from ..slicing.toolpath import Toolpath
+from .references import extrusion_arc
+
+BIN_WIDTHS = 2.0  # length of a material-distribution bin along the path, in bead widths
+DEFAULT_WITHIN_MM = (1.0, 2.5)
+DEFAULT_COVERAGE_MM = 2.5
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points p to segments ab, all (M, 3), row by row."""
+    return point_segment(p, a, b)[0]
+
+
+def point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from points p to segments ab (all (M, 3), row by row) and the parameter t in [0, 1]
+    of the closest point."""
     ab = b - a
     denom = np.einsum("ij,ij->i", ab, ab)
     t = np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0)
     t = np.clip(np.where(denom > 0, t, 0.0), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1), t
+
+
+@njit("void(float64[:, :], float64[:, :], float64[:], float64[:], float64[:, :], float64[:], float64, float64[:])",
+      cache=True, nogil=True)
+def corresponding_distance(a, b, arc_start, length, points, s, slack, out):  # noqa: ANN001, ANN201
+    """Distance of each point to the move (a, b) of the path at arc length ``s`` (the last move
+    that starts at or before s; the first for an s before the path), or to a neighbouring move
+    that reaches within ``slack`` of s, whichever is less, into ``out``. ``arc_start`` is sorted."""
+    m = a.shape[0]
+    for i in range(points.shape[0]):
+        si = s[i]
+        lo, hi = 0, m  # binary search: the last move starting at or before si
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if arc_start[mid] <= si:
+                lo = mid + 1
+            else:
+                hi = mid
+        idx = min(max(lo - 1, 0), m - 1)
+        best = np.inf
+        for j in range(max(idx - 1, 0), min(idx + 2, m)):
+            if j != idx and not (arc_start[j] <= si + slack and arc_start[j] + length[j] >= si - slack):
+                continue
+            t, den = 0.0, 0.0
+            for k in range(3):
+                den += (b[j, k] - a[j, k]) ** 2
+                t += (points[i, k] - a[j, k]) * (b[j, k] - a[j, k])
+            t = min(max(t / den, 0.0), 1.0) if den > 0 else 0.0
+            d2 = 0.0
+            for k in range(3):
+                e = points[i, k] - (a[j, k] + t * (b[j, k] - a[j, k]))
+                d2 += e * e
+            best = min(best, math.sqrt(d2))
+        out[i] = best
+
+
+def within_key(mm: float) -> str:
+    """The metric key of a tolerance: 1.0 -> ``within_1mm``, 2.5 -> ``within_2p5mm``."""
+    return "within_" + f"{mm:g}".replace(".", "p") + "mm"
 
 
 class PathDistance:
-    """Distances of points to the extrusion segments of one toolpath, and the coverage of those segments."""
+    """The extrusion path of one chunk's toolpath: distances of points to it (nearest move, or the
+    move at a given arc length), where along it they lie, and the material it plans.
 
-    def __init__(self, toolpath: Toolpath, bead_width: float) -> None:
+    ``moves`` (a mask or indices over the toolpath's moves) restricts the plan to a stretch of the
+    G-code (an episode that printed only part of a chunk), and ``arc`` (s0, s1) the planned material
+    to the stretch of path between those arc lengths (where the reference started and stopped);
+    arc lengths stay those of the whole chunk, so that the beads' reference positions keep their
+    meaning.
+    """
+
+    def __init__(self, toolpath: Toolpath, bead_width: float, moves: np.ndarray | None = None,
+                 arc: tuple[float, float] | None = None) -> None:
         if not bead_width > 0:
             raise ValueError(f"bead width must be > 0, got {bead_width!r}")
-        ext = toolpath.select(toolpath.extruding)
+        keep = toolpath.extruding.copy()
+        if moves is not None:
+            sel = np.zeros(len(toolpath), bool)
+            sel[np.asarray(moves)] = True
+            keep &= sel
+        ext = toolpath.select(keep)
         if len(ext) == 0:
             raise ValueError("the toolpath has no extrusion segment to measure against")
         self.bead_width = float(bead_width)
-        self.a = ext.start
-        self.b = ext.end
-        self.length = ext.length
+        self.a = np.ascontiguousarray(ext.start, dtype=np.float64)
+        self.b = np.ascontiguousarray(ext.end, dtype=np.float64)
+        self.length = np.ascontiguousarray(ext.length, dtype=np.float64)
+        self.volume = ext.volume
+        self.arc_start = np.ascontiguousarray(extrusion_arc(toolpath)[keep], dtype=np.float64)  # arc length of the chunk's path at each move's start
+        self.arc = None if arc is None else (float(arc[0]), float(arc[1]))
         self.planned_length = float(self.length.sum())
         self.planned_volume = float(ext.volume.sum())
+        if self.arc is not None:
+            if not self.arc[1] > self.arc[0]:
+                raise ValueError(f"the planned stretch of path must have a positive length, got arc {arc!r}")
+            _, planned = self.bins()
+            self.planned_volume = float(planned.sum())
+            self.planned_length = float(min(self.arc[1], self.arc_start[-1] + self.length[-1])
+                                        - max(self.arc[0], self.arc_start[0]))
         # samples every h along each segment: the nearest point of any segment lies within h/2 of one
         self.h = self.bead_width / 4.0
         pieces = np.maximum(np.ceil(self.length / self.h).astype(np.int64), 1)
@@ -48,6 +133,7 @@ class PathDistance:
         # sample at the middle of each piece: spacing along the segment at most h
         t = (local + 0.5) / pieces[seg]
         self.sample_seg = seg
+        self._sample_t = t
         self.sample_weight = self.length[seg] / pieces[seg]
         self.samples = self.a[seg] + t[:, None] * (self.b[seg] - self.a[seg])
         self._sample_tree = cKDTree(self.samples)
@@ -56,17 +142,25 @@ class PathDistance:
         self._point_seg = np.concatenate([seg, np.arange(len(ext)), np.arange(len(ext))])
 
     def distance(self, points: np.ndarray, exact_within: float | None = None) -> np.ndarray:
-        """Distance of each point (M, 3) to the nearest extrusion segment, m.
+        """Distance of each point (M, 3) to the nearest extrusion segment, m (the *shape* distance).
 
         Exact for points within ``exact_within`` (default 20 bead widths) of the path; farther
         points get the distance to the nearest sample, which errs by at most a quarter bead width.
         """
+        return self.nearest(points, exact_within)[0]
+
+    def nearest(self, points: np.ndarray, exact_within: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Distance of each point (M, 3) to the nearest extrusion segment, m, and the arc length of
+        the chunk's path at that nearest point, m (see :meth:`distance` for the accuracy)."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(points) == 0:
-            return np.zeros(0)
+            return np.zeros(0), np.zeros(0)
         exact_within = 20.0 * self.bead_width if exact_within is None else exact_within
-        d_nn, _ = self._tree.query(points)
+        d_nn, i_nn = self._tree.query(points)
         out = d_nn.copy()
+        seg = self._point_seg[i_nn]
+        t = np.where(i_nn < len(self.samples), self._sample_t[np.minimum(i_nn, len(self.samples) - 1)],
+                     np.where(i_nn < len(self.samples) + len(self.a), 0.0, 1.0))
         near = np.flatnonzero(d_nn <= exact_within)
         if len(near):
             # every segment has a sample within h/2 of its nearest point, so radius d_nn + h/2 finds it
@@ -74,9 +168,31 @@ class PathDistance:
             sizes = np.fromiter((len(b) for b in balls), dtype=np.int64, count=len(balls))
             cand = self._point_seg[np.concatenate(balls).astype(np.int64)]
             owner = np.repeat(np.arange(len(near)), sizes)
-            d = point_segment_distance(points[near][owner], self.a[cand], self.b[cand])
-            starts = np.cumsum(sizes) - sizes
-            out[near] = np.minimum.reduceat(d, starts)
+            d, tt = point_segment(points[near][owner], self.a[cand], self.b[cand])
+            order = np.lexsort((d, owner))  # by owner, the closest first
+            first = order[np.cumsum(sizes) - sizes]
+            out[near], seg[near], t[near] = d[first], cand[first], tt[first]
+        return out, self.arc_start[seg] + t * self.length[seg]
+
+    def corresponding(self, points: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Distance of each point (M, 3) to the move of the path at arc length ``s`` (M,), m: the
+        planned extrusion the point was meant to be. Moves that reach within a quarter bead width
+        of s count too (the reference's position is known to a tick); an s outside this plan's
+        stretch takes its nearest move, and a NaN s (correspondence unknown) the shape distance."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        s = np.asarray(s, dtype=float).reshape(-1)
+        if len(points) == 0:
+            return np.zeros(0)
+        out = np.empty(len(points))
+        known = np.isfinite(s)
+        if (~known).any():
+            out[~known] = self.distance(points[~known])
+        if known.any():
+            p = np.ascontiguousarray(points[known])
+            d = np.empty(len(p))
+            corresponding_distance(self.a, self.b, self.arc_start, self.length, p,
+                                   np.ascontiguousarray(s[known]), 0.25 * self.bead_width, d)
+            out[known] = d
         return out
 
     def samples_near(self, points: np.ndarray, radius: float | None = None) -> np.ndarray:
@@ -98,41 +214,166 @@ class PathDistance:
         return float(self.sample_weight[np.isfinite(d)].sum())
 
 
+    # -- material along the path -------------------------------------------------------------
+    def bins(self) -> tuple[np.ndarray, np.ndarray]:
+        """Edges (B+1,) of the material-distribution bins along the chunk's arc length, m, and the
+        material planned in each (B,), m^3 (exact: the plan's volume density is piecewise constant)."""
+        lo = float(self.arc_start.min())
+        hi = float((self.arc_start + self.length).max())
+        if self.arc is not None:
+            lo, hi = max(lo, self.arc[0]), max(min(hi, self.arc[1]), max(lo, self.arc[0]) + 1e-9)
+        length = BIN_WIDTHS * self.bead_width
+        n = max(int(np.ceil((hi - lo) / length - 1e-9)), 1)
+        edges = lo + length * np.arange(n + 1)
+        # cumulative planned volume at the moves' ends: the extruding moves tile their stretch of arc
+        order = np.argsort(self.arc_start)
+        knots = np.concatenate([self.arc_start[order[:1]], self.arc_start[order] + self.length[order]])
+        cum = np.concatenate([[0.0], np.cumsum(self.volume[order])])
+        planned = np.diff(np.interp(edges, knots, cum))
+        return edges, planned
+
+    def deposited(self, edges: np.ndarray, s: np.ndarray, volume: np.ndarray, spread: float) -> np.ndarray:
+        """Material per bin (B,) of beads at arc lengths ``s`` with ``volume``, each spread evenly over
+        ``spread`` m of path around its s (so that a steady line of beads fills the bins evenly)."""
+        s = np.asarray(s, float)
+        volume = np.asarray(volume, float)
+        out = np.zeros(len(edges) - 1)
+        if not len(s):
+            return out
+        half = 0.5 * max(spread, 1e-12)
+        a, b = s - half, s + half
+        # the cumulative material of a bead is linear over [a, b]: evaluate it at every edge
+        for k, e in enumerate(edges):
+            frac = np.clip((e - a) / (b - a), 0.0, 1.0)
+            if k:
+                out[k - 1] = np.dot(volume, frac - prev)
+            prev = frac
+        # material before the first edge or past the last stays in the end bins
+        out[0] += np.dot(volume, np.clip((edges[0] - a) / (b - a), 0.0, 1.0))
+        out[-1] += np.dot(volume, 1.0 - np.clip((edges[-1] - a) / (b - a), 0.0, 1.0))
+        return out
+
+
+@dataclass(frozen=True)
+class ChunkQuality:
+    """What one chunk's beads say about its print, before reduction (per bead and per bin)."""
+
+    deviation: np.ndarray  # by correspondence (M,), m
+    shape: np.ndarray  # to the nearest planned move (M,), m
+    volume: np.ndarray  # (M,), m^3
+    time: np.ndarray  # (M,), s
+    unsupported: np.ndarray  # (M,) bool
+    planned_bins: np.ndarray  # (B,), m^3
+    deposited_bins: np.ndarray  # all material placed on the path (B,), m^3
+    covering_bins: np.ndarray  # material within the coverage tolerance of its own move (B,), m^3
+    off_path: float  # material farther than a bead width from every planned move, m^3
+    planned_length: float
+    planned_volume: float
+
+
+def chunk_quality(path: PathDistance, centre: np.ndarray, volume: np.ndarray, time: np.ndarray,
+                  ref: np.ndarray | None = None, unsupported: np.ndarray | None = None,
+                  spacing: float | None = None, coverage_mm: float = DEFAULT_COVERAGE_MM) -> ChunkQuality:
+    """Deviation, shape distance and material distribution of one chunk's beads."""
+    centre = np.asarray(centre, float).reshape(-1, 3)
+    m = len(centre)
+    volume = np.asarray(volume, float).reshape(-1)
+    ref = np.full(m, np.nan) if ref is None else np.asarray(ref, float).reshape(-1)
+    unsupported = np.zeros(m, bool) if unsupported is None else np.asarray(unsupported, bool).reshape(-1)
+    w = path.bead_width
+    spacing = 0.5 * w if spacing is None else float(spacing)
+    shape, s_near = path.nearest(centre)
+    dev = path.corresponding(centre, ref)
+    edges, planned = path.bins()
+    on = shape <= w
+    deposited = path.deposited(edges, s_near[on], volume[on], spacing)
+    good = on & (dev <= coverage_mm * 1e-3)
+    covering = path.deposited(edges, s_near[good], volume[good], spacing)
+    return ChunkQuality(dev, shape, volume, np.asarray(time, float).reshape(-1), unsupported, planned, deposited,
+                        covering, float(volume[~on].sum()), path.planned_length, path.planned_volume)
+
+
+def weighted_quantile(x: np.ndarray, w: np.ndarray, q: float) -> float:
+    """The q-quantile of values x with weights w (the smallest x whose cumulative weight reaches q)."""
+    if len(x) == 0 or not np.sum(w) > 0:
+        return 0.0
+    order = np.argsort(x)
+    cum = np.cumsum(w[order])
+    return float(x[order][min(np.searchsorted(cum, q * cum[-1] * (1 - 1e-12)), len(x) - 1)])
+
+
 @dataclass(frozen=True)
 class PrintMetrics:
-    """Quality of one chunk or of the whole print (SI inside; mm and litres where the name says)."""
+    """Quality of one chunk or of the whole print (SI inside; mm and litres where the name says).
+
+    Deviation figures are by correspondence and weighted by material volume; ``shape_rms_mm`` is
+    the distance to the nearest planned move; ``within`` maps ``within_<x>mm`` keys to the share
+    of material within x mm of its planned move; ``coverage`` is the share of the planned
+    material matched, along the path, by material within ``coverage_mm`` of its own move;
+    ``extrusion_error`` the relative L1 difference of deposited and planned material along the
+    path (material off the path counted whole); ``unsupported`` the share of material that fell.
+    """
 
     beads: int
     rms_mm: float
+    shape_rms_mm: float
+    p50_mm: float
+    p95_mm: float
     max_mm: float
     mean_normalised: float
     precision: float
     coverage: float
+    extrusion_error: float
+    unsupported: float
     material_used_l: float
     material_planned_l: float
     material_ratio: float
     print_time_s: float
+    within: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
-        return {k: (float(v) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+        out = {k: (float(v) if isinstance(v, float) else v) for k, v in self.__dict__.items() if k != "within"}
+        out.update({k: float(v) for k, v in self.within.items()})
+        return out
 
 
-def summarise(distances: np.ndarray, volumes: np.ndarray, times: np.ndarray, covered_m: float,
-              planned_m: float, planned_volume: float, bead_width: float) -> PrintMetrics:
-    """Metrics from bead distances (m), bead volumes (m^3), bead times and the covered length."""
-    n = len(distances)
-    used = float(np.sum(volumes))
+def summarise(parts: list[ChunkQuality], bead_width: float, within_mm: tuple[float, ...] = DEFAULT_WITHIN_MM,
+              ) -> PrintMetrics:
+    """One :class:`PrintMetrics` over the beads and bins of ``parts`` (one chunk, or all of them)."""
+    cat = (lambda name: np.concatenate([getattr(p, name) for p in parts]) if parts else np.zeros(0))
+    dev, shape, vol, times = cat("deviation"), cat("shape"), cat("volume"), cat("time")
+    unsup = cat("unsupported").astype(bool)
+    planned, deposited, covering = cat("planned_bins"), cat("deposited_bins"), cat("covering_bins")
+    off = float(sum(p.off_path for p in parts))
+    planned_volume = float(sum(p.planned_volume for p in parts))
+    n = len(dev)
+    used = float(vol.sum())
+    wsum = used if used > 0 else 0.0
+
+    def share(mask: np.ndarray) -> float:
+        return float(vol[mask].sum() / wsum) if wsum > 0 else 0.0
+
+    def wmean(x: np.ndarray) -> float:
+        return float(np.dot(vol, x) / wsum) if wsum > 0 else (float(np.mean(x)) if n else 0.0)
+
+    plan_total = float(planned.sum())
     return PrintMetrics(
         beads=int(n),
-        rms_mm=float(np.sqrt(np.mean(distances**2)) * 1e3) if n else 0.0,
-        max_mm=float(np.max(distances) * 1e3) if n else 0.0,
-        mean_normalised=float(np.mean(distances) / bead_width) if n else 0.0,
-        precision=float(np.mean(distances <= 0.5 * bead_width)) if n else 0.0,
-        coverage=float(covered_m / planned_m) if planned_m > 0 else 0.0,
+        rms_mm=float(np.sqrt(wmean(dev**2)) * 1e3) if n else 0.0,
+        shape_rms_mm=float(np.sqrt(wmean(shape**2)) * 1e3) if n else 0.0,
+        p50_mm=weighted_quantile(dev, vol, 0.5) * 1e3,
+        p95_mm=weighted_quantile(dev, vol, 0.95) * 1e3,
+        max_mm=float(np.max(dev[vol > 0]) * 1e3) if (vol > 0).any() else 0.0,
+        mean_normalised=wmean(dev) / bead_width if n else 0.0,
+        precision=share(dev <= 0.5 * bead_width),
+        coverage=float(np.minimum(covering, planned).sum() / plan_total) if plan_total > 0 else 0.0,
+        extrusion_error=float((np.abs(deposited - planned).sum() + off) / plan_total) if plan_total > 0 else 0.0,
+        unsupported=share(unsup),
         material_used_l=used * 1e3,
         material_planned_l=planned_volume * 1e3,
         material_ratio=used / planned_volume if planned_volume > 0 else 0.0,
         print_time_s=float(np.max(times) - np.min(times)) if n else 0.0,
+        within={within_key(mm): share(dev <= mm * 1e-3) for mm in within_mm},
     )
 
 
@@ -143,31 +384,35 @@ def print_metrics(
     time: np.ndarray,
     chunk: np.ndarray,
     bead_width: float,
+    ref: np.ndarray | None = None,
+    unsupported: np.ndarray | None = None,
+    spacing: float | None = None,
+    within_mm: tuple[float, ...] = DEFAULT_WITHIN_MM,
+    coverage_mm: float = DEFAULT_COVERAGE_MM,
 ) -> tuple[dict[int, PrintMetrics], PrintMetrics]:
     """Per-chunk and whole-print metrics of the beads against each chunk's planned extrusion.
 
-    Beads with a chunk id not in ``paths`` are measured against no plan and counted only as material.
+    ``ref``: each bead's reference position along its chunk's path (NaN or None: unknown, measured
+    by shape); ``unsupported``: the beads that fell; ``spacing``: the bead spacing, m (default half
+    a bead width). Beads with a chunk id not in ``paths`` count only as material.
     """
     centre = np.asarray(centre, dtype=float).reshape(-1, 3)
     chunk = np.asarray(chunk)
+    volume = np.asarray(volume, dtype=float).reshape(-1)
+    time = np.asarray(time, dtype=float).reshape(-1)
+    ref = np.full(len(centre), np.nan) if ref is None else np.asarray(ref, float).reshape(-1)
+    unsupported = np.zeros(len(centre), bool) if unsupported is None else np.asarray(unsupported, bool)
     per: dict[int, PrintMetrics] = {}
-    all_d, all_v, all_t = [], [], []
-    covered = planned = planned_vol = 0.0
+    parts = []
     for cid, path in paths.items():
         mask = chunk == cid
-        d = path.distance(centre[mask])
-        cov = path.covered_length(centre[mask])
-        per[cid] = summarise(d, volume[mask], time[mask], cov, path.planned_length,
-                             path.planned_volume, bead_width)
-        all_d.append(d)
-        all_v.append(volume[mask])
-        all_t.append(time[mask])
-        covered += cov
-        planned += path.planned_length
-        planned_vol += path.planned_volume
-    d_all = np.concatenate(all_d) if all_d else np.zeros(0)
-    v_all = np.asarray(volume, dtype=float)
-    t_all = np.concatenate(all_t) if all_t else np.zeros(0)
-    total = summarise(d_all, v_all, t_all if len(t_all) else np.asarray(time), covered, planned,
-                      planned_vol, bead_width)
+        q = chunk_quality(path, centre[mask], volume[mask], time[mask], ref[mask], unsupported[mask], spacing,
+                          coverage_mm)
+        per[cid] = summarise([q], bead_width, within_mm)
+        parts.append(q)
+    total = summarise(parts, bead_width, within_mm)
+    used = float(volume.sum())  # every bead's material, measured against a plan or not
+    planned = total.material_planned_l * 1e-3
+    total = PrintMetrics(**{**total.__dict__, "material_used_l": used * 1e3,
+                            "material_ratio": used / planned if planned > 0 else 0.0})
     return per, total

@@ -25,13 +25,51 @@ from ..flight.state import FlatReference
 from ..slicing.toolpath import Toolpath
 from .legs import evaluate_legs, leg_duration
 
-#: columns of a pool row
+#: the named layout of a pool row (one row per controller tick); kernels, envs and tests import it
 COLUMNS = ("position", "velocity", "acceleration", "jerk", "snap", "omega_d", "domega_d", "nozzle")
+BODY, BODY_VEL, BODY_ACC, BODY_JERK, BODY_SNAP = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
+OMEGA_D, DOMEGA_D, NOZZLE = slice(15, 18), slice(18, 21), slice(21, 24)
+REF_YAW, REF_YAW_RATE, REF_YAW_ACC = 24, 25, 26
+FLOW = 27  #: material flow of the reference, m^3/s
+EXTRUDING = 28  #: 1 while the reference extrudes
+SEGMENT = 29  #: index of the toolpath move the reference is on (-1: approach, departure, transit)
+PATH_S = 30  #: where the reference is along the chunk's extrusion path (arc length over extruding moves), m
+WIDTH = 31
 DTYPE = np.float32
-_WIDTH = 3 * len(COLUMNS) + 6  # + yaw, yaw_rate, yaw_acceleration, flow, extruding, segment
-_YAW, _FLOW, _EXT, _SEG = 3 * len(COLUMNS), 3 * len(COLUMNS) + 3, 3 * len(COLUMNS) + 4, 3 * len(COLUMNS) + 5
-#: public column indices of a pool row
-BODY, BODY_VEL, NOZZLE, FLOW, EXTRUDING, SEGMENT, REF_YAW = slice(0, 3), slice(3, 6), slice(21, 24), _FLOW, _EXT, _SEG, _YAW
+_WIDTH, _YAW, _FLOW, _EXT, _SEG = WIDTH, REF_YAW, FLOW, EXTRUDING, SEGMENT
+
+
+def extrusion_arc(toolpath: Toolpath) -> np.ndarray:
+    """Arc length of the extrusion path before each move (N,): the sum of the lengths of the
+    extruding moves before it, m. The extrusion path is the chunk's extruding moves end to end."""
+    ext_len = np.where(toolpath.extruding, toolpath.length, 0.0)
+    return np.concatenate([[0.0], np.cumsum(ext_len)[:-1]]) if len(toolpath) else np.zeros(0)
+
+
+def path_position(toolpath: Toolpath, nozzle: np.ndarray, segment: np.ndarray) -> np.ndarray:
+    """Extrusion-path arc length (K,) of reference nozzle points (K, 3) on toolpath moves ``segment``
+    (K,): the move's start plus the point's projection onto it (clamped); a travel move, or -1
+    before the first move, gives the arc where extrusion next starts (the end for rows past it)."""
+    seg = np.asarray(segment, dtype=np.int64)
+    before = extrusion_arc(toolpath)
+    out = np.zeros(len(seg))
+    if len(toolpath) == 0:
+        return out
+    valid = seg >= 0
+    s = np.clip(seg, 0, len(toolpath) - 1)
+    a, b = toolpath.start[s], toolpath.end[s]
+    ab = b - a
+    length = np.linalg.norm(ab, axis=1)
+    t = np.einsum("ij,ij->i", np.asarray(nozzle, float) - a, ab) / np.where(length > 0, length, 1.0)
+    along = np.where(toolpath.extruding[s], np.clip(t, 0.0, length), 0.0)
+    out = before[s] + along
+    total = float(np.where(toolpath.extruding, toolpath.length, 0.0).sum())
+    if (~valid).any():  # -1 rows: before the first move (approach) or after the last (departure)
+        first_valid = np.flatnonzero(valid)
+        k0 = int(first_valid[0]) if len(first_valid) else len(seg)
+        idx = np.arange(len(seg))
+        out[~valid] = np.where(idx[~valid] < k0, 0.0, total)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,7 +121,7 @@ def print_track(toolpath: Toolpath, config: Config, dt: float) -> Track:
     rows = _rows(len(t))
     for j, name in enumerate(COLUMNS[:-1]):
         rows[:, 3 * j: 3 * j + 3] = getattr(b, name)
-    rows[:, 21:24] = nz.position
+    rows[:, NOZZLE] = nz.position
     rows[:, _YAW], rows[:, _YAW + 1], rows[:, _YAW + 2] = b.yaw, b.yaw_rate, b.yaw_acceleration
     flow = np.where(nz.extruding, nz.flow, 0.0)
     total = flow.sum() * dt
@@ -92,6 +130,7 @@ def print_track(toolpath: Toolpath, config: Config, dt: float) -> Track:
     rows[:, _FLOW] = flow * (toolpath.total_volume / total)
     rows[:, _EXT] = nz.extruding
     rows[:, _SEG] = nz.segment
+    rows[:, PATH_S] = path_position(toolpath, nz.position, nz.segment)
     return Track(rows.astype(DTYPE))
 
 
@@ -113,8 +152,9 @@ def leg_track(a: np.ndarray, b: np.ndarray, config: Config, dt: float, yaw: floa
     arm = config.fleet.arm
     r = arm_vector(arm.tilt, arm.length_to_joint, arm.length_to_nozzle)
     rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
-    rows[:, 21:24] = pos + rz @ r
+    rows[:, NOZZLE] = pos + rz @ r
     rows[:, _SEG] = -1
+    rows[:, PATH_S] = -1.0  # a transit leg lies on no extrusion path
     return Track(rows.astype(DTYPE))
 
 
@@ -168,7 +208,7 @@ def flat_from_rows(r: np.ndarray, residual_acc: np.ndarray | None = None,
 
 
 def nozzle_from_rows(r: np.ndarray) -> np.ndarray:
-    return r[..., 21:24]
+    return r[..., NOZZLE]
 
 
 def segment_from_rows(r: np.ndarray) -> np.ndarray:

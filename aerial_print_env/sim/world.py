@@ -52,8 +52,9 @@ from .mission import ChunkState, Mission, Phase
 _DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from ..slicing.toolpath import Toolpath
-from .references import (NOZZLE, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows,
+from .references import (NOZZLE, PATH_S, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows,
                          segment_from_rows)
+from .support import SupportMap
 
 MASS_UPDATE_S = 0.5  # the controller's mass model follows the tanks at this period
 FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
@@ -163,6 +164,9 @@ class FleetSim:
         self.bead_width = config.slicer.bead_width
         self.grid = PartGrid(lo, hi, self.bead_width)
         self.deposition = Deposition(self.n, config.env.bead_spacing * self.bead_width)
+        sup = config.scenario.support
+        self.support = SupportMap(lo, hi, self.bead_width, config.slicer.layer_height, sup.tolerance,
+                                  sup.min_fraction)
         self._has_arm = self.index.arm_qpos >= 0
         self._tilt = fleet.arm.tilt
         self._ctrl_idx = np.ascontiguousarray(self.index.ctrl, dtype=np.int64)
@@ -215,6 +219,7 @@ class FleetSim:
         self._drag = not calm or sc.wind.drag_area > 0
         self.mission.reset()
         self.deposition.reset()
+        self.support.reset()
         self.grid.reset()
         self.tick = 0
         self.time = 0.0
@@ -232,6 +237,7 @@ class FleetSim:
             centre, vol = ideal_beads(tp, self.deposition.spacing)
             new = self.deposition.lay(centre, vol, -1.0, cid, -1)
             self.grid.add(self.deposition.centre[new])
+            self.support.settle(centre, vol, force=True)  # the part printed before holds
             done = float(vol.sum())
             for u in {self.mission.slots[cid].uav} if cid in self.mission.slots else set():
                 self.material[u] = max(self.material[u] - done, 0.0)
@@ -310,6 +316,7 @@ class FleetSim:
         vol = np.zeros((k_ticks, n))
         chunk = np.empty((k_ticks, n), dtype=np.int64)
         chunk[:] = mission.chunk
+        ref_s = np.empty((k_ticks, n))
         t0 = self.time
         masks = np.empty((4, n), dtype=bool)
         flags = step_masks(mission.phase, self.failure, _DOCKED, _FINISHED, _PRINT, masks)
@@ -346,13 +353,14 @@ class FleetSim:
                          self._k_drag, pinned, xfrc, body_idx, qpos, qvel, pin_q, pin_val, pin_v, pin_arm_q,
                          pin_arm_v, tilt, printing, self.material, vol, k, self.dt)
             self.last_rows = rows
+            ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, self.nstep)
             self.tick += 1
             self.time = self.tick * self.dt
             self._read_state()
             nozzles[k + 1] = self.nozzle
             self.measured = self._measure()
-        return self._after_step(nozzles, vol, chunk, t0, any_printing)
+        return self._after_step(nozzles, vol, chunk, t0, any_printing, ref_s)
 
     def _allow_sleep(self, pinned: np.ndarray) -> None:
         """Let MuJoCo put the pinned UAVs (docked or failed, held still every tick) to sleep, so
@@ -386,11 +394,10 @@ class FleetSim:
         return targets
 
     def _after_step(self, nozzles: np.ndarray, vol: np.ndarray, chunk: np.ndarray, t0: float,
-                    any_printing: bool = True) -> dict:
+                    any_printing: bool = True, ref_s: np.ndarray | None = None) -> dict:
         dep = self.deposition
-        new = dep.deposit(nozzles, vol, chunk, t0, self.dt) if any_printing or not dep.idle else _NONE_FAILED
-        if len(new):
-            self.grid.add(self.deposition.centre[new])
+        new = dep.deposit(nozzles, vol, chunk, t0, self.dt, ref_s) if any_printing or not dep.idle else _NONE_FAILED
+        self._settle(new)
         used = vol.sum(axis=0) if any_printing else None  # nobody printing: no material moved
         if used is not None:
             self.material = np.maximum(self.material - used, 0.0)
@@ -421,7 +428,9 @@ class FleetSim:
             self.failure_time[u] = self.time
             self.failure_chunk[u] = self.mission.chunk[u]
             abandoned += self.mission.fail(int(u), self.time)
-            self.deposition.finish()
+            flushed = self.deposition.finish([int(u)])  # only the failed UAV's pending material
+            self._settle(flushed)
+            new = np.concatenate([new, flushed])
             self.pinned_qpos[u] = np.where(np.isfinite(self.data.qpos[self.index.qpos[u]]),
                                            self.data.qpos[self.index.qpos[u]], self.pinned_qpos[u])
             self._pin_version += 1
@@ -431,6 +440,22 @@ class FleetSim:
                 f" (UAV {', '.join(map(str, nan_uavs))})" if len(nan_uavs) else "")
         events = self.mission.update(self.tick, self.time) if not self.nan_reason else []
         return {"beads": new, "failed": failed_now, "abandoned": abandoned, "events": events}
+
+    def _settle(self, beads: np.ndarray) -> None:
+        """New beads join the part grid (collisions) and settle onto what supports them."""
+        if not len(beads):
+            return
+        dep = self.deposition
+        centre = dep.centre[beads]
+        self.grid.add(centre)
+        drop, unsupported = self.support.settle(centre, dep.volume[beads])
+        dep.set_support(beads, drop, unsupported)
+
+    def finish(self) -> np.ndarray:
+        """Lay every UAV's pending material and settle it (the end of an episode); the new beads."""
+        new = self.deposition.finish()
+        self._settle(new)
+        return new
 
     # -- views -----------------------------------------------------------------------------
     def _gather(self, tick: int) -> np.ndarray:

@@ -7,7 +7,9 @@ ki: 4.0                     # integral gain of se3_integral (flight.ki), 1/s^3 p
 workers: 2
 env_kwargs:
   overrides:
-    # 10 s windows of the G-code from a random extrusion segment. A policy's env also gets the settings
-    # saved with it (<policy>.residual.json: residual scales, memory fields of the observation);
-    # neither changes the classical controllers' rollouts.
-    env: {start: segment, max_episode_s: 10.0}
+    # 10 s windows of the G-code from a random extrusion segment, every controller in one world: the
+    # shipped policy's (10 Hz steps, its residual scales, the 1 s commanded-referenced nozzle-error
+    # filter that se3_dob reads). A policy passed with --policy brings the settings saved with it
+    # (<policy>.residual.json), which then hold for every controller.
+    env: {start: segment, max_episode_s: 10.0, policy_rate_hz: 10.0, residual_acceleration: 0.1,
+          residual_position: 0.008, error_filter_s: 1.0, error_filter_reference: commanded}

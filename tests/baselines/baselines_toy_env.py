@@ -45,6 +45,9 @@ class ToyPrintEnv(gym.Env):
             d = np.asarray(self.devs) * 1e3
             info["metrics"] = {
                 "rms_mm": float(np.sqrt(np.mean(d**2))), "max_mm": float(d.max()),
+                "shape_rms_mm": float(np.sqrt(np.mean(d**2))), "p95_mm": float(np.quantile(d, 0.95)),
+                "within_1mm": float(np.mean(d <= 1.0)), "within_2p5mm": float(np.mean(d <= 2.5)),
+                "extrusion_error": 0.0, "unsupported": 0.0,
                 "coverage": float(np.mean(d < 30.0)), "precision": float(np.mean(d < 20.0)),
                 "material_used_l": 0.1, "material_ratio": 1.0, "print_time_s": float(self.t),
             }

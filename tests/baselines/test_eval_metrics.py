@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 from aerial_print_env.evaluation.metrics import (
     METRIC_KEYS, MetricsError, episode_record, relative_change, summarize)
 
-BASE = {"rms_mm": 2.0, "max_mm": 5.0, "coverage": 0.9, "precision": 0.8, "material_used_l": 0.1,
+BASE = {"rms_mm": 2.0, "shape_rms_mm": 1.5, "p95_mm": 4.0, "max_mm": 5.0, "within_1mm": 0.3, "within_2p5mm": 0.7,
+        "coverage": 0.9, "precision": 0.8, "extrusion_error": 0.05, "unsupported": 0.0, "material_used_l": 0.1,
         "material_ratio": 1.0, "print_time_s": 30.0}
 
 

@@ -22,7 +22,7 @@ def _cfg(**kw):
 
 
 def test_classical_pair_on_the_default_scenarios(tmp_path):
-    res = evaluate(classical_controllers(2.0), _cfg(), tmp_path, maker=toy_maker, progress=False)
+    res = evaluate(classical_controllers(2.0, observer=False), _cfg(), tmp_path, maker=toy_maker, progress=False)
     data = json.loads((tmp_path / "results.json").read_text())
     assert {(c["controller"], c["scenario"]) for c in data["results"]} == {
         (c, s) for c in ("se3", "se3_integral") for s in ("nominal", "disturbed", "noisy")}
@@ -41,8 +41,8 @@ def test_same_seed_same_episode():
 
 
 def test_parallel_workers_give_the_same_table(tmp_path):
-    a = evaluate(classical_controllers(2.0), _cfg(), tmp_path / "a", maker=toy_maker, progress=False)
-    b = evaluate(classical_controllers(2.0), _cfg(workers=2), tmp_path / "b", maker=toy_maker, progress=False)
+    a = evaluate(classical_controllers(2.0, observer=False), _cfg(), tmp_path / "a", maker=toy_maker, progress=False)
+    b = evaluate(classical_controllers(2.0, observer=False), _cfg(workers=2), tmp_path / "b", maker=toy_maker, progress=False)
     assert a.to_json()["results"] == b.to_json()["results"]
 
 

@@ -13,8 +13,9 @@ from aerial_print_env.evaluation.tables import results_csv, results_markdown, wr
 
 
 def _rec(rms, cov=0.9):
-    return {"rms_mm": rms, "max_mm": 2 * rms, "coverage": cov, "precision": 0.8, "material_used_l": 0.1,
-            "material_ratio": 1.0, "print_time_s": 10.0, "crashes": 0.0}
+    return {"rms_mm": rms, "shape_rms_mm": rms, "p95_mm": 1.5 * rms, "max_mm": 2 * rms, "within_1mm": 0.5,
+            "within_2p5mm": 0.9, "coverage": cov, "precision": 0.8, "extrusion_error": 0.05, "unsupported": 0.0,
+            "material_used_l": 0.1, "material_ratio": 1.0, "print_time_s": 10.0, "crashes": 0.0}
 
 
 @pytest.fixture

@@ -10,8 +10,9 @@ from aerial_print_env.report.plots import plot_controller_bars, plot_layer_previ
 
 
 def _rec(rms):
-    return {"rms_mm": rms, "max_mm": 2 * rms, "coverage": 0.9, "precision": 0.8, "material_used_l": 0.1,
-            "material_ratio": 1.0, "print_time_s": 10.0, "crashes": 0.0}
+    return {"rms_mm": rms, "shape_rms_mm": rms, "p95_mm": 1.5 * rms, "max_mm": 2 * rms, "within_1mm": 0.5,
+            "within_2p5mm": 0.9, "coverage": 0.9, "precision": 0.8, "extrusion_error": 0.05, "unsupported": 0.0,
+            "material_used_l": 0.1, "material_ratio": 1.0, "print_time_s": 10.0, "crashes": 0.0}
 
 
 def _nonblank(path):

@@ -50,3 +50,14 @@ def test_filtered_error_from_the_plan_or_from_where_the_residual_sent_the_nozzle
     np.testing.assert_allclose(mem.error, expected, atol=1e-12)
     mem.update(sim, None)  # no residual (classical): nothing to subtract
     np.testing.assert_allclose(mem.error, expected + mem.alpha * (bias + shift - expected), atol=1e-12)
+
+
+def test_observation_structure_names_every_value_once() -> None:
+    from aerial_print_env.config.env import EnvConfig
+    from aerial_print_env.envs.common import obs_dim, observation_structure
+
+    for cfg in (EnvConfig(), EnvConfig(lookahead_points=2, error_filter_s=1.0, observe_previous_action=True)):
+        layout = observation_structure(cfg)
+        covered = np.concatenate([np.arange(obs_dim(cfg))[sl] for sl in layout.values()])
+        assert sorted(covered.tolist()) == list(range(obs_dim(cfg)))
+    assert layout["filtered_error"] == slice(34, 37) and layout["previous_action"] == slice(37, 43)

@@ -215,3 +215,56 @@ def test_compiled_beads_equal_the_numpy_reference(seed: int) -> None:
                      "last_chunk", "extruding"):
             np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
         pos, t0 = p, t0 + k * 0.01
+
+
+def test_beads_carry_the_reference_path_position_they_were_laid_at() -> None:
+    """The reference runs 1 cm ahead of the nozzle along the same line: every bead knows it."""
+    dep = Deposition(1, spacing=0.005)
+    k = 200
+    pos = line_ticks(0.1, k)
+    ref = (np.linspace(0.0, 0.1, k + 1)[:-1] + 0.01)[:, None]  # at the start of each tick
+    dep.deposit(pos[:101], np.full((100, 1), 1e-8), np.zeros((100, 1), int), 0.0, 0.01, ref=ref[:100])
+    dep.deposit(pos[100:], np.full((100, 1), 1e-8), np.zeros((100, 1), int), 1.0, 0.01, ref=ref[100:])
+    dep.finish()
+    np.testing.assert_allclose(dep.ref, dep.centre[:, 0] + 0.01, atol=1e-9)
+    with pytest.raises(ValueError, match="ref of shape"):
+        dep.deposit(pos[:3], np.zeros((2, 1)) + 1e-9, np.zeros((2, 1), int), 2.0, 0.01, ref=np.zeros((3, 1)))
+
+
+def test_finishing_one_uav_flushes_only_its_material() -> None:
+    dep = Deposition(3, spacing=0.5)  # long spacing: everything stays pending
+    k = 10
+    dep.deposit(line_ticks(0.1, k, 3), np.full((k, 3), 1e-8), np.zeros((k, 3), int), 0.0, 0.01)
+    new = dep.finish([1])
+    assert len(new) == 1 and dep.uav[new[0]] == 1
+    assert dep.pending[1] == 0.0 and dep.pending[0] > 0 and dep.pending[2] > 0
+    assert len(dep.finish()) == 2
+
+
+def test_ply_keeps_reference_drop_and_support(tmp_path) -> None:
+    dep = Deposition(1, spacing=0.005)
+    k = 40
+    dep.deposit(line_ticks(0.1, k), np.full((k, 1), 1e-8), np.zeros((k, 1), int), 0.0, 0.01,
+                ref=np.linspace(0, 0.1, k)[:, None])
+    dep.finish()
+    flags = np.arange(dep.count) % 2 == 0
+    dep.set_support(np.arange(dep.count), np.where(flags, 0.02, 0.0), flags)
+    back = read_beads_ply(dep.save_ply(tmp_path / "beads.ply"))
+    np.testing.assert_allclose(back["ref"], dep.ref)
+    np.testing.assert_allclose(back["drop"], dep.drop)
+    np.testing.assert_array_equal(back["unsupported"], flags)
+
+
+def test_a_truncated_or_foreign_bead_file_is_named(tmp_path) -> None:
+    from aerial_print_env.sim.deposition import BeadFileError
+
+    dep = Deposition(1, spacing=0.005)
+    dep.deposit(line_ticks(0.1, 40), np.full((40, 1), 1e-8), np.zeros((40, 1), int), 0.0, 0.01)
+    path = dep.save_ply(tmp_path / "beads.ply")
+    data = path.read_bytes()
+    path.write_bytes(data[:-10])
+    with pytest.raises(BeadFileError, match="truncated"):
+        read_beads_ply(path)
+    path.write_bytes(b"hello")
+    with pytest.raises(BeadFileError, match="not a PLY"):
+        read_beads_ply(path)

@@ -74,33 +74,124 @@ def beads_along(pts: np.ndarray, spacing: float, offset: np.ndarray) -> np.ndarr
     return np.concatenate(out) + offset
 
 
+def arc_of(pd: PathDistance, beads: np.ndarray) -> np.ndarray:
+    """Where each (ideal) bead lies along the path: its correspondence when it was laid right."""
+    return pd.nearest(beads)[1]
+
+
 @pytest.mark.parametrize("dz, precision, coverage", [(0.0, 1.0, 1.0), (0.002, 1.0, 1.0), (0.006, 0.0, 0.0)])
 def test_offset_print_scores(dz: float, precision: float, coverage: float) -> None:
     pts = square()
     tp = toolpath(pts)
-    beads = beads_along(pts, W / 2, np.array([0, 0, dz]))
+    pd = PathDistance(tp, W)
+    ideal = beads_along(pts, W / 2, np.zeros(3))  # bead centres on the path
+    beads = ideal + np.array([0, 0, dz])
     vol = np.full(len(beads), tp.total_volume / len(beads))
-    per, total = print_metrics({3: PathDistance(tp, W)}, beads, vol, np.arange(len(beads)) * 0.05,
-                               np.full(len(beads), 3), W)
+    per, total = print_metrics({3: pd}, beads, vol, np.arange(len(beads)) * 0.05, np.full(len(beads), 3), W,
+                               ref=arc_of(pd, ideal))
     m = per[3]
     assert m.beads == len(beads)
     assert m.rms_mm == pytest.approx(dz * 1e3, abs=1e-9)
-    assert m.max_mm == pytest.approx(dz * 1e3, abs=1e-9)
+    assert m.shape_rms_mm == pytest.approx(dz * 1e3, abs=1e-9)
+    assert m.max_mm == pytest.approx(dz * 1e3, abs=1e-9) and m.p95_mm == pytest.approx(dz * 1e3, abs=1e-9)
     assert m.precision == pytest.approx(precision)
-    assert m.coverage == pytest.approx(coverage, abs=1e-9)
+    assert m.within["within_1mm"] == (1.0 if dz <= 0.001 else 0.0)
+    assert m.within["within_2p5mm"] == (1.0 if dz <= 0.0025 else 0.0)
+    # the beads sit at the starts of their pieces: the last half piece of path has no material
+    assert m.coverage == pytest.approx(coverage, abs=0.5 * (W / 2) / 0.8 + 1e-9)
+    assert m.extrusion_error < 0.02
     assert m.material_ratio == pytest.approx(1.0)
     assert m.print_time_s == pytest.approx((len(beads) - 1) * 0.05)
     assert total.coverage == pytest.approx(m.coverage) and total.rms_mm == pytest.approx(m.rms_mm)
 
 
-def test_half_printed_chunk_has_half_coverage() -> None:
+def test_half_printed_chunk_has_half_coverage_and_misses_half_its_material() -> None:
     pts = np.array([[0, 0, 0], [1, 0, 0]], dtype=float)
     tp = toolpath(pts)
     half = beads_along(np.array([[0, 0, 0], [0.5, 0, 0]], dtype=float), W / 2, np.zeros(3))
-    per, _ = print_metrics({0: PathDistance(tp, W)}, half, np.full(len(half), 1e-9),
-                           np.zeros(len(half)), np.zeros(len(half), dtype=int), W)
+    vol = np.full(len(half), 0.5 * tp.total_volume / len(half))
+    per, _ = print_metrics({0: PathDistance(tp, W)}, half, vol, np.zeros(len(half)), np.zeros(len(half), dtype=int),
+                           W)
     assert per[0].coverage == pytest.approx(0.5, abs=W)
+    assert per[0].extrusion_error == pytest.approx(0.5, abs=W)
     assert per[0].precision == 1.0
+
+
+def layered_wall(layers: int = 4, h: float = 0.006, side: float = 0.2) -> Toolpath:
+    """A square wall of ``layers`` layers, one closed loop each, stacked h apart."""
+    parts = [toolpath(square(side) + [0, 0, (k + 1) * h]) for k in range(layers)]
+    tp = Toolpath.concatenate(parts)
+    return Toolpath(tp.start, tp.end, tp.volume, tp.feed, np.repeat(np.arange(layers), 4), tp.kind, tp.tool_axis)
+
+
+@pytest.mark.parametrize("offset, expected_mm", [((0, 0, 0.003), 3.0), ((0, 0, 0.006), 6.0)])
+def test_a_bead_on_the_wrong_layer_scores_the_layer_height(offset: tuple, expected_mm: float) -> None:
+    """Correspondence, not nearest neighbour: a whole layer too high is 6 mm off; by shape it is 0."""
+    tp = layered_wall()
+    pd = PathDistance(tp, W)
+    ideal = np.concatenate([beads_along(square() + [0, 0, (k + 1) * 0.006], W / 2, np.zeros(3)) for k in range(4)])
+    vol = np.full(len(ideal), tp.total_volume / len(ideal))
+    s = arc_of(pd, ideal)
+    _, m = print_metrics({0: pd}, ideal + offset, vol, np.zeros(len(ideal)), np.zeros(len(ideal), int), W, ref=s)
+    assert m.rms_mm == pytest.approx(expected_mm, rel=0.05)
+    if expected_mm == 6.0:  # the top layer's beads float; the others sit exactly on the next layer's path
+        assert m.shape_rms_mm == pytest.approx(6.0 * np.sqrt(0.25), rel=0.05)
+        assert m.within["within_2p5mm"] == 0.0 and m.coverage < 0.01
+
+
+def test_volume_weighting_counts_material_not_beads() -> None:
+    pts = np.array([[0, 0, 0], [0.2, 0, 0]], dtype=float)
+    tp = toolpath(pts)
+    pd = PathDistance(tp, W)
+    beads = np.array([[0.05, 0.0, 0.0], [0.15, 0.004, 0.0]])
+    s = np.array([0.05, 0.15])
+    _, m = print_metrics({0: pd}, beads, np.array([1e-9, 3e-9]), np.zeros(2), np.zeros(2, int), W, ref=s)
+    assert m.rms_mm == pytest.approx(np.sqrt(0.75) * 4.0)
+    assert m.within["within_1mm"] == pytest.approx(0.25) and m.p50_mm == pytest.approx(4.0)
+
+
+def test_lingering_and_racing_ahead_show_as_extrusion_error() -> None:
+    pts = np.array([[0, 0, 0], [0.5, 0, 0]], dtype=float)
+    tp = toolpath(pts)
+    pd = PathDistance(tp, W)
+    ideal = beads_along(pts, W / 2, np.zeros(3)) + [W / 4, 0, 0]
+    vol = np.full(len(ideal), tp.total_volume / len(ideal))
+    s = arc_of(pd, ideal)
+    _, good = print_metrics({0: pd}, ideal, vol, np.zeros(len(ideal)), np.zeros(len(ideal), int), W, ref=s)
+    stalled = ideal.copy()
+    stalled[20:40] = ideal[20]  # the nozzle stood still for 10 cm of path while the material flowed
+    _, bad = print_metrics({0: pd}, stalled, vol, np.zeros(len(ideal)), np.zeros(len(ideal), int), W, ref=s)
+    assert good.extrusion_error < 0.01
+    # 20 beads' material piled in one 2-bead-width bin: 16 beads too many there, 16 missing elsewhere
+    assert bad.extrusion_error == pytest.approx(2 * 16 / 100, abs=0.02)
+    # on the line, at the wrong place along it: no deviation (the move is one straight line), all in the distribution
+    assert bad.shape_rms_mm == pytest.approx(0.0, abs=1e-9) and bad.rms_mm == pytest.approx(0.0, abs=1e-9)
+
+
+def test_unknown_correspondence_falls_back_to_shape_and_unsupported_share_is_by_volume() -> None:
+    tp = toolpath(square())
+    pd = PathDistance(tp, W)
+    beads = beads_along(square(), W / 2, np.array([0, 0, 0.001]))
+    vol = np.full(len(beads), 1e-9)
+    flags = np.zeros(len(beads), bool)
+    flags[: len(beads) // 4] = True
+    _, m = print_metrics({0: pd}, beads, vol, np.zeros(len(beads)), np.zeros(len(beads), int), W,
+                         unsupported=flags)
+    assert m.rms_mm == pytest.approx(1.0) and m.unsupported == pytest.approx(0.25, abs=1 / len(beads))
+
+
+def test_a_planned_stretch_measures_only_that_stretch() -> None:
+    pts = np.array([[0, 0, 0], [1, 0, 0]], dtype=float)
+    tp = toolpath(pts)
+    part = beads_along(np.array([[0.2, 0, 0], [0.6, 0, 0]], dtype=float), W / 2, np.zeros(3)) + [W / 4, 0, 0]
+    pd = PathDistance(tp, W, arc=(0.2, 0.6))
+    assert pd.planned_volume == pytest.approx(0.4 * tp.total_volume)
+    vol = np.full(len(part), pd.planned_volume / len(part))
+    _, m = print_metrics({0: pd}, part, vol, np.zeros(len(part)), np.zeros(len(part), int), W,
+                         ref=part[:, 0])
+    assert m.coverage == pytest.approx(1.0, abs=0.02) and m.extrusion_error < 0.02
+    with pytest.raises(ValueError, match="positive length"):
+        PathDistance(tp, W, arc=(0.5, 0.5))
 
 
 def test_beads_are_measured_against_their_own_chunk() -> None:

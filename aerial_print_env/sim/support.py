@@ -1,0 +1,186 @@
+"""Support of fresh material: each bead settles under gravity onto what is below it.
+
+The model. The site's ground plane is cut into square cells (a sixth of a bead width); each cell
+keeps up to ``SLOTS`` vertical intervals of material ``[lo, hi]`` (merged when they touch). A bead
+laid with its nozzle tip at height z occupies ``[z - h, z]`` (h: the layer height; the nozzle
+sits on the layer's top, as in the slicer) over a disc of 0.56 bead widths radius (so that a
+line of beads half a width apart fills a strip one bead wide); the disc of the bead width is its
+*footprint*. A
+footprint cell *supports* the bead when it holds material that begins below the bead's bottom
+and reaches to within ``tolerance * h`` of it (the ground, z = 0, supports every cell). The bead
+is supported when at least ``min_fraction`` of its footprint cells support it; it then sags onto
+that material (its ``drop``, the gap it closes, is at most the tolerance) and fills its footprint
+from there up to z. Otherwise it is *unsupported*: it falls onto the highest material below it
+in its footprint and lies there, spread over its footprint (its volume over the footprint's
+area thick), so whatever is printed over it next has no
+support either (an overhang printed over nothing stays unsupported, layer after layer).
+
+What it does not model: material flowing sideways, bridging by surface tension, curing time,
+and material leaving the mapped area (beyond the part's bounding box plus a margin only the
+ground supports, and nothing is recorded there). Material laid beside an existing bead at the
+same height does not support it: only material that starts below a bead's bottom does, so a
+line drawn in the air is unsupported bead after bead. With the default minimum fraction of 0.25
+the steepest overhang that prints is about 48° from the vertical for 10 mm beads on 6 mm layers.
+
+Cost: one compiled pass per step over the new beads, ~13 cells and ``SLOTS`` intervals each.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+CELLS_PER_WIDTH = 6  # cells across a bead width
+OCCUPY_RADIUS = 0.56  # radius of the disc a bead fills, in bead widths (the support disc is 0.5)
+SLOTS = 4  # material intervals kept per cell; more are merged (the gap between the closest two filled)
+MAX_CELLS = 16_000_000  # the cell size grows for very large sites so that the map stays below ~0.5 GB
+
+
+@njit(cache=True, nogil=True)
+def _insert(lo, hi, count, i, j, a, b, join):  # noqa: ANN001, ANN202
+    """Add material [a, b] to cell (i, j), merging every interval it touches (within ``join``)."""
+    k = 0
+    while k < count[i, j]:
+        if a <= hi[i, j, k] + join and b >= lo[i, j, k] - join:
+            a = min(a, lo[i, j, k])
+            b = max(b, hi[i, j, k])
+            last = count[i, j] - 1
+            lo[i, j, k], hi[i, j, k] = lo[i, j, last], hi[i, j, last]
+            count[i, j] = last
+        else:
+            k += 1
+    if count[i, j] == lo.shape[2]:  # full: merge the two intervals with the smallest gap between them
+        best, bk, bm = np.inf, 0, 1
+        for k in range(count[i, j]):
+            for m in range(count[i, j]):
+                if k != m and lo[i, j, m] >= hi[i, j, k]:
+                    gap = lo[i, j, m] - hi[i, j, k]
+                    if gap < best:
+                        best, bk, bm = gap, k, m
+        lo[i, j, bk] = min(lo[i, j, bk], lo[i, j, bm])
+        hi[i, j, bk] = max(hi[i, j, bk], hi[i, j, bm])
+        last = count[i, j] - 1
+        lo[i, j, bm], hi[i, j, bm] = lo[i, j, last], hi[i, j, last]
+        count[i, j] = last
+    c = count[i, j]
+    lo[i, j, c], hi[i, j, c] = a, b
+    count[i, j] = c + 1
+
+
+@njit(cache=True, nogil=True)
+def _top_below(lo, hi, count, i, j, bottom, below):  # noqa: ANN001, ANN202
+    """The top of the material of cell (i, j) that starts ``below`` under ``bottom``, capped at
+    ``bottom`` (the ground, z = 0, everywhere; off the map only the ground)."""
+    top = 0.0 if bottom >= 0.0 else bottom
+    if 0 <= i < count.shape[0] and 0 <= j < count.shape[1]:
+        for k in range(count[i, j]):
+            if lo[i, j, k] < bottom - below:
+                top = max(top, min(hi[i, j, k], bottom))
+    return top
+
+
+@njit(cache=True, nogil=True)
+def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, height, tol, min_fraction, force,
+                 drop, unsupported):  # noqa: ANN001, ANN201
+    """Settle the beads ``centres`` (M, 3) of ``volume`` (M,) in order (see the module docstring)
+    into the map ``lo``/``hi``/``count``; ``query`` and ``occupy`` are the cell offsets of the
+    footprint that must support a bead and of the one it fills. Their fall goes into ``drop``
+    (M,) and the unsupported flag into ``unsupported`` (M,). With ``force`` every bead counts as
+    supported (a part printed before)."""
+    nx, ny = count.shape[0], count.shape[1]
+    below = 0.25 * height  # material must start this far below the bead's bottom to hold it up
+    join = 1e-6
+    area = occupy.shape[0] * cell * cell
+    for b in range(centres.shape[0]):
+        cx, cy, z = centres[b, 0], centres[b, 1], centres[b, 2]
+        if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(z)):
+            drop[b], unsupported[b] = 0.0, True
+            continue
+        ci = int(math.floor((cx - x0) / cell))
+        cj = int(math.floor((cy - y0) / cell))
+        bottom = z - height
+        n_sup = 0
+        best = -np.inf
+        land = 0.0
+        for f in range(query.shape[0]):
+            top = _top_below(lo, hi, count, ci + query[f, 0], cj + query[f, 1], bottom, below)
+            land = max(land, top)
+            if top >= bottom - tol * height:
+                n_sup += 1
+                best = max(best, top)
+        ok = force or n_sup >= min_fraction * query.shape[0]
+        if ok:
+            drop[b] = max(bottom - best, 0.0) if best > -np.inf else 0.0
+            unsupported[b] = False
+        else:
+            drop[b] = bottom - land
+            unsupported[b] = True
+        thick = volume[b] / area
+        for f in range(occupy.shape[0]):
+            i, j = ci + occupy[f, 0], cj + occupy[f, 1]
+            if not (0 <= i < nx and 0 <= j < ny):
+                continue
+            top = _top_below(lo, hi, count, i, j, bottom, below)
+            if ok:  # sags onto its support where there is some, hangs from its own bottom elsewhere
+                a = top if top >= bottom - tol * height else bottom
+                _insert(lo, hi, count, i, j, min(a, bottom), z, join)
+            else:  # falls: lies on whatever is below, spread over its footprint
+                _insert(lo, hi, count, i, j, top, top + thick, join)
+
+
+def footprint(radius: float, cell: float) -> np.ndarray:
+    """Cell offsets (F, 2) whose centres lie within ``radius`` of a cell's centre."""
+    r = max(int(math.ceil(radius / cell)), 0)
+    di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
+    keep = np.hypot(di, dj) * cell <= radius + 1e-9
+    return np.stack([di[keep], dj[keep]], axis=1).astype(np.int64)
+
+
+class SupportMap:
+    """The material on the site as intervals per ground cell; settles new beads (module docstring)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, bead_width: float, layer_height: float,
+                 tolerance: float = 0.5, min_fraction: float = 0.25) -> None:
+        if not (bead_width > 0 and layer_height > 0):
+            raise ValueError(f"bead width and layer height must be > 0, got {bead_width!r}, {layer_height!r}")
+        if not (tolerance > 0 and 0 < min_fraction <= 1):
+            raise ValueError(f"support tolerance must be > 0 and min_fraction in (0, 1], got {tolerance!r},"
+                             f" {min_fraction!r}")
+        margin = bead_width
+        lo = np.asarray(lo, float)[:2] - margin
+        hi = np.asarray(hi, float)[:2] + margin
+        cell = bead_width / CELLS_PER_WIDTH
+        span = np.maximum(hi - lo, cell)
+        while np.prod(np.ceil(span / cell)) > MAX_CELLS:
+            cell *= 1.5
+        self.x0, self.y0 = float(lo[0]), float(lo[1])
+        self.cell = float(cell)
+        self.shape = tuple(int(v) for v in np.ceil(span / cell))
+        self.height = float(layer_height)
+        self.tolerance = float(tolerance)
+        self.min_fraction = float(min_fraction)
+        self.query = footprint(0.5 * bead_width, self.cell)
+        # the strip of a line of beads spaced half a width apart is w wide: discs of 0.56 w cover it
+        self.occupy = footprint(OCCUPY_RADIUS * bead_width, self.cell)
+        self.lo = np.zeros((*self.shape, SLOTS), dtype=np.float32)
+        self.hi = np.zeros((*self.shape, SLOTS), dtype=np.float32)
+        self.count = np.zeros(self.shape, dtype=np.int8)
+
+    def reset(self) -> None:
+        """No material on the site (the ground remains)."""
+        self.count[:] = 0
+
+    def settle(self, centres: np.ndarray, volume: np.ndarray, force: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Settle beads (M, 3) of ``volume`` (M,) m^3 in order; their fall (M,), m, and whether each
+        is unsupported (M,)."""
+        centres = np.ascontiguousarray(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
+        volume = np.ascontiguousarray(np.broadcast_to(np.asarray(volume, dtype=np.float64), (len(centres),)))
+        drop = np.zeros(len(centres))
+        unsupported = np.zeros(len(centres), dtype=np.bool_)
+        if len(centres):
+            settle_beads(self.lo, self.hi, self.count, self.x0, self.y0, self.cell, self.query, self.occupy, centres,
+                         volume,
+                         self.height, self.tolerance, self.min_fraction, bool(force), drop, unsupported)
+        return drop, unsupported

@@ -1,0 +1,100 @@
+"""Support of fresh material: walls hold, material in the air falls, overhangs up to ~45 degrees print."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aerial_print_env.sim.support import SupportMap, footprint
+
+W, H = 0.01, 0.006
+VOL = W * H * W / 2  # a bead every half width of a 10 x 6 mm line
+
+
+def line(y: float, z: float, n: int = 60) -> np.ndarray:
+    x = np.arange(n) * W / 2
+    return np.c_[x, np.full(n, y), np.full(n, z)]
+
+
+def site() -> SupportMap:
+    return SupportMap(np.array([-0.5, -0.5, 0.0]), np.array([0.5, 0.5, 0.5]), W, H)
+
+
+def test_a_wall_stands_layer_on_layer() -> None:
+    m = site()
+    for k in range(6):
+        drop, unsupported = m.settle(line(0.0, (k + 1) * H), VOL)
+        assert not unsupported.any() and np.all(drop <= 1e-6)  # float32 heights
+
+
+def test_material_laid_two_centimetres_above_the_part_falls() -> None:
+    m = site()
+    for k in range(3):
+        m.settle(line(0.0, (k + 1) * H), VOL)
+    drop, unsupported = m.settle(line(0.0, 3 * H + H + 0.02), VOL)
+    assert unsupported.all()
+    assert drop[0] == pytest.approx(0.02)
+    # and what is printed on top of fallen material has no support either
+    _, again = m.settle(line(0.0, 3 * H + 2 * H + 0.02), VOL)
+    assert again.all()
+
+
+def test_a_bead_a_little_high_sags_onto_its_support() -> None:
+    m = site()
+    m.settle(line(0.0, H), VOL)
+    drop, unsupported = m.settle(line(0.0, 2 * H + 0.4 * H), VOL)
+    # the first bead closes the gap; the next ones find it filled by their neighbours' sag
+    assert not unsupported.any() and drop[0] == pytest.approx(0.4 * H, abs=1e-6)
+    assert np.all(drop <= 0.4 * H + 1e-6)
+
+
+@pytest.mark.parametrize("angle, holds", [(0, True), (30, True), (45, True), (60, False), (80, False)])
+def test_overhangs_print_up_to_about_45_degrees(angle: float, holds: bool) -> None:
+    m = site()
+    dy = H * np.tan(np.radians(angle))
+    share = []
+    for k in range(6):
+        _, unsupported = m.settle(line(k * dy, (k + 1) * H), VOL)
+        share.append(unsupported.mean())
+    assert share[0] == 0.0  # on the ground
+    assert (max(share[1:]) == 0.0) if holds else (min(share[1:]) > 0.9)
+
+
+def test_a_part_printed_before_holds_and_the_map_resets() -> None:
+    m = site()
+    m.settle(line(0.0, 0.1), VOL, force=True)  # a prelaid layer high up
+    _, unsupported = m.settle(line(0.0, 0.1 + H), VOL)
+    assert not unsupported.any()
+    m.reset()
+    _, unsupported = m.settle(line(0.0, 0.1 + H), VOL)
+    assert unsupported.all()
+
+
+def test_a_line_drawn_in_the_air_is_not_held_up_by_itself() -> None:
+    m = site()
+    _, unsupported = m.settle(line(0.0, 0.05, n=200), VOL)
+    assert unsupported.all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_drops_are_finite_and_never_negative(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    m = site()
+    c = rng.uniform([-0.6, -0.6, -0.01], [0.6, 0.6, 0.1], size=(300, 3))
+    drop, unsupported = m.settle(c, VOL)
+    assert np.all(np.isfinite(drop)) and np.all(drop >= -1e-12)
+    # a bead above everything else falls by its full height above the ground
+    lone = np.array([[2.0, 2.0, 0.3]])
+    d, u = m.settle(lone, VOL)
+    assert u[0] and d[0] == pytest.approx(0.3 - H)
+
+
+def test_footprint_and_bad_parameters() -> None:
+    assert len(footprint(0.5 * W, W / 6)) == 29
+    with pytest.raises(ValueError, match="layer height"):
+        SupportMap(np.zeros(3), np.ones(3), W, 0.0)
+    with pytest.raises(ValueError, match="min_fraction"):
+        SupportMap(np.zeros(3), np.ones(3), W, H, min_fraction=0.0)
