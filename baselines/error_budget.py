@@ -7,7 +7,8 @@ Each scenario is ``configs/nominal.yaml`` plus one part of ``configs/noisy.yaml`
 the passive arm; sensor noise, also split into position/velocity and attitude/rates/arm; motor
 lag), then ``disturbed`` (all of them but the noise) and ``noisy`` itself. The falling payload
 mass is in every scenario. The same evaluation as ``evaluate.py`` (``results.md`` in ``--out``)
-writes the tables; the printed budget lists the bead RMS deviation per scenario.
+writes the tables; the budget (bead RMS, p95 and largest deviation, material within 1 mm,
+coverage per scenario) is printed and written to ``budget.md`` in ``--out``.
 """
 
 from __future__ import annotations
@@ -74,15 +75,19 @@ def main(argv: list[str] | None = None) -> int:
         paths.append(str(path))
     cfg = load_eval_config(default_config_path(), {**over, "scenarios": paths})
     res = evaluate([ControllerSpec("se3")], cfg, args.out, progress=not args.no_progress)
-    print(budget_table(res, len(cfg.seeds)))
+    text = budget_table(res, len(cfg.seeds))
+    (args.out / "budget.md").write_text(text + "\n")
+    print(text)
     return 0
 
 
 def budget_table(res: object, n_seeds: int) -> str:
-    """Markdown: bead RMS and largest deviation, coverage of plain SE(3) per scenario."""
-    lines = [f"| scenario (plain SE(3), {n_seeds} seeds) | RMS mm | max mm | coverage |", "|---|---:|---:|---:|"]
+    """Markdown: bead RMS, p95 and largest deviation, material within 1 mm, coverage of plain SE(3) per scenario."""
+    lines = [f"| scenario (plain SE(3), {n_seeds} seeds) | RMS mm | p95 mm | max mm | within 1 mm | coverage |",
+             "|---|---:|---:|---:|---:|---:|"]
     for sc in res.scenarios:
-        lines.append(f"| {sc} | {res.mean('se3', sc, 'rms_mm'):.2f} | {res.mean('se3', sc, 'max_mm'):.2f} |"
+        lines.append(f"| {sc} | {res.mean('se3', sc, 'rms_mm'):.2f} | {res.mean('se3', sc, 'p95_mm'):.2f} |"
+                     f" {res.mean('se3', sc, 'max_mm'):.2f} | {res.mean('se3', sc, 'within_1mm'):.3f} |"
                      f" {res.mean('se3', sc, 'coverage'):.3f} |")
     return "\n".join(lines)
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -74,6 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", default="1000-1009")
     p.add_argument("--sigma-a", type=float, nargs="+", default=[0.3, 1.0, 3.0],
                    help="process noise of the Kalman filters to try, m/s^2")
+    p.add_argument("--out", type=Path, default=None, help="also write the table (Markdown) to this file")
     args = p.parse_args(argv)
     seeds = parse_seeds(args.seeds)
     over = {"env": {"control_mode": "residual", "start": "segment", "max_episode_s": 10.0,
@@ -85,11 +87,16 @@ def main(argv: list[str] | None = None) -> int:
     for s in args.sigma_a:
         runs.append(("kalman", kalman_gain(env.unwrapped.dt, s, noise.position_std, noise.velocity_std),
                      f"Kalman estimate, sigma_a = {s:g} m/s^2"))
-    print(f"| {args.scenario}, {len(seeds)} seeds, residual at 100 Hz | RMS mm |\n|---|---:|")
+    lines = [f"| {args.scenario}, {len(seeds)} seeds, residual at 100 Hz | RMS mm |", "|---|---:|"]
+    print("\n".join(lines))
     for mode, gain, label in runs:
         rms = [episode(env, s, mode, gain) for s in seeds]
-        print(f"| {label} | {np.mean(rms):.2f} ± {np.std(rms):.2f} |", flush=True)
+        lines.append(f"| {label} | {np.mean(rms):.2f} ± {np.std(rms):.2f} |")
+        print(lines[-1], flush=True)
     env.close()
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text("\n".join(lines) + "\n")
     return 0
 
 

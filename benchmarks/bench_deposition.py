@@ -5,8 +5,9 @@ Runs ``AerialPrint-v0`` (one UAV printing a dome chunk) in classical mode (zero 
 in ``nominal`` and ``disturbed``, at the default rates (policy 50 Hz, controller 100 Hz,
 physics 500 Hz); every step lays beads, and (from the deposition issue on) settles them on
 their support and scores them by correspondence. A warm-up episode first (numba compilation,
-the cached plan) is not timed. Prints steps per second and the real-time factor per wall and
-per CPU second, and writes them as JSON with ``--out``. The script only uses the public
+the cached plan) is not timed. Each scenario runs ``--repeat`` times and the fastest run is
+kept. Prints steps per second and the real-time factor per wall and per CPU second, and writes
+them as JSON with ``--out``. The script only uses the public
 environment API, so that it also runs on an older checkout (``PYTHONPATH=<old checkout>``) for
 a before/after comparison on the same machine::
 
@@ -24,6 +25,14 @@ import gymnasium as gym
 import numpy as np
 
 import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
+
+
+def best_of(repeat: int, scenario: str, seeds: list[int], seconds: float) -> dict:
+    """The least disturbed of ``repeat`` runs (highest real-time factor): on a shared machine other
+    work only ever slows a run down."""
+    runs = [run(scenario, seeds, seconds) for _ in range(repeat)]
+    best = max(runs, key=lambda r: r["rtf"])
+    return {**best, "repeat": repeat, "rtf_all": [r["rtf"] for r in runs]}
 
 
 def run(scenario: str, seeds: list[int], seconds: float) -> dict:
@@ -57,10 +66,11 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per episode")
     ap.add_argument("--seeds", type=int, nargs="+", default=[2000, 2001, 2002, 2003])
     ap.add_argument("--scenarios", nargs="+", default=["nominal", "disturbed"])
+    ap.add_argument("--repeat", type=int, default=3, help="runs per scenario; the best is kept")
     ap.add_argument("--label", default="", help="a name for this run in the output (e.g. before / after)")
     ap.add_argument("--out", type=Path, default=None, help="write the figures as JSON here")
     args = ap.parse_args()
-    rows = [run(s, args.seeds, args.seconds) for s in args.scenarios]
+    rows = [best_of(args.repeat, s, args.seeds, args.seconds) for s in args.scenarios]
     print(f"{'scenario':<10} {'steps':>6} {'sim s':>7} {'beads':>7} {'steps/s':>8} {'RTF':>7} {'RTF cpu':>8}")
     for r in rows:
         print(f"{r['scenario']:<10} {r['steps']:>6} {r['sim_s']:>7.1f} {r['beads']:>7} {r['steps_per_s']:>8.0f}"

@@ -26,8 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="search and episode seed")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config key, e.g. --set slicer.layer_height=0.01 (repeatable)")
-    p.add_argument("--workers", type=int, default=2,
-                   help="fleet prints at once, one process each (default 2: both controllers in parallel)")
+    p.add_argument("--workers", type=int, default=3,
+                   help="fleet prints at once, one process each (default 3: every controller's print at once;"
+                        " on 2 cores they share them, which ends sooner than queueing the third)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=handler)
 

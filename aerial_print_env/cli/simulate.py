@@ -115,8 +115,8 @@ def part_camera(sim) -> dict:  # noqa: ANN001
 
 
 def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
-                  steps: int) -> None:
-    """metrics.json, beads.ply and final.png for the episode so far."""
+                  steps: int, render: bool = True) -> None:
+    """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far."""
     from ..envs.common import episode_metrics
 
     sim = env.sim
@@ -137,9 +137,11 @@ def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, se
     }
     (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False, default=_plain) + "\n")
     sim.deposition.save_ply(out / "beads.ply")
-    final_png(sim, out / "final.png")
-    print(f"wrote {out / 'metrics.json'}, {out / 'beads.ply'}, {out / 'final.png'}"
+    if render:
+        final_png(sim, out / "final.png")
+    print(f"wrote {out / 'metrics.json'}, {out / 'beads.ply'}" + (f", {out / 'final.png'}" if render else "") +
           f" ({whole['beads']} beads, coverage {whole['coverage']:.3f}, RMS {whole['rms_mm']:.2f} mm,"
+          f" within 1 mm {whole['within_1mm']:.3f}, unsupported {whole['unsupported']:.3f},"
           f" {whole['crashes']} crashes{', interrupted' if interrupted else ''})")
 
 

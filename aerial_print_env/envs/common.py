@@ -34,6 +34,7 @@ Optional memory fields follow (``OBS_DIM`` grows by 3 and 6), in this order, eac
 ===========  ======================================================================  =======
 
 They need an :class:`ObservationMemory` updated by the environment after each step.
+:func:`observation_structure` gives this layout by field name for given settings.
 
 Action of one agent (residual mode): Box [-1, 1]^6 (see :class:`~aerial_print_env.config.env.EnvConfig`):
 ``a[0:3] * residual_acceleration`` is added to the controller's desired acceleration and
@@ -62,10 +63,12 @@ Each term is returned in ``info`` as ``reward_<name>`` (as Gymnasium's MuJoCo en
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from numba import njit
 
 from ..config import CONFIG_DIR, Config, ConfigError, load_config
 from ..config.env import EnvConfig
@@ -240,6 +243,22 @@ def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray,
     return out.astype(np.float32)
 
 
+@njit("void(int64[:], float64[:], float64[:], float64, float64, float64[:, :])", cache=True, nogil=True)
+def bead_terms(uav, dist, vol, bead_area, w, acc):  # noqa: ANN001, ANN201
+    """Per UAV, over the beads it laid this step (uav < 0 or a NaN deviation: skipped), into
+    ``acc`` (4, N): the deposition penalty sum (v / (w h)) / w * d / w, the progress length
+    sum (v / (w h)) * max(0, 1 - 2 d / w), the material sum v and sum v d / w (for the mean)."""
+    for k in range(uav.shape[0]):
+        u, d = uav[k], dist[k]
+        if u < 0 or not math.isfinite(d):
+            continue
+        length = vol[k] / bead_area  # the path length the bead's material plans for
+        acc[0, u] += length / w * d / w
+        acc[1, u] += length * min(max(1.0 - d / (0.5 * w), 0.0), 1.0)
+        acc[2, u] += vol[k]
+        acc[3, u] += vol[k] * d / w
+
+
 #: the terms of the step reward, in the order they are added; ``info["reward_<name>"]`` holds each
 REWARD_TERMS: tuple[str, ...] = ("deposition", "tracking", "progress", "failure")
 
@@ -272,34 +291,30 @@ class RewardTracker:
             centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
             vol, ref = dep.volume[new_beads], dep.ref[new_beads]
             dist = np.full(len(new_beads), np.nan)
-            for cid in np.unique(chunk):
-                sel = chunk == cid
-                path = self.paths.get(int(cid))
+            for cid in set(chunk.tolist()):
+                path = self.paths.get(cid)
                 if path is not None:
+                    sel = chunk == cid
                     dist[sel] = path.corresponding(centre[sel], ref[sel])
-            ok = np.isfinite(dist) & (uav >= 0)
-            # the material of a bead as the path length it plans for (volume / planned cross-section)
-            length = vol[ok] / self.bead_area
-            scored = np.bincount(uav[ok], weights=length / w * dist[ok] / w, minlength=n)
-            # progress: the planned path the material stands for, in full when it lies on its own
-            # move, less the farther it lies, nothing from half a bead width on (smooth in d)
-            quality = np.clip(1.0 - dist[ok] / (0.5 * w), 0.0, 1.0)
-            gained = np.bincount(uav[ok], weights=length * quality, minlength=n)
-            laid = np.bincount(uav[ok], weights=vol[ok], minlength=n)
-            has = laid > 0
-            mean_dev[has] = np.bincount(uav[ok], weights=vol[ok] * dist[ok] / w, minlength=n)[has] / laid[has]
-            terms["deposition"] = -cfg.reward_deviation * scored
-            terms["progress"] = cfg.reward_progress * gained / w
+            acc = np.zeros((4, n))  # deviation-scored length, progress length, material, material x deviation
+            bead_terms(uav.astype(np.int64), dist, vol, self.bead_area, w, acc)
+            has = acc[2] > 0
+            mean_dev[has] = acc[3][has] / acc[2][has]
+            terms["deposition"] = -cfg.reward_deviation * acc[0]
+            terms["progress"] = cfg.reward_progress * acc[1] / w
         # tracking: the true nozzle against its reference, per path length the reference advanced
         rows = sim.reference_rows()
         s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
-        same = (chunk_now == self._chunk) & (self._s >= 0) & (s_now >= 0)
-        advance = np.where(same, np.maximum(s_now - self._s, 0.0), 0.0)
-        err = np.linalg.norm(sim.nozzle - rows[:, NOZZLE], axis=1)
-        err = np.where(np.isfinite(err), err, 0.0)
-        terms["tracking"] = -cfg.reward_tracking * (advance / w) * (err / w)
-        self._s, self._chunk = s_now.copy(), chunk_now.copy()
-        terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
+        advance = s_now - self._s
+        moving = (advance > 0) & (chunk_now == self._chunk) & (self._s >= 0)
+        if moving.any():
+            diff = sim.nozzle - rows[:, NOZZLE]
+            err = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+            terms["tracking"] = np.where(moving & np.isfinite(err),
+                                         -cfg.reward_tracking * (advance / w) * (err / w), 0.0)
+        self._s, self._chunk = s_now, chunk_now.copy()
+        if failed.any():
+            terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
         reward = terms["deposition"] + terms["tracking"] + terms["progress"] + terms["failure"]
         return reward, mean_dev, terms
 

@@ -77,7 +77,7 @@ def _load_policy(path: Path | str | None, cfg: Config) -> Callable[[np.ndarray],
 
 
 def _print_job(cfg: Config, plan_dir: Path, out_dir: Path, name: str, policy_path: Path | None, seed: int,
-               progress: bool, position: int | None) -> Any:
+               progress: bool, position: int | None, render: bool = True) -> Any:
     """One fleet print in a worker process (one torch thread: the other core runs the other print)."""
     from .fleet_print import run_fleet_print
 
@@ -86,22 +86,41 @@ def _print_job(cfg: Config, plan_dir: Path, out_dir: Path, name: str, policy_pat
 
         torch.set_num_threads(1)
     return run_fleet_print(cfg, plan_dir, out_dir, name, _load_policy(policy_path, cfg), seed=seed,
-                           progress=progress, bar_position=position)
+                           progress=progress, bar_position=position, render=render)
+
+
+def _warm_up(cfg: Config, plan_dir: Path) -> None:
+    """Build the print's assets (references) and compile the simulator's kernels once, here, so that
+    the worker processes load both from their caches instead of each building them at once."""
+    from ..envs.parallel import AerialPrintParallelEnv
+
+    env = AerialPrintParallelEnv(config=cfg, plan=Path(plan_dir))
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step({})
+    env.close()
 
 
 def _run_prints(jobs: list[tuple[str, Config, Path | None]], plan_dir: Path, root: Path, seed: int,
-                progress: bool, workers: int) -> dict[str, Any]:
-    """The fleet prints of ``jobs`` (name, config, policy), in ``workers`` processes at once (1: here)."""
+                progress: bool, workers: int, shown: str) -> dict[str, Any]:
+    """The fleet prints of ``jobs`` (name, config, policy), in ``workers`` processes at once (1: here);
+    only ``shown``'s print renders its ``final.png``. Each worker keeps to one thread of numerical
+    libraries: several processes share the cores."""
     if workers <= 1 or len(jobs) <= 1:
-        return {name: _print_job(cfg, plan_dir, root / f"print_{name}", name, ppath, seed, progress, None)
-                for name, cfg, ppath in jobs}
+        return {name: _print_job(cfg, plan_dir, root / f"print_{name}", name, ppath, seed, progress, None,
+                                 name == shown) for name, cfg, ppath in jobs}
+    _warm_up(jobs[0][1], plan_dir)
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
+    import os
+
     ctx = multiprocessing.get_context("spawn")  # no inherited rendering contexts
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # read by the spawned workers when they import numpy
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
         futures = {name: pool.submit(_print_job, cfg, plan_dir, root / f"print_{name}", name, ppath, seed,
-                                     progress, i + 1)
+                                     progress, i + 1, name == shown)
                    for i, (name, cfg, ppath) in enumerate(jobs)}
         try:
             return {name: fut.result() for name, fut in futures.items()}
@@ -139,7 +158,7 @@ def _policy_config(cfg: Config, shared: Mapping[str, Any]) -> Config:
 
 def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = SHIPPED_POLICY,
              scenario: str = "disturbed", seed: int = 0, quick_print_s: float = 90.0,
-             progress: bool = True, overrides: Mapping[str, Any] | None = None, workers: int = 2) -> DemoResult:
+             progress: bool = True, overrides: Mapping[str, Any] | None = None, workers: int = 3) -> DemoResult:
     """Run the whole pipeline into ``out`` and write ``out/report.md`` (``overrides``: config sections;
     ``workers``: fleet prints at once, in separate processes)."""
     from ..geometry import chunk_mesh, save_plan
@@ -148,7 +167,7 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
     from ..planning import build_task_graph
     from ..planning.render import render_gantt, render_taskgraph
     from ..slicing import read_gcode, slice_plan
-    from .plots import plot_controller_bars, plot_tracking
+    from .plots import plot_controller_bars, plot_print_quality, plot_tracking
 
     root = Path(out)
     plan_dir = root / "plan"
@@ -211,7 +230,8 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
         jobs = [(name, _policy_config(cfg, shared), ppath) for name, ppath in controllers]
         t0 = stage("print " + " + ".join(name for name, _ in controllers)
                    + (f" ({min(workers, len(jobs))} processes)" if workers > 1 and len(jobs) > 1 else ""))
-        prints = _run_prints(jobs, plan_dir, root, seed, progress, workers)
+        shown = "residual" if policy_path is not None else "se3"
+        prints = _run_prints(jobs, plan_dir, root, seed, progress, workers, shown)
         for name, fp in prints.items():
             whole = fp.metrics["whole"]
             results.add(name, cfg.scenario.name, seed, {**whole, "crashes": float(whole["crashes"])})
@@ -225,7 +245,6 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
         t0 = stage("report")
         write_tables(results, root, reference="se3")
         plot_controller_bars(results, root / "rms.png")
-        shown = "residual" if "residual" in prints else "se3"
         shutil.copyfile(prints[shown].out_dir / "final.png", root / "final.png")
         track_chunk = int(plan.chunks[0].id)
         traces = {}
@@ -236,6 +255,13 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
             plot_tracking(traces, root / "tracking.png", bead_width_m=cfg.slicer.bead_width,
                           title=f"bead deviation from the G-code, chunk {track_chunk}, {cfg.scenario.name}",
                           ylabel="bead deviation from the plan (mm)")
+        quality = {name: (fp.bead_centre, fp.bead_deviation, fp.bead_unsupported) for name, fp in prints.items()}
+        if any(len(c) for c, _, _ in quality.values()):
+            labels = {name: f"{name}: RMS {fp.metrics['whole']['rms_mm']:.2f} mm,\n"
+                            f"{100 * fp.metrics['whole']['unsupported']:.1f} % of the material unsupported"
+                      for name, fp in prints.items()}
+            plot_print_quality(quality, root / "quality.png", labels=labels,
+                               title=f"the dome printed by the fleet, {cfg.scenario.name}")
         for name, fp in prints.items():
             w = fp.metrics["whole"]
             index.headline[f"RMS deviation, {name}"] = (f"{w['rms_mm']:.2f} mm (within 1 mm {w['within_1mm']:.2f},"
@@ -244,10 +270,10 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
         index.add("final.png", "Printed result", f"Beads coloured by chunk ({shown} controller); the beads are in"
                   f" `print_{shown}/beads.ply`.")
         index.add("tracking.png", "Tracking", "Deviation of each bead from the planned extrusion against time.")
+        index.add("quality.png", "Print quality", "Every bead coloured by its deviation from the planned move it was"
+                  " meant to be; red: material that found no support and fell (an overhang printed over nothing).")
         index.add("results.md", "Metrics", "Whole-print metrics of each fleet print (`results.json`, `results.csv`).")
         index.add("rms.png", "RMS deviation by controller")
-        for name in prints:
-            index.add(f"print_{name}/final.png", f"Printed result, {name}")
         if HELD_OUT_RESULTS.is_file():
             shutil.copyfile(HELD_OUT_RESULTS, root / "evaluation.md")
             index.add("evaluation.md", "Held-out evaluation",

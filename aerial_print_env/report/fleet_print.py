@@ -46,6 +46,8 @@ class FleetPrint:
     bead_time: np.ndarray
     bead_deviation: np.ndarray
     bead_chunk: np.ndarray
+    bead_centre: np.ndarray
+    bead_unsupported: np.ndarray
     sim_seconds: float
     wall_seconds: float
     interrupted: bool
@@ -53,8 +55,9 @@ class FleetPrint:
 
 def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, controller: str,
                     policy: Callable[[np.ndarray], np.ndarray] | None = None, seed: int = 0,
-                    progress: bool = True, bar_position: int | None = None) -> FleetPrint:
-    """Print the plan in ``plan_dir`` with the fleet; ``policy`` None means the classical controller."""
+                    progress: bool = True, bar_position: int | None = None, render: bool = True) -> FleetPrint:
+    """Print the plan in ``plan_dir`` with the fleet; ``policy`` None means the classical controller;
+    ``render`` False leaves out ``final.png`` (a MuJoCo render of the beads, ~30 s on a CPU)."""
     from ..cli.simulate import write_results
     from ..envs.common import ObservationMemory, memory_dim
     from ..envs.parallel import AerialPrintParallelEnv
@@ -114,7 +117,8 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     finally:
         bar.close()
     wall = time.perf_counter() - t0
-    write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall, setup_s, steps)
+    write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall, setup_s, steps,
+                  render=render)
     import json
 
     metrics = json.loads((out / "metrics.json").read_text())
@@ -126,7 +130,8 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
         if sel.any():
             dev[sel] = path.corresponding(dep.centre[:n][sel], dep.ref[:n][sel])
     result = FleetPrint(controller=controller, out_dir=out, metrics=metrics, bead_time=dep.time[:n].copy(),
-                        bead_deviation=dev, bead_chunk=dep.chunk[:n].copy(), sim_seconds=float(sim.time),
+                        bead_deviation=dev, bead_chunk=dep.chunk[:n].copy(), bead_centre=dep.centre[:n].copy(),
+                        bead_unsupported=dep.unsupported[:n].copy(), sim_seconds=float(sim.time),
                         wall_seconds=wall, interrupted=interrupted)
     env.close()
     if interrupted:

@@ -13,7 +13,23 @@ import math
 import numpy as np
 
 from ..config.scenario import NoiseConfig, WindConfig
+from numba import njit
+
 from .kernels import MEASURED_WIDTH, noisy_state, quadratic_drag
+
+
+@njit("void(float64[:], float64[:, :], float64[:, :], float64, float64, float64, float64, float64[:], float64[:],"
+      " float64[:, :])", cache=True, nogil=True)
+def gust_step(shared, own, z, a, b, c_shared, c_own, mean, std, out):  # noqa: ANN001, ANN201
+    """One exact OU step of the shared (3,) and own (N, 3) gust states with the normals ``z``
+    (N+1, 3), in place, and the gusty wind mean + (c_shared shared + c_own own) std into ``out``
+    (N, 3): the same arithmetic as the numpy formulation, in one compiled call per tick."""
+    for j in range(3):
+        shared[j] = a * shared[j] + b * z[0, j]
+    for i in range(own.shape[0]):
+        for j in range(3):
+            own[i, j] = a * own[i, j] + b * z[i + 1, j]
+            out[i, j] = mean[j] + (c_shared * shared[j] + c_own * own[i, j]) * std[j]
 
 #: standard normals are drawn for this many values at once (ticks x UAVs x components), so that a
 #: tick costs no generator call; the draws, and so an episode, still follow from the seed alone
@@ -57,9 +73,10 @@ class Wind:
         self._draws = np.empty((0, n + 1, 3))
         self._next = 0
         self._velocity: np.ndarray | None = None
+        self._ab: tuple[float, float, float] | None = None
         if self.enabled_gusts:
             self.shared = rng.standard_normal(3)
-            self.own = rng.standard_normal((n, 3))
+            self.own = np.ascontiguousarray(rng.standard_normal((n, 3)))
 
     @property
     def time_constant(self) -> float:
@@ -72,16 +89,19 @@ class Wind:
         """Advance the gust processes by ``dt`` seconds (exact discretisation of the OU process)."""
         if not self.enabled_gusts:
             return
-        a = math.exp(-dt / self.time_constant)
-        b = math.sqrt(1.0 - a * a)
+        if self._ab is None or self._ab[0] != dt:  # the discretisation depends only on dt and the mean wind
+            a = math.exp(-dt / self.time_constant)
+            self._ab = (dt, a, math.sqrt(1.0 - a * a))
+        _, a, b = self._ab
         if self._next >= len(self._draws):
             self._draws = self.rng.standard_normal((_block_ticks(3 * (self.n + 1)), self.n + 1, 3))
             self._next = 0
         z = self._draws[self._next]
         self._next += 1
-        self.shared = a * self.shared + b * z[0]
-        self.own = a * self.own + b * z[1:]
-        self._velocity = None
+        c = self.cfg.gust_shared
+        self._velocity = np.empty((self.n, 3))  # fresh: a caller may keep the previous tick's field
+        gust_step(self.shared, self.own, z, a, b, math.sqrt(c), math.sqrt(1.0 - c), self.mean, self.std,
+                  self._velocity)
 
     def velocity(self) -> np.ndarray:
         """Wind velocity at each UAV, (N, 3) m/s: mean plus unit-variance gusts scaled by gust_std."""

@@ -49,3 +49,16 @@ def test_tracking_and_layer_plots(tmp_path):
     assert _nonblank(plot_layer_previews([("layer 0", seg), ("layer 5", seg * 0.5)], tmp_path / "l.png"))
     with pytest.raises(ValueError):
         plot_tracking({}, tmp_path / "x.png")
+
+
+def test_print_quality_picture_marks_unsupported_beads(tmp_path):
+    from aerial_print_env.report.plots import plot_print_quality
+
+    rng = np.random.default_rng(0)
+    c = rng.uniform(0, 0.2, size=(500, 3))
+    dev = rng.uniform(0, 0.004, size=500)
+    unsup = c[:, 2] > 0.18
+    out = plot_print_quality({"se3": (c, dev, unsup), "se3_dob": (c, dev / 2, unsup)}, tmp_path / "q.png")
+    assert _nonblank(out)
+    with pytest.raises(ValueError, match="no print"):
+        plot_print_quality({}, tmp_path / "none.png")

@@ -203,3 +203,14 @@ def test_beads_are_measured_against_their_own_chunk() -> None:
     assert per[1].max_mm == pytest.approx(1000.0, abs=W * 250)
     assert per[0].beads == 0 and per[0].coverage == 0.0
     assert total.beads == 1
+
+
+def test_within_tolerances_are_configurable_and_named_by_their_value() -> None:
+    from aerial_print_env.sim.metrics import within_key
+
+    assert within_key(1.0) == "within_1mm" and within_key(2.5) == "within_2p5mm" and within_key(0.25) == "within_0p25mm"
+    tp = toolpath(square())
+    beads = beads_along(square(), W / 2, np.array([0, 0, 0.0004]))
+    _, m = print_metrics({0: PathDistance(tp, W)}, beads, np.full(len(beads), 1e-9), np.zeros(len(beads)),
+                         np.zeros(len(beads), int), W, within_mm=(0.25, 0.5))
+    assert m.to_json()["within_0p25mm"] == 0.0 and m.to_json()["within_0p5mm"] == 1.0

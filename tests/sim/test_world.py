@@ -110,8 +110,12 @@ def test_a_failed_uav_abandons_what_rests_on_its_chunk(plan, tmp_path) -> None:
     q = sim.index.qpos[0]
     sim.data.qpos[q[3:7]] = [0.0, 1.0, 0.0, 0.0]
     for _ in range(sim.failure_every):  # failures are checked at 10 Hz
-        sim.step()
-    assert Failure(int(sim.failure[0])) == Failure.FLIP
+        out = sim.step()
+    assert Failure(int(sim.failure[0])) == Failure.FLIP and list(out["failed"]) == [0]
+    # the failed UAV's pending material is laid (as a bead of this step, so it is scored); all is conserved
+    dep = sim.deposition
+    assert dep.pending[0] == 0.0 and not dep.extruding[0]
+    assert dep.total_volume + dep.pending.sum() == pytest.approx(sim.extruded.sum())
     assert sim.mission.log[0].state == ChunkState.ABANDONED
     assert sim.mission.log[1].state == ChunkState.ABANDONED
     run_until(sim, lambda: sim.done, 200.0)

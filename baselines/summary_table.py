@@ -1,0 +1,72 @@
+"""The README's evaluation table, from a committed ``results.json`` (by ``evaluate.py``).
+
+    python baselines/summary_table.py                                   # baselines/results/results.json
+    python baselines/summary_table.py out/evaluate/results.json --out table.md
+
+Prints one Markdown table over every scenario and controller of the file (mean ± std over its
+seeds for the RMS deviation, the means of the other figures) with the RMS change against ``se3``;
+``--out`` also writes it to a file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+COLUMNS = (  # key, header, digits, with spread
+    ("rms_mm", "RMS mm", 2, True),
+    ("shape_rms_mm", "shape RMS mm", 2, False),
+    ("p95_mm", "p95 mm", 2, False),
+    ("within_1mm", "within 1 mm", 3, False),
+    ("within_2p5mm", "within 2.5 mm", 3, False),
+    ("coverage", "coverage", 3, False),
+    ("extrusion_error", "extrusion error", 3, False),
+    ("unsupported", "unsupported", 3, False),
+    ("crashes", "crashes", 0, False),
+)
+NAMES = {"se3": "SE(3)", "se3_integral": "SE(3) + integral", "se3_dob": "SE(3) + nozzle DOB",
+         "residual": "residual PPO"}
+
+
+def table(data: dict) -> str:
+    """The Markdown table of a results.json document."""
+    cells = data["results"]
+    ref = {c["scenario"]: c["summary"]["rms_mm"]["mean"] for c in cells if c["controller"] == "se3"}
+    head = ["scenario", "controller", *[h for _, h, _, _ in COLUMNS], "RMS vs SE(3)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---", "---"] + ["---:"] * (len(head) - 2)) + "|"]
+    for c in cells:
+        s = c["summary"]
+        row = [c["scenario"], NAMES.get(c["controller"], c["controller"])]
+        for key, _, digits, spread in COLUMNS:
+            mean = s.get(key, {}).get("mean")
+            if mean is None or (isinstance(mean, float) and not math.isfinite(mean)):
+                row.append("n/a")
+                continue
+            text = f"{mean:.{digits}f}"
+            if spread:
+                text += f" ± {s[key]['std']:.{digits}f}"
+            row.append(text)
+        r0 = ref.get(c["scenario"])
+        row.append("—" if c["controller"] == "se3" or not r0 else f"{100 * (s['rms_mm']['mean'] - r0) / r0:+.1f} %")
+        lines.append("| " + " | ".join(row) + " |")
+    seeds = sorted({s for c in cells for s in c["seeds"]})
+    lines.append("")
+    lines.append(f"Seeds {seeds[0]}–{seeds[-1]} ({len(seeds)}); `{data['meta'].get('command', '')}`.")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("results", type=Path, nargs="?", default=Path(__file__).parent / "results" / "results.json")
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+    text = table(json.loads(args.results.read_text()))
+    print(text, end="")
+    if args.out:
+        args.out.write_text(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,71 @@
+"""Rerun every benchmark and keep what each printed under ``benchmarks/results/``.
+
+    python benchmarks/run_all.py                     # all of them, one after the other (tens of minutes)
+    python benchmarks/run_all.py --only env deposition
+    python benchmarks/run_all.py --list
+
+Each benchmark runs in its own process, alone (timings are wall-clock: run it on a quiet
+machine), and its standard output goes to ``benchmarks/results/<name>.txt`` with the command and
+the date on top; benchmarks that write their own files (JSON, Markdown) write them there too. A
+benchmark that fails is reported and the others still run; the exit status is then 1. The
+README's benchmark tables are copied from these files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+
+#: name -> the benchmark's arguments (its script is HERE / the first item)
+BENCHMARKS: dict[str, list[str]] = {
+    "chunker": ["bench_chunker.py", "--repeat", "1"],
+    "schedule": ["bench_schedule.py"],
+    "slicer": ["bench_slicer.py", "--repeat", "3"],
+    "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
+    "env": ["bench_env.py"],
+    "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
+    "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
+    "training": ["bench_training.py"],
+}
+
+
+def run(name: str) -> bool:
+    """Run one benchmark, its output into ``results/<name>.txt``; whether it succeeded."""
+    args = BENCHMARKS[name]
+    cmd = [sys.executable, str(HERE / args[0]), *args[1:]]
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    out = RESULTS / f"{name}.txt"
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    shown = " ".join(["python", f"benchmarks/{args[0]}", *args[1:]]).replace(str(HERE.parent) + "/", "")
+    head = f"# {shown}\n# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {wall:.0f} s, exit {proc.returncode}\n"
+    tmp = out.with_suffix(".txt.tmp")
+    tmp.write_text(head + proc.stdout + (("\n# stderr (tail)\n" + proc.stderr[-4000:]) if proc.returncode else ""))
+    tmp.replace(out)  # an interrupted run never leaves half a file
+    print(f"{name:<22} {'ok' if proc.returncode == 0 else 'FAILED':<7} {wall:7.0f} s  -> {out.relative_to(HERE.parent)}",
+          flush=True)
+    return proc.returncode == 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="+", choices=sorted(BENCHMARKS), default=None)
+    ap.add_argument("--list", action="store_true", help="list the benchmarks and exit")
+    args = ap.parse_args()
+    if args.list:
+        for name, a in BENCHMARKS.items():
+            print(f"{name:<22} python benchmarks/{' '.join(a)}")
+        return 0
+    ok = [run(name) for name in (args.only or list(BENCHMARKS))]
+    return 0 if all(ok) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
