@@ -2,6 +2,6 @@
 
 __version__ = "0.1.0"
 
-from .envs import parallel_env  # noqa: E402  registers AerialPrint-v0; the env itself loads lazily
+from .envs import parallel_env
 
 __all__ = ["__version__", "parallel_env"]

@@ -4,7 +4,8 @@ Chunks the built-in dome for the default fleet, slices the ground chunk with the
 slicer, takes its busiest layer (walls and infill) and flies it with one UAV in MuJoCo. Prints,
 per case, the nozzle error while extruding (RMS, 95th percentile, largest, mm), the reference's
 own largest deviation from the G-code polyline, and simulated seconds per wall second and per
-CPU second of the process (one UAV, one core; the controller at 100 Hz, physics at 500 Hz). A last row shows the quasi-static arm
+CPU second of the process (one UAV, one core; the controller at 100 Hz, physics at 500 Hz). A last
+row shows the quasi-static arm
 inversion (body attitude from the nozzle's acceleration) for comparison.
 
 Targets: RMS <= 3 mm with a rigid arm at 0.1 m/s; >= 100x real time.
@@ -27,7 +28,7 @@ from aerial_print_env.flight.runner import fly_toolpath
 from aerial_print_env.flight.shapes import ring_layer
 
 
-def dome_layer(config: Config):  # noqa: ANN201
+def dome_layer(config: Config):
     """The busiest layer of the dome's ground chunk, and a label."""
     from aerial_print_env.geometry import builtin_mesh, chunk_mesh
     from aerial_print_env.slicing import slice_chunk

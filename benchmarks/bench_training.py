@@ -81,7 +81,8 @@ def main() -> int:
     if run is not None:
         (hit_s, hit_steps), last = time_to_target(run, cfg.target_goal)
         if last is not None:
-            print(f"last target check: RMS {float(last['rms_mm']):.2f} mm vs SE(3) {float(last['baseline_rms_mm']):.2f} mm"
+            rms, base = float(last["rms_mm"]), float(last["baseline_rms_mm"])
+            print(f"last target check: RMS {rms:.2f} mm vs SE(3) {base:.2f} mm"
                   f" (ratio {float(last['rms_ratio']):.3f}) at {int(float(last['timesteps']))} steps")
         if hit_s is None:
             print(f"target (RMS ratio <= {cfg.target_goal}, no coverage loss): not reached")

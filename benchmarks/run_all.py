@@ -49,7 +49,8 @@ def run(name: str) -> bool:
     tmp = out.with_suffix(".txt.tmp")
     tmp.write_text(head + proc.stdout + (("\n# stderr (tail)\n" + proc.stderr[-4000:]) if proc.returncode else ""))
     tmp.replace(out)  # an interrupted run never leaves half a file
-    print(f"{name:<22} {'ok' if proc.returncode == 0 else 'FAILED':<7} {wall:7.0f} s  -> {out.relative_to(HERE.parent)}",
+    status = "ok" if proc.returncode == 0 else "FAILED"
+    print(f"{name:<22} {status:<7} {wall:7.0f} s  -> {out.relative_to(HERE.parent)}",
           flush=True)
     return proc.returncode == 0
 

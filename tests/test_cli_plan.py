@@ -28,7 +28,7 @@ def _check_outputs(out: Path) -> dict:
 
 
 @pytest.mark.slow
-def test_plan_chunks_and_schedules_a_builtin(tmp_path, capsys) -> None:  # noqa: ANN001
+def test_plan_chunks_and_schedules_a_builtin(tmp_path, capsys) -> None:
     out = tmp_path / "run"
     assert main(["plan", "--builtin", "box", "--fleet", "4x8", "--out", str(out), "--quiet"]) == 0
     for name in ("plan.json", "chunks.png", "tree.png"):  # the chunker's own outputs
@@ -38,7 +38,7 @@ def test_plan_chunks_and_schedules_a_builtin(tmp_path, capsys) -> None:  # noqa:
     assert "makespan" in capsys.readouterr().out
 
 
-def test_plan_schedules_an_existing_plan(tmp_path, capsys) -> None:  # noqa: ANN001
+def test_plan_schedules_an_existing_plan(tmp_path, capsys) -> None:
     plan_dir = tmp_path / "plan"
     save_plan(tower_grid(2, 2, 2, spacing=2.0), plan_dir)
     out = tmp_path / "sched"
@@ -49,7 +49,7 @@ def test_plan_schedules_an_existing_plan(tmp_path, capsys) -> None:  # noqa: ANN
     assert [c["depends_on"] for c in doc["chunks"]] == [[], [], [], [], [0], [1], [2], [3]]
 
 
-def test_plan_reports_a_fleet_too_small(tmp_path, capsys) -> None:  # noqa: ANN001
+def test_plan_reports_a_fleet_too_small(tmp_path, capsys) -> None:
     plan_dir = tmp_path / "plan"
     save_plan(tower_grid(2, 2, 2, spacing=2.0), plan_dir)
     assert main(["plan", "--plan", str(plan_dir), "--fleet", "1x3", "--out", str(tmp_path / "o")]) == 2
@@ -57,7 +57,7 @@ def test_plan_reports_a_fleet_too_small(tmp_path, capsys) -> None:  # noqa: ANN0
 
 
 @pytest.mark.slow
-def test_plan_with_slice_uses_gcode_times(tmp_path) -> None:  # noqa: ANN001
+def test_plan_with_slice_uses_gcode_times(tmp_path) -> None:
     plan_dir = tmp_path / "plan"
     save_plan(tower_grid(2, 1, 2, spacing=2.0), plan_dir)
     out = tmp_path / "sliced"

@@ -6,9 +6,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from aerial_print_env.figures import save_figure  # noqa: E402
+from aerial_print_env.figures import save_figure
 
 
 def test_save_figure_writes_a_png_and_closes(tmp_path) -> None:

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..geometry.plan import ChunkPlan
+
 import argparse
 from pathlib import Path
 
@@ -22,7 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=handler)
 
 
-def format_table(plan) -> str:
+def format_table(plan: "ChunkPlan") -> str:
     """The plan as a text table: chunk, volume in litres, UAV, print order."""
     lines = [f"{'chunk':>5}  {'volume [L]':>10}  {'UAV':>3}  {'order':>5}  base"]
     for c in plan.chunks:
@@ -44,10 +49,11 @@ def handler(args: argparse.Namespace) -> int:
     from ..geometry.cost import fewest_equal_chunks
 
     material = float(mesh.volume) * config.search.material_factor
-    expected = fewest_equal_chunks(material, config.fleet.capacities_m3) if material <= config.fleet.total_capacity_m3 else 1
+    fits = material <= config.fleet.total_capacity_m3
+    expected = fewest_equal_chunks(material, config.fleet.capacities_m3) if fits else 1
     bar = tqdm(total=max(1, expected - 1), desc="chunking (cuts)", unit="round", disable=args.quiet, leave=False)
 
-    def on_round(i: int, tree) -> None:
+    def on_round(i: int, tree: object) -> None:
         if bar.n >= bar.total:
             bar.total = bar.n + 1
         bar.update(1)

@@ -33,7 +33,8 @@ def add_mesh_args(parser: argparse.ArgumentParser) -> None:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--mesh", type=Path, help="STL, OBJ or PLY file of a closed mesh")
     group.add_argument("--builtin", choices=sorted(BUILTINS), help="a built-in mesh")
-    parser.add_argument("--units", choices=("m", "mm"), default=None, help="units of --mesh (default: config's mesh_units)")
+    parser.add_argument("--units", choices=("m", "mm"), default=None,
+                        help="units of --mesh (default: config's mesh_units)")
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:

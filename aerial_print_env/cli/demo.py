@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="report folder (default out/demo)")
     p.add_argument("--quick", action="store_true", help="print only the first --quick-seconds simulated seconds")
-    p.add_argument("--quick-seconds", type=float, default=90.0, help="simulated seconds printed with --quick (default 90)")
+    p.add_argument("--quick-seconds", type=float, default=90.0,
+                   help="simulated seconds printed with --quick (default 90)")
     p.add_argument("--scenario", default="disturbed", help="nominal, disturbed or a scenario YAML (default disturbed)")
     p.add_argument("--policy", type=Path, default=SHIPPED_POLICY,
                    help="residual policy zip (default: the shipped one)")

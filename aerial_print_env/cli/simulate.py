@@ -3,7 +3,8 @@
 Writes into the output folder: ``metrics.json`` (the whole print and each chunk: RMS and largest
 bead deviation in mm, coverage, precision, material used and planned in litres, print time;
 and every crash), ``beads.ply`` (the printed beads, coloured by chunk, with volume, time, chunk
-and UAV per point), ``final.png`` (the printed structure), and with ``--video`` ``print.mp4`` (``print.gif`` when imageio has no ffmpeg backend).
+and UAV per point), ``final.png`` (the printed structure), and with ``--video`` ``print.mp4``
+(``print.gif`` when imageio has no ffmpeg backend).
 Ctrl-C stops the run and still writes these files for what was printed so far.
 """
 
@@ -162,7 +163,7 @@ def final_png(sim, path: Path) -> None:  # noqa: ANN001
         img = sim.render(1280, 720, camera=part_camera(sim), max_beads=30000)
         imageio.imwrite(path, img)
         return
-    except Exception:  # noqa: BLE001  (no EGL/OSMesa: fall back to a plot)
+    except Exception:
         pass
     import matplotlib
 

@@ -22,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=handler)
 
 
-def format_table(rows) -> str:
+def format_table(rows: list[dict]) -> str:
     """Per chunk: layers, extruded path, walls, material (litres) against the chunk's volume."""
     lines = [f"{'chunk':>5}  {'layers':>6}  {'path [m]':>9}  {'walls [m]':>9}  {'material [L]':>12}  {'chunk [L]':>9}"]
     for r in rows:

@@ -1,4 +1,5 @@
-"""Validated configuration: YAML files in ``configs/`` load into frozen dataclasses."""
+"""Validated configuration: YAML files (the packaged ones in ``aerial_print_env/data/configs``, linked
+from the checkout's ``configs/``) load into frozen dataclasses."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..data import CONFIG_DIR, named_config
 from .fleet import LITRE, ArmConfig, ExtruderConfig, FleetConfig, UAVConfig
 from .flight import FlightConfig
 from .schema import ConfigError, from_mapping, merge, nested, read_yaml, to_mapping
@@ -35,11 +37,13 @@ class Config:
             raise ConfigError(f"config key 'mesh_units' must be 'm' or 'mm', got {self.mesh_units!r}")
 
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:
-    """Load a YAML config (defaults when ``path`` is None) with optional nested overrides."""
+    """Load a YAML config (defaults when ``path`` is None; a bare name such as ``dome`` is a packaged
+    config, :data:`CONFIG_DIR`) with optional nested overrides."""
+    if path is not None and not Path(path).exists() and Path(path).suffix == "" and named_config(str(path)):
+        path = named_config(str(path))
     data: dict[str, Any] = read_yaml(path) if path is not None else {}
     if overrides:
         data = merge(data, overrides)
@@ -47,6 +51,7 @@ def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | N
 
 
 __all__ = [
+    "CONFIG_DIR",
     "LITRE",
     "ArmConfig",
     "Config",

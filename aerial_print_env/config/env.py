@@ -59,6 +59,7 @@ class EnvConfig:
     start: str = choice("beginning", ("beginning", "layer", "segment"),
                         doc="single-UAV env: start at the first move, a random layer or a random extrusion segment")
     chunk: int = bounded(-1, lo=-1, doc="single-UAV env: chunk to print (-1: drawn per reset)")
-    cache_dir: str = bounded("", doc="planning/slicing cache; '' means $AERIAL_PRINT_CACHE or ~/.cache/aerial_print_env")
+    cache_dir: str = bounded("", doc="planning/slicing cache; '' means $AERIAL_PRINT_CACHE or"
+                                      " ~/.cache/aerial_print_env")
     render_width: int = bounded(640, lo=16, hi=4096)
     render_height: int = bounded(480, lo=16, hi=4096)

@@ -97,7 +97,8 @@ class AerialPrintParallelEnv(ParallelEnv):
         self.dt = self.sim.step_dt
         env = cfg.env
         # the optional memory fields of the observation, kept over the whole episode for every UAV
-        self.memory = ObservationMemory(self.sim.n, env, self.dt, self.sim.config.flight.kx) if memory_dim(env) else None
+        kx = self.sim.config.flight.kx
+        self.memory = ObservationMemory(self.sim.n, env, self.dt, kx) if memory_dim(env) else None
         self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
             env.time_limit_factor * planned_duration(self.assets, self.sim.dt) + 60.0
         self.agents: list[str] = []

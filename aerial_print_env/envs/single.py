@@ -196,9 +196,9 @@ class AerialPrintEnv(gym.Env):
         if s1 < 0 or sim.mission.phase[0] != Phase.PRINT:  # finished: the whole rest of the chunk
             s1 = float(np.where(tp.extruding, tp.length, 0.0).sum())
         if (moves & tp.extruding).any() and s1 > self._s0 + 1e-9:
-            per, total = print_metrics({self.cid: PathDistance(tp, w, moves=moves, arc=(self._s0, s1))}, dep.centre[mine],
-                                       dep.volume[mine], dep.time[mine], dep.chunk[mine], w, ref=dep.ref[mine],
-                                       unsupported=dep.unsupported[mine], spacing=dep.spacing,
+            plan = {self.cid: PathDistance(tp, w, moves=moves, arc=(self._s0, s1))}
+            per, total = print_metrics(plan, dep.centre[mine], dep.volume[mine], dep.time[mine], dep.chunk[mine], w,
+                                       ref=dep.ref[mine], unsupported=dep.unsupported[mine], spacing=dep.spacing,
                                        within_mm=env.within_mm, coverage_mm=env.coverage_mm)
             out = total.to_json()
         else:

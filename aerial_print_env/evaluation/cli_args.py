@@ -35,12 +35,14 @@ def parse_seeds(text: str) -> list[int]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The evaluation's options on parser ``p``."""
-    p.add_argument("--config", type=Path, default=None, help="evaluation YAML (default baselines/configs/eval.yaml if present)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="evaluation YAML (default: the packaged protocol, baselines/configs/eval.yaml)")
     p.add_argument("--scenario", action="append", default=None, metavar="NAME",
                    help=f"scenario (configs/NAME.yaml or a YAML path); repeatable; default {', '.join(SCENARIOS)}")
     p.add_argument("--seeds", type=str, default=None, help="evaluation seeds, e.g. 1000-1009")
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
-                   help="a trained residual policy (SB3 .zip with its .vecnormalize.pkl, or a run folder); repeatable")
+                   help="a trained residual policy (SB3 .zip with its .vecnormalize.pkl, or a run folder; 'default':"
+                        " the shipped one); repeatable")
     p.add_argument("--ki", type=float, default=None, help="integral gain of the se3_integral controller")
     p.add_argument("--no-integral", action="store_true", help="leave out the se3_integral controller")
     p.add_argument("--no-observer", action="store_true", help="leave out the se3_dob controller")
@@ -52,9 +54,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def default_config_path() -> Path | None:
-    """``baselines/configs/eval.yaml`` of the source tree, when there is one."""
-    path = Path(__file__).resolve().parents[2] / "baselines" / "configs" / "eval.yaml"
-    return path if path.is_file() else None
+    """The packaged evaluation protocol (``baselines/configs/eval.yaml`` in a checkout links to it)."""
+    from ..data import EVAL_CONFIG
+
+    return EVAL_CONFIG if EVAL_CONFIG.is_file() else None
 
 
 def config_from_args(args: argparse.Namespace) -> EvalConfig:

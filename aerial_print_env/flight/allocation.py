@@ -1,7 +1,8 @@
 """X-quadrotor control allocation: collective thrust and body moments <-> four rotor thrusts.
 
 Rotor layout (body frame, x forward, z up): rotor ``k`` at azimuth 45 deg + k * 90 deg, so
-k=0 at (+a, +a), k=1 at (-a, +a), k=2 at (-a, -a), k=3 at (+a, -a) with a = rotor_arm / sqrt(2). Diagonal rotors (0, 2) and (1, 3) spin the same way: rotors 0 and 2 turn
+k=0 at (+a, +a), k=1 at (-a, +a), k=2 at (-a, -a), k=3 at (+a, -a) with a = rotor_arm / sqrt(2).
+Diagonal rotors (0, 2) and (1, 3) spin the same way: rotors 0 and 2 turn
 clockwise seen from above and push a counter-clockwise (+z) reaction torque ``kappa * T``;
 rotors 1 and 3 the opposite. So with ``w = [f, Mx, My, Mz]`` and ``T`` the rotor thrusts,
 

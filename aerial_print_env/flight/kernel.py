@@ -40,7 +40,7 @@ _SIGNATURE = (f"int64({_A2}, {_A2}, float64[:, :, :], {_A2}, {_A2}, {_A2}, {_A2}
 
 
 @njit(cache=True)
-def _max_scale(b0, b1, b2, b3, d0, d1, d2, d3, tmax):  # noqa: ANN001, ANN202
+def _max_scale(b0, b1, b2, b3, d0, d1, d2, d3, tmax):
     """Largest s in [0, 1] with b + s d inside [0, tmax] for all four rotors."""
     s = np.inf
     for b, d in ((b0, d0), (b1, d1), (b2, d2), (b3, d3)):
@@ -57,7 +57,7 @@ def _max_scale(b0, b1, b2, b3, d0, d1, d2, d3, tmax):  # noqa: ANN001, ANN202
 
 @njit(_SIGNATURE, cache=True, nogil=True)
 def lee_fleet(pos, vel, rot, omega, ref_pos, ref_vel, ref_acc, yaw, omega_d, domega_d,
-              P, gains, integral, saturated, out):  # noqa: ANN001, ANN201
+              P, gains, integral, saturated, out):
     """Rotor thrusts and the law's intermediates for every UAV into ``out``; updates the
     integral (when ki > 0) and the saturation flags of the valid UAVs; returns the number of
     UAVs with a non-finite result (commanded zero thrust, flagged in ``out[:, O_BAD]``)."""

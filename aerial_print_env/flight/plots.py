@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .runner import TrackResult  # noqa: E402
-from ..figures import save_figure  # noqa: E402
+from .runner import TrackResult
+from ..figures import save_figure
 
 
 def busiest_layer(result: TrackResult) -> int:

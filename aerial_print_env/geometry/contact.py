@@ -36,7 +36,7 @@ def _basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(n, u)
 
 
-def _faces_on(chunk: Chunk, plane: Plane, facing: float, tol: float):
+def _faces_on(chunk: Chunk, plane: Plane, facing: float, tol: float) -> np.ndarray:
     mesh = chunk.mesh
     n = plane.n
     dist = np.abs(plane.signed_distance(mesh.vertices))[mesh.faces].max(axis=1)

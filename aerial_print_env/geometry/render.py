@@ -7,12 +7,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from .plan import BSPNode, ChunkPlan  # noqa: E402
-from ..figures import save_figure  # noqa: E402
+from .plan import BSPNode, ChunkPlan
+from ..figures import save_figure
 
 __all__ = ["render_chunks", "render_tree"]
 
@@ -26,7 +26,8 @@ def _colours(n: int) -> np.ndarray:
     return np.array([cmap(x) for x in np.linspace(0.05, 0.95, n)])
 
 
-def render_chunks(plan: ChunkPlan, path: str | Path, views: tuple[tuple[float, float], ...] = ((30, -60), (60, 30))) -> Path:
+def render_chunks(plan: ChunkPlan, path: str | Path,
+                  views: tuple[tuple[float, float], ...] = ((30, -60), (60, 30))) -> Path:
     """Draw every chunk in its own colour, from a couple of viewpoints, into a PNG."""
     colours = _colours(len(plan.chunks))
     lo = np.min([c.mesh.bounds[0] for c in plan.chunks], axis=0)
@@ -91,7 +92,8 @@ def render_tree(plan: ChunkPlan, path: str | Path) -> Path:
                 draw(c)
         if node.is_leaf:
             ax.scatter([x], [y], s=900, color=colours[node.chunk_id][:3], zorder=2)
-            ax.text(x, y, f"{node.chunk_id}\n{volume[node.chunk_id] / 1e-3:.2f} L", ha="center", va="center", fontsize=7, zorder=3)
+            ax.text(x, y, f"{node.chunk_id}\n{volume[node.chunk_id] / 1e-3:.2f} L", ha="center", va="center",
+                    fontsize=7, zorder=3)
         else:
             n = node.plane.n  # type: ignore[union-attr]
             tilt = np.degrees(np.arccos(np.clip(n[2], -1, 1)))

@@ -153,7 +153,8 @@ def _leaf_candidates(piece: Piece, normals: np.ndarray, cfg: SearchConfig, level
     return _Candidates(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("normal", "offset", "below", "area")))
 
 
-def _batch_candidates(verts, faces, normals, first, cfg, levels, volume) -> _Candidates:
+def _batch_candidates(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray, first: int, cfg: SearchConfig,
+                      levels: np.ndarray, volume: float) -> _Candidates:
     sweep = Sweep.prepare(verts, faces, normals)
     m = normals.shape[0]
     fam = [plane_offsets(verts, n, cfg.offsets_per_normal, cfg.offset_tolerance) for n in normals]
@@ -188,7 +189,8 @@ def _batch_candidates(verts, faces, normals, first, cfg, levels, volume) -> _Can
     )
 
 
-def _aim(offsets, vol, area, valid, d_lo, d_hi, total, levels) -> np.ndarray:
+def _aim(offsets: np.ndarray, vol: np.ndarray, area: np.ndarray, valid: np.ndarray, d_lo: np.ndarray,
+         d_hi: np.ndarray, total: float, levels: np.ndarray) -> np.ndarray:
     """Offsets (M, L) where the volume below should equal each level: cubic Hermite interpolation of
     the exact sweep between its bracketing samples (V and dV/dd = cut area), then Newton on it."""
     m = offsets.shape[0]

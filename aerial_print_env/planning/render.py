@@ -7,12 +7,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import networkx as nx  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
+import matplotlib.pyplot as plt
+import networkx as nx
+from matplotlib.patches import Patch
 
-from .taskgraph import Schedule, TaskGraph  # noqa: E402
-from ..figures import save_figure  # noqa: E402
+from .taskgraph import Schedule, TaskGraph
+from ..figures import save_figure
 
 
 def _uav_colour(q: int, n: int):  # noqa: ANN202

@@ -29,12 +29,11 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..config import Config, load_config
+from ..data import HELD_OUT_RESULTS, SHIPPED_POLICY
 from ..evaluation.results import Results
 from ..evaluation.tables import write_tables
 from .index import ReportIndex, write_report
 
-SHIPPED_POLICY = Path(__file__).resolve().parents[2] / "baselines" / "policies" / "residual_ppo_disturbed.zip"
-HELD_OUT_RESULTS = SHIPPED_POLICY.parents[1] / "results" / "results.md"  # evaluate.py on the held-out seeds
 STAGES = ("chunk", "slice", "schedule", "print se3", "print se3_dob", "print residual", "report")
 
 
@@ -266,7 +265,8 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
             w = fp.metrics["whole"]
             index.headline[f"RMS deviation, {name}"] = (f"{w['rms_mm']:.2f} mm (within 1 mm {w['within_1mm']:.2f},"
                                                         f" unsupported {w['unsupported']:.3f})")
-        index.headline["simulated print"] = f"{prints['se3'].sim_seconds / 60:.1f} min" + (" (quick: capped)" if quick else "")
+        capped = " (quick: capped)" if quick else ""
+        index.headline["simulated print"] = f"{prints['se3'].sim_seconds / 60:.1f} min{capped}"
         index.add("final.png", "Printed result", f"Beads coloured by chunk ({shown} controller); the beads are in"
                   f" `print_{shown}/beads.ply`.")
         index.add("tracking.png", "Tracking", "Deviation of each bead from the planned extrusion against time.")

@@ -10,11 +10,11 @@ from typing import Mapping, Sequence
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..evaluation.results import Results  # noqa: E402
-from ..figures import save_figure  # noqa: E402
+from ..evaluation.results import Results
+from ..figures import save_figure
 
 
 def plot_controller_bars(results: Results, path: str | Path, metric: str = "rms_mm",

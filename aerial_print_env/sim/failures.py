@@ -40,7 +40,7 @@ class UAVShape:
     """Collision spheres of one airframe: centres (S, 3) in the body frame for the arm at rest, radii (S,)."""
 
     def __init__(self, fleet: FleetConfig, arm_spheres: int = 6) -> None:
-        u, arm = fleet.uav, fleet.arm
+        u = fleet.uav
         a = u.rotor_arm / math.sqrt(2.0)
         hub = [[0.0, 0.0, 0.0]]
         rotors = [[a, a, 0.0], [-a, a, 0.0], [-a, -a, 0.0], [a, -a, 0.0]]

@@ -26,7 +26,7 @@ _POOL_YAW, _POOL_FLOW = 24, 27  # yaw and flow columns of a track-pool row (sim.
 
 @njit("void(float64[:], float64[:], int64[:], int64[:], int64[:], int64[:], float64, float64, float64,"
       " float64[:, :])", cache=True, nogil=True)
-def read_fleet(qpos, qvel, qadr, vadr, arm_q, arm_v, tilt, l_ex, l_g, out):  # noqa: ANN001, ANN201
+def read_fleet(qpos, qvel, qadr, vadr, arm_q, arm_v, tilt, l_ex, l_g, out):
     """Per UAV: position, linear velocity (world), body rates, quaternion, rotation matrix
     (row-major, as ``mju_quat2Mat``), arm angle and rate (the tilt and 0 without a joint) and
     the nozzle position (body origin + R times the arm vector) into ``out`` (N, STATE_WIDTH)."""
@@ -62,7 +62,7 @@ def read_fleet(qpos, qvel, qadr, vadr, arm_q, arm_v, tilt, l_ex, l_g, out):  # n
 
 
 @njit("void(float32[:, :], int64[:], int64[:], int64[:], int64, float64[:, :])", cache=True, nogil=True)
-def gather_rows(data, offset, start_tick, length, tick, out):  # noqa: ANN001, ANN201
+def gather_rows(data, offset, start_tick, length, tick, out):
     """Pool rows of every UAV at ``tick`` (clamped to its track) as float64 into ``out`` (N, width)."""
     for i in range(offset.shape[0]):
         k = min(max(tick - start_tick[i], 0), length[i] - 1)
@@ -73,7 +73,7 @@ def gather_rows(data, offset, start_tick, length, tick, out):  # noqa: ANN001, A
 
 @njit("void(float32[:, :], int64[:], int64[:], int64[:], int64, int64[:], int64, float64[:, :, :])",
       cache=True, nogil=True)
-def gather_columns_ahead(data, offset, start_tick, length, tick, ahead, col, out):  # noqa: ANN001, ANN201
+def gather_columns_ahead(data, offset, start_tick, length, tick, ahead, col, out):
     """Columns ``col:col+3`` of every UAV's pool row ``ahead`` ticks ahead (L,) into ``out`` (N, L, 3)."""
     for i in range(offset.shape[0]):
         for m in range(ahead.shape[0]):
@@ -87,7 +87,7 @@ _F_LEFT_SITE, _F_FLIP, _F_HIT_GROUND, _F_HIT_UAV, _F_HIT_PART, _F_NAN = 5, 4, 1,
 
 
 @njit(cache=True)
-def _occupied(occ, lo, voxel, x, y, z):  # noqa: ANN001, ANN202
+def _occupied(occ, lo, voxel, x, y, z):
     i = math.floor((x - lo[0]) / voxel)
     j = math.floor((y - lo[1]) / voxel)
     k = math.floor((z - lo[2]) / voxel)
@@ -101,7 +101,7 @@ def _occupied(occ, lo, voxel, x, y, z):  # noqa: ANN001, ANN202
       " boolean[:, :, :], float64[:], float64, boolean, float64[:, :, :], int64[:])", cache=True, nogil=True)
 def failure_codes(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_radius, arm_fraction,
                   arm_radius, exempt, site_radius, ceiling, cos_tilt, ground_penetration, ground_drop,
-                  occ, lo, voxel, grid_any, centres, code):  # noqa: ANN001, ANN201
+                  occ, lo, voxel, grid_any, centres, code):
     """The failure code of every UAV (see :func:`aerial_print_env.sim.failures.detect_failures`)
     into ``code`` (N,); ``centres`` (N, S, 3) is scratch for the collision spheres."""
     n, nf, na = pos.shape[0], fixed.shape[0], arm_fraction.shape[0]
@@ -209,7 +209,7 @@ def failure_codes(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_ra
 
 
 @njit("void(float64[:, :], float64[:, :], float64, float64[:, :])", cache=True, nogil=True)
-def quadratic_drag(wind, vel, k, out):  # noqa: ANN001, ANN201
+def quadratic_drag(wind, vel, k, out):
     """Drag k |w - v| (w - v) on each UAV into ``out`` (N, 3); ``wind`` is (N, 3) or (1, 3) (shared)."""
     shared = wind.shape[0] == 1
     for i in range(vel.shape[0]):
@@ -223,7 +223,7 @@ def quadratic_drag(wind, vel, k, out):  # noqa: ANN001, ANN201
       " float64[:, :], int64, int64, int64, int64, float64[:, :, :], float64, float64[:], float64[:],"
       " float64[:, :])", cache=True, nogil=True)
 def observation_block(nozzle, pos, vel, rot, omega, arm_angle, arm_rate, rows, c_nozzle, c_body, c_body_vel,
-                      c_extruding, ahead, tilt, material, capacity, out):  # noqa: ANN001, ANN201
+                      c_extruding, ahead, tilt, material, capacity, out):
     """Every UAV's observation vector (the layout of :mod:`aerial_print_env.envs.common`, float64)
     into ``out`` (N, 28 + 3 L): world-frame differences rotated into the body frame (R^T v)."""
     n, L = pos.shape[0], ahead.shape[1]
@@ -263,13 +263,14 @@ _TICK_SIGNATURE = (
 def control_tick(pool, offset, start_tick, length, tick, residual_acc, residual_pos, has_residual,
                  pos, vel, rot, omega, P, gains, integral, saturated, out, rows, alive, ctrl, ctrl_idx,
                  drag, wind, true_vel, k_drag, pinned, xfrc, body_idx, qpos, qvel, pin_q, pin_val, pin_v,
-                 pin_arm_q, pin_arm_v, tilt, printing, material, vol, k_tick, dt):  # noqa: ANN001, ANN201
+                 pin_arm_q, pin_arm_v, tilt, printing, material, vol, k_tick, dt):
     """One controller tick of the fleet simulator: every UAV's pool row at ``tick`` into ``rows``
     (float64), plus the residuals on the position setpoint and the acceleration; the SE(3) law
     (:func:`aerial_print_env.flight.kernel.lee_fleet`, its packed output into ``out``) on the
     measured state; the rotor thrusts into MuJoCo's ``ctrl`` (zero for UAVs not ``alive``); and,
     with ``drag``, the quadratic air drag on the true velocity into ``xfrc`` (zero for ``pinned``
-    UAVs; a docked, pinned UAV keeps its last rotor command so that MuJoCo can let it sleep); last, the pinned UAVs held: ``qpos[pin_q] = pin_val``, ``qvel[pin_v] = 0``, the arm
+    UAVs; a docked, pinned UAV keeps its last rotor command so that MuJoCo can let it sleep); last,
+    the pinned UAVs held: ``qpos[pin_q] = pin_val``, ``qvel[pin_v] = 0``, the arm
     joints ``pin_arm_q``/``pin_arm_v`` at ``tilt`` and at rest; and the material each ``printing``
     UAV extrudes in this tick, ``vol[k_tick]``: the reference flow times ``dt``, at most what is left
     of ``material`` after the earlier ticks of the step. Returns the number of UAVs whose law gave
@@ -314,7 +315,7 @@ def control_tick(pool, offset, start_tick, length, tick, residual_acc, residual_
 
 
 @njit("boolean(float64[:], float64[:])", cache=True, nogil=True)
-def all_finite(a, b):  # noqa: ANN001, ANN201
+def all_finite(a, b):
     """Whether every value of both arrays is finite (MuJoCo's qpos and qvel, once per step)."""
     for x in a:
         if not math.isfinite(x):
@@ -326,7 +327,7 @@ def all_finite(a, b):  # noqa: ANN001, ANN201
 
 
 @njit("int64(int64[:], int64[:], int64, int64, int64, boolean[:, :])", cache=True, nogil=True)
-def step_masks(phase, failure, docked, finished, printing, out):  # noqa: ANN001, ANN201
+def step_masks(phase, failure, docked, finished, printing, out):
     """Per UAV, into ``out`` (4, N): alive (no failure), held (docked or finished), pinned (held or
     failed), printing and alive. Returns bit flags: 1 any pinned, 2 any printing."""
     flags = 0
@@ -347,7 +348,7 @@ def step_masks(phase, failure, docked, finished, printing, out):  # noqa: ANN001
       " float64[:, :], float64, float64, float64, float64[:], float64[:], float64[:, :], float64[:], int64[:],"
       " float64[:])", cache=True, nogil=True)
 def lay_beads(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, last_pos, last_time,
-              last_chunk, last_ref):  # noqa: ANN001, ANN201
+              last_chunk, last_ref):
     """The beads of K ticks for N UAVs (:meth:`aerial_print_env.sim.deposition.Deposition.deposit`):
     a bead every ``spacing`` m of extruding arc length, located by linear interpolation within its
     tick, its volume the material that flowed since the previous bead, its reference ``ref`` (K, N:
@@ -456,7 +457,7 @@ def lay_beads(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, la
 @njit("int64(float64[:], float64[:], float64, float64, float64[:, :], float64[:], float64[:, :], int64[:],"
       " float64[:], float64, float64[:])", cache=True, nogil=True)
 def tank_masses(material, capacity, empty, density, inertia_per_kg, body_mass, body_inertia, tank_body, last,
-                fraction, mass):  # noqa: ANN001, ANN201
+                fraction, mass):
     """Tank masses (empty + density * material, at least 1e-6 kg) into ``mass`` and into the
     model's ``body_mass``/``body_inertia`` rows of the tank bodies. Returns -1 (nothing written)
     when a material is non-finite, below 0 or above its capacity; 1 when some tank changed by
@@ -485,7 +486,7 @@ MEASURED_WIDTH = 22
 
 @njit("void(float64[:, :], float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64[:, :], float64, float64,"
       " float64[:, :])", cache=True, nogil=True)
-def noisy_state(pos, vel, rot, omega, arm, z, l_ex, l_g, out):  # noqa: ANN001, ANN201
+def noisy_state(pos, vel, rot, omega, arm, z, l_ex, l_g, out):
     """The measured state from the true one and the scaled noise ``z`` (N, 13): position + z[0:3],
     velocity + z[3:6], R dR with dR the rotation of the vector z[6:9] (Rodrigues), body rates
     + z[9:12], arm angle + z[12], and the nozzle those give (p + R r(theta)); into ``out``

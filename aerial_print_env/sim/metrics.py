@@ -113,7 +113,8 @@ class PathDistance:
         self.b = np.ascontiguousarray(ext.end, dtype=np.float64)
         self.length = np.ascontiguousarray(ext.length, dtype=np.float64)
         self.volume = ext.volume
-        self.arc_start = np.ascontiguousarray(extrusion_arc(toolpath)[keep], dtype=np.float64)  # arc length of the chunk's path at each move's start
+        # arc length of the chunk's path at each move's start
+        self.arc_start = np.ascontiguousarray(extrusion_arc(toolpath)[keep], dtype=np.float64)
         self.arc = None if arc is None else (float(arc[0]), float(arc[1]))
         self.planned_length = float(self.length.sum())
         self.planned_volume = float(ext.volume.sum())
@@ -240,17 +241,16 @@ class PathDistance:
         out = np.zeros(len(edges) - 1)
         if not len(s):
             return out
-        half = 0.5 * max(spread, 1e-12)
+        nb = len(edges) - 1
+        width = float(edges[1] - edges[0]) if nb else 1.0
+        half = 0.5 * min(max(spread, 1e-12), width)  # a bead then reaches into two bins at most
         a, b = s - half, s + half
-        # the cumulative material of a bead is linear over [a, b]: evaluate it at every edge
-        for k, e in enumerate(edges):
-            frac = np.clip((e - a) / (b - a), 0.0, 1.0)
-            if k:
-                out[k - 1] = np.dot(volume, frac - prev)
-            prev = frac
-        # material before the first edge or past the last stays in the end bins
-        out[0] += np.dot(volume, np.clip((edges[0] - a) / (b - a), 0.0, 1.0))
-        out[-1] += np.dot(volume, 1.0 - np.clip((edges[-1] - a) / (b - a), 0.0, 1.0))
+        k0 = np.clip(np.floor((a - edges[0]) / width).astype(np.int64), 0, nb - 1)
+        k1 = np.clip(np.floor((b - edges[0]) / width).astype(np.int64), 0, nb - 1)
+        split = np.where(k1 > k0, np.clip((edges[np.minimum(k0 + 1, nb)] - a) / (b - a), 0.0, 1.0), 1.0)
+        # material before the first edge or past the last stays in the end bins (the clipped indices)
+        out = np.bincount(k0, weights=volume * split, minlength=nb) + np.bincount(k1, weights=volume * (1.0 - split),
+                                                                                 minlength=nb)
         return out
 
 
@@ -340,7 +340,9 @@ class PrintMetrics:
 def summarise(parts: list[ChunkQuality], bead_width: float, within_mm: tuple[float, ...] = DEFAULT_WITHIN_MM,
               ) -> PrintMetrics:
     """One :class:`PrintMetrics` over the beads and bins of ``parts`` (one chunk, or all of them)."""
-    cat = (lambda name: np.concatenate([getattr(p, name) for p in parts]) if parts else np.zeros(0))
+    def cat(name: str) -> np.ndarray:
+        return np.concatenate([getattr(p, name) for p in parts]) if parts else np.zeros(0)
+
     dev, shape, vol, times = cat("deviation"), cat("shape"), cat("volume"), cat("time")
     unsup = cat("unsupported").astype(bool)
     planned, deposited, covering = cat("planned_bins"), cat("deposited_bins"), cat("covering_bins")

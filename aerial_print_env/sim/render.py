@@ -26,7 +26,7 @@ def default_camera(sim: "FleetSim") -> dict:
     return {"lookat": centre, "distance": 2.4 * span, "azimuth": 135.0, "elevation": -30.0}
 
 
-def add_beads(scene, centre: np.ndarray, chunk: np.ndarray, radius: float, max_beads: int) -> None:
+def add_beads(scene: object, centre: np.ndarray, chunk: np.ndarray, radius: float, max_beads: int) -> None:
     """Append bead spheres to an ``MjvScene`` (as many as fit)."""
     import mujoco
 

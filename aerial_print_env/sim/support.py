@@ -39,7 +39,7 @@ MAX_CELLS = 16_000_000  # the cell size grows for very large sites so that the m
 
 
 @njit(cache=True, nogil=True)
-def _insert(lo, hi, count, i, j, a, b, join):  # noqa: ANN001, ANN202
+def _insert(lo, hi, count, i, j, a, b, join):
     """Add material [a, b] to cell (i, j), merging every interval it touches (within ``join``)."""
     k = 0
     while k < count[i, j]:
@@ -70,7 +70,7 @@ def _insert(lo, hi, count, i, j, a, b, join):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True, nogil=True)
-def _top_below(lo, hi, count, i, j, bottom, below):  # noqa: ANN001, ANN202
+def _top_below(lo, hi, count, i, j, bottom, below):
     """The top of the material of cell (i, j) that starts ``below`` under ``bottom``, capped at
     ``bottom`` (the ground, z = 0, everywhere; off the map only the ground)."""
     top = 0.0 if bottom >= 0.0 else bottom
@@ -83,7 +83,7 @@ def _top_below(lo, hi, count, i, j, bottom, below):  # noqa: ANN001, ANN202
 
 @njit(cache=True, nogil=True)
 def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, height, tol, min_fraction, force,
-                 drop, unsupported):  # noqa: ANN001, ANN201
+                 drop, unsupported):
     """Settle the beads ``centres`` (M, 3) of ``volume`` (M,) in order (see the module docstring)
     into the map ``lo``/``hi``/``count``; ``query`` and ``occupy`` are the cell offsets of the
     footprint that must support a bead and of the one it fills. Their fall goes into ``drop``

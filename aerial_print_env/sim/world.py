@@ -45,16 +45,17 @@ from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
 from .disturbances import SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
-from .kernels import (M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH,
-                      all_finite, control_tick, gather_columns_ahead, gather_rows, read_fleet, step_masks)
-from .mission import ChunkState, Mission, Phase
-
-_DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
-from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from ..slicing.toolpath import Toolpath
+from .kernels import (M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS,
+                      S_QUAT, S_ROT, S_VEL, STATE_WIDTH, all_finite, control_tick, gather_columns_ahead, gather_rows,
+                      read_fleet, step_masks)
+from .mission import ChunkState, Mission, Phase
+from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .references import (NOZZLE, PATH_S, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows,
                          segment_from_rows)
 from .support import SupportMap
+
+_DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
 
 MASS_UPDATE_S = 0.5  # the controller's mass model follows the tanks at this period
 FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
@@ -140,7 +141,8 @@ class FleetSim:
         self.step_dt = self.dt * self.ticks_per_step
         self.chunk_ids = [t.id for t in graph.tasks]
         assets, geoms = _mesh_xml(meshes or {})
-        xml = fleet_mjcf(fleet, n_uavs=self.n, pads=np.asarray(graph.pads), physics_rate_hz=config.flight.physics_rate_hz,
+        xml = fleet_mjcf(fleet, n_uavs=self.n, pads=np.asarray(graph.pads),
+                         physics_rate_hz=config.flight.physics_rate_hz,
                          arm_mode=arm.mode, extra_assets=assets, extra_geoms=geoms, contacts=False)
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
@@ -210,7 +212,8 @@ class FleetSim:
         self._start_motors_at_ctrl()
         self.material = self.capacity.copy()
         self.tank.set(self.material)
-        self.controller = SE3Controller(VehicleParams.from_fleet(self.config.fleet, material_m3=self.material, n=self.n),
+        params = VehicleParams.from_fleet(self.config.fleet, material_m3=self.material, n=self.n)
+        self.controller = SE3Controller(params,
                                         self.config.flight, on_invalid="flag", dt=self.dt)
         self._next_mass_update = MASS_UPDATE_S
         self.wind = Wind(sc.wind, self.n, self.rng)

@@ -15,7 +15,8 @@ from .config import load_train_config, parse_override
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="train_residual.py",
-        description="Train a residual policy on AerialPrint-v0 with stable-baselines3 (Ctrl-C saves the latest policy).",
+        description="Train a residual policy on AerialPrint-v0 with stable-baselines3"
+                    " (Ctrl-C saves the latest policy).",
     )
     p.add_argument("--config", type=Path, default=None, help="training YAML (default: built-in defaults, PPO)")
     p.add_argument("--algo", choices=("ppo", "sac"), default=None, help="override the config's algorithm")

@@ -49,6 +49,10 @@ def policy_env_overrides(policy_path: str | Path) -> dict[str, float | int | boo
 
 def resolve_policy_path(path: str | Path) -> Path:
     """A policy zip from a file or a run folder (``DIR/policy.zip``); a clear error if missing."""
+    from ..data import SHIPPED_POLICY, SHIPPED_POLICY_NAMES
+
+    if str(path) in SHIPPED_POLICY_NAMES and not Path(path).exists():
+        return SHIPPED_POLICY
     p = Path(path)
     if p.is_dir():
         p = p / "policy.zip"

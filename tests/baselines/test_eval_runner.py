@@ -42,7 +42,8 @@ def test_same_seed_same_episode():
 
 def test_parallel_workers_give_the_same_table(tmp_path):
     a = evaluate(classical_controllers(2.0, observer=False), _cfg(), tmp_path / "a", maker=toy_maker, progress=False)
-    b = evaluate(classical_controllers(2.0, observer=False), _cfg(workers=2), tmp_path / "b", maker=toy_maker, progress=False)
+    b = evaluate(classical_controllers(2.0, observer=False), _cfg(workers=2), tmp_path / "b", maker=toy_maker,
+                 progress=False)
     assert a.to_json()["results"] == b.to_json()["results"]
 
 

@@ -66,13 +66,13 @@ def test_bad_arguments_are_named(kwargs: dict, message: str) -> None:
     assert message in str(err.value)
 
 
-def test_off_by_default(dome_plan) -> None:  # noqa: ANN001
+def test_off_by_default(dome_plan) -> None:
     """The default search adds no schedule term: the dome plan's cost is its plain CV."""
     assert SearchConfig().weight_concurrency == 0.0
     assert dome_plan.cost == pytest.approx(dome_plan.cv, abs=1e-12)
 
 
-def test_the_term_needs_a_separation(dome) -> None:  # noqa: ANN001
+def test_the_term_needs_a_separation(dome) -> None:
     from aerial_print_env.geometry.meshes import to_manifold
     from aerial_print_env.geometry.search import beam_search
 

@@ -80,7 +80,7 @@ def tower_grid(nx_: int, ny: int, levels: int, spacing: float, size: float = 0.2
     return plan_from_tree(tree[0], meshes, **kw)  # type: ignore[arg-type]
 
 
-def assert_valid_schedule(tg, schedule=None, tol: float = 1e-6) -> None:  # noqa: ANN001
+def assert_valid_schedule(tg, schedule=None, tol: float = 1e-6) -> None:
     """Every promise of a schedule, checked directly from its slots (independent of planning.validate)."""
     sch = tg.schedule if schedule is None else schedule
     slot = {s.chunk_id: s for s in sch.slots}
@@ -104,7 +104,7 @@ def assert_valid_schedule(tg, schedule=None, tol: float = 1e-6) -> None:  # noqa
         assert sa.end_s <= sb.start_s + tol or sb.end_s <= sa.start_s + tol, (a, b)
 
 
-def problem(print_s, preds, conflicts=(), k=2, transit=1.0, material=None, caps=None) -> Problem:  # noqa: ANN001
+def problem(print_s, preds, conflicts=(), k=2, transit=1.0, material=None, caps=None) -> Problem:
     n = len(print_s)
     nb = [set() for _ in range(n)]
     for i, j in conflicts:

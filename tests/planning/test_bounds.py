@@ -1,4 +1,5 @@
-"""Lower bounds: critical path, work per UAV, one-machine, concurrency and fractional bounds, checked against exact optima."""
+"""Lower bounds: critical path, work per UAV, one-machine, concurrency and fractional bounds, checked against
+exact optima."""
 
 from __future__ import annotations
 

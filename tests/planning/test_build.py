@@ -14,7 +14,7 @@ from aerial_print_env.slicing.toolpath import Toolpath
 from .conftest import assert_valid_schedule, block_row, slab_stack, tower_grid
 
 
-def cfg(count: int, cap_l: float, **schedule: object):  # noqa: ANN201
+def cfg(count: int, cap_l: float, **schedule: object):
     return load_config(overrides={"fleet": {"count": count, "capacity_l": [cap_l], "pad_radius": 6.0},
                                   "schedule": dict(schedule)})
 

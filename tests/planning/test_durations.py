@@ -14,7 +14,7 @@ from aerial_print_env.slicing.toolpath import Toolpath
 from .conftest import box
 
 
-def _toolpath(start, end, feed) -> Toolpath:  # noqa: ANN001
+def _toolpath(start, end, feed) -> Toolpath:
     n = len(start)
     return Toolpath(np.array(start, float), np.array(end, float), np.full(n, 1e-7), np.array(feed, float),
                     np.zeros(n, int), np.ones(n, np.int8), np.tile([0.0, 0.0, 1.0], (n, 1)))

@@ -9,7 +9,7 @@ from aerial_print_env.planning.render import render_gantt, render_taskgraph
 from .conftest import tower_grid
 
 
-def test_pictures_are_written(tmp_path) -> None:  # noqa: ANN001
+def test_pictures_are_written(tmp_path) -> None:
     tg = build_task_graph(tower_grid(2, 2, 3, spacing=2.0),
                           load_config(overrides={"fleet": {"count": 4, "capacity_l": [8.0]}}))
     for fn, name in ((render_taskgraph, "taskgraph.png"), (render_gantt, "gantt.png")):

@@ -84,7 +84,7 @@ def test_greedy_assignment_keeps_the_rest_packable() -> None:
 
 
 @st.composite
-def random_problem(draw):  # noqa: ANN001, ANN201
+def random_problem(draw):
     n = draw(st.integers(1, 9))
     k = draw(st.integers(1, 4))
     print_s = draw(st.lists(st.floats(1, 100), min_size=n, max_size=n))
@@ -100,7 +100,7 @@ def random_problem(draw):  # noqa: ANN001, ANN201
 
 @settings(max_examples=60, deadline=None)
 @given(random_problem())
-def test_list_schedule_keeps_every_rule(case) -> None:  # noqa: ANN001
+def test_list_schedule_keeps_every_rule(case) -> None:
     p, a, conflicts = case
     plain = list_schedule(p, a)
     better = perturbed_schedule(p, a, passes=3, seed=1, bases=(conflict_priority(p),))

@@ -25,7 +25,7 @@ def test_schedule_json_has_the_documented_keys() -> None:
     json.dumps(d)
 
 
-def test_round_trip(tmp_path) -> None:  # noqa: ANN001
+def test_round_trip(tmp_path) -> None:
     tg = _tg()
     path = tg.save(tmp_path / "schedule.json")
     back = TaskGraph.load(path)

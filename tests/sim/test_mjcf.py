@@ -31,7 +31,8 @@ def test_every_uav_has_its_named_parts(mode):
     for i in range(3):
         for k in range(4):
             a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"uav_{i}_rotor_{k}")
-            np.testing.assert_allclose(m.actuator_gear[a], [0, 0, 1, 0, 0, ROTOR_SPIN[k] * FLEET.uav.torque_coefficient])
+            gear = [0, 0, 1, 0, 0, ROTOR_SPIN[k] * FLEET.uav.torque_coefficient]
+            np.testing.assert_allclose(m.actuator_gear[a], gear)
             np.testing.assert_allclose(m.actuator_ctrlrange[a], [0, FLEET.uav.max_rotor_thrust])
 
 
@@ -108,6 +109,7 @@ def test_motor_lag_makes_filtered_actuators():
 
 
 def test_extra_geoms_are_inserted():
-    xml = fleet_mjcf(FLEET, n_uavs=1, extra_geoms='<geom name="part" type="box" size="0.1 0.1 0.1" contype="0" conaffinity="0"/>')
+    part = '<geom name="part" type="box" size="0.1 0.1 0.1" contype="0" conaffinity="0"/>'
+    xml = fleet_mjcf(FLEET, n_uavs=1, extra_geoms=part)
     m = mujoco.MjModel.from_xml_string(xml)
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "part") >= 0
