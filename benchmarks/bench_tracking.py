@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from aerial_print_env.config import Config
-from aerial_print_env.flight.plots import plot_error, plot_track
-from aerial_print_env.flight.runner import fly_toolpath
+from aerial_print_env.sim.track_plots import plot_error, plot_track
+from aerial_print_env.sim.runner import fly_toolpath
 from aerial_print_env.flight.shapes import ring_layer
 
 

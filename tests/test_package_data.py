@@ -7,7 +7,7 @@ from pathlib import Path
 from aerial_print_env.data import (CONFIG_DIR, EVAL_CONFIG, HELD_OUT_RESULTS, SHIPPED_POLICY, config_names,
                                    named_config)
 from aerial_print_env.config import load_config
-from aerial_print_env.training.policy import resolve_policy_path
+from aerial_print_env.evaluation.policy import resolve_policy_path
 
 ROOT = Path(__file__).resolve().parents[1]
 

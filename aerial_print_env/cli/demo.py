@@ -37,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handler(args: argparse.Namespace) -> int:
     from ..config.schema import merge
     from ..report.demo import run_demo
-    from ..training.config import parse_override
+    from ..config.schema import parse_override
 
     if args.quick_seconds <= 0:
         raise ValueError(f"--quick-seconds must be > 0, got {args.quick_seconds}")

@@ -64,8 +64,8 @@ def load_chunk_toolpath(plan_dir: Path, chunk_id: int, config, quiet: bool = Tru
 def handler(args: argparse.Namespace) -> int:
     """Load (or slice) the chunk, fly it, write the figures and pictures."""
     from ..config import load_config
-    from ..flight.plots import plot_error, plot_track
-    from ..flight.runner import fly_toolpath
+    from ..sim.track_plots import plot_error, plot_track
+    from ..sim.runner import fly_toolpath
 
     if args.speed is not None and not args.speed > 0:
         raise ValueError(f"--speed must be a positive number of m/s, got {args.speed}")

@@ -12,7 +12,7 @@ class ScheduleConfig:
     """How the task graph is scheduled on the fleet.
 
     The clearance between concurrently printing UAVs is ``fleet.safety_margin``; the separation
-    distance itself is derived from the airframe and arm (see ``planning.separation``).
+    distance itself is derived from the airframe and arm (see ``geometry.separation``).
     """
 
     mode: str = choice("parallel", ("parallel", "sequential"),

@@ -195,3 +195,17 @@ def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any
         else:
             out[k] = v
     return out
+
+
+def parse_override(text: str) -> dict[str, Any]:
+    """``"ppo.n_steps=256"`` -> ``{"ppo": {"n_steps": 256}}`` (the value parsed as YAML): a
+    command line's ``--set KEY=VALUE``."""
+    if "=" not in text:
+        raise ConfigError(f"an override must look like key=value, got {text!r}")
+    key, raw = text.split("=", 1)
+    if not key.strip():
+        raise ConfigError(f"an override needs a key before '=', got {text!r}")
+    value: Any = yaml.safe_load(raw) if raw.strip() else ""
+    for part in reversed(key.strip().split(".")):
+        value = {part: value}
+    return value

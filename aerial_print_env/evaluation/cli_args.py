@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config.schema import ConfigError, merge
-from ..training.config import parse_override
+from ..config.schema import parse_override
 from .config import EvalConfig, load_eval_config
 from .controllers import ControllerSpec, classical_controllers
 from .scenarios import SCENARIOS
@@ -85,7 +85,7 @@ def controllers_from_args(args: argparse.Namespace, cfg: EvalConfig) -> list[Con
     if getattr(args, "no_observer", False):
         specs = [s for s in specs if not s.observer]
     for i, path in enumerate(args.policy):
-        from ..training.policy import resolve_policy_path
+        from .policy import resolve_policy_path
 
         resolve_policy_path(path)
         specs.append(ControllerSpec("residual" if len(args.policy) == 1 else f"residual_{i}", policy=str(path)))

@@ -94,7 +94,7 @@ def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None) -> 
         return observer_actor(action_space, env_cfg)
     if spec.policy is None:
         return zero_actor(action_space)
-    from ..training.policy import load_policy
+    from .policy import load_policy
 
     policy = load_policy(spec.policy)
     if tuple(policy.action_space.shape) != tuple(action_space.shape):

@@ -54,7 +54,7 @@ def shared_env_settings(controllers: list[ControllerSpec]) -> dict[str, Any]:
     (residual scales, policy rate, observation fields), which must agree, plus what the nozzle
     disturbance observer needs to see when one is compared. So that controllers are compared in
     one world: the classical ones at the policy's rate, with its residual scales."""
-    from ..training.policy import policy_env_overrides
+    from .policy import policy_env_overrides
 
     shared: dict[str, Any] = {}
     owner: dict[str, str] = {}

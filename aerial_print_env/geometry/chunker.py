@@ -42,7 +42,7 @@ def _separation(config: Config, search: SearchConfig) -> float | None:
     """The scheduler's separation distance D (m), for the schedule-aware cost term when it is on."""
     if search.weight_concurrency <= 0.0 or search.separation_m > 0:
         return None
-    from ..planning.separation import separation  # the scheduler's own rule, so both agree on D
+    from .separation import separation  # the scheduler's own rule, so both agree on D
 
     phi_max = search.phi_max(config.fleet.extruder.phi_extr)
     return separation(config.fleet, phi_max, config.schedule.max_body_tilt_deg).distance

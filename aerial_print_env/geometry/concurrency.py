@@ -1,7 +1,7 @@
 """The chunker's schedule-aware term: how many chunks of a tree could be printed at the same time.
 
 Two UAVs may print at once only when their chunks' footprints (the chunks projected on the
-ground) are at least the separation distance D apart (see ``planning.separation``). A plan whose
+ground) are at least the separation distance D apart (see ``geometry.separation``). A plan whose
 chunks are long horizontal rings or stacked slabs leaves every pair in conflict, so the fleet
 prints one chunk at a time whatever the scheduler does. This term counts the leaves that can
 print together: the size of an independent set of the leaves' conflict graph (footprints closer

@@ -3,7 +3,7 @@
 from .build import build_task_graph
 from .dependencies import build_dependency_graph, check_print_order
 from .errors import PlanningError
-from .separation import Separation, separation
+from ..geometry.separation import Separation, separation
 from .taskgraph import ChunkTask, Schedule, Slot, TaskGraph
 from .validate import violations
 

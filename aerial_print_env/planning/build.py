@@ -19,7 +19,7 @@ from .errors import PlanningError
 from .problem import Problem
 from .bounds import conflict_priority, lower_bound
 from .schedule import Timing, list_schedule, order_search, perturbed_schedule, sequential_schedule
-from .separation import Separation, conflict_pairs, footprint, footprint_distances, separation
+from ..geometry.separation import Separation, conflict_pairs, footprint, footprint_distances, separation
 from .taskgraph import ChunkTask, Schedule, Slot, TaskGraph
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import networkx as nx
 
 from .bounds import LowerBound
-from .separation import Separation
+from ..geometry.separation import Separation
 
 Vec3 = tuple[float, float, float]
 

@@ -70,7 +70,7 @@ def _load_policy(path: Path | str | None, cfg: Config) -> Callable[[np.ndarray],
         from .fleet_print import observer_policy
 
         return observer_policy(cfg.env)
-    from ..training.policy import load_policy
+    from ..evaluation.policy import load_policy
 
     return load_policy(path)
 
@@ -138,7 +138,7 @@ def shared_settings(policy: Path | None) -> dict[str, Any]:
     """The env settings every controller of the demo runs in: the shipped policy's (policy rate,
     residual scales, observation fields), and the disturbance observer's filtered error."""
     from ..evaluation.controllers import OBSERVER_ENV
-    from ..training.policy import policy_env_overrides
+    from ..evaluation.policy import policy_env_overrides
 
     shared = dict(policy_env_overrides(policy)) if policy is not None else {}
     if not shared.get("error_filter_s", 0.0) > 0:

@@ -7,8 +7,8 @@ the zero residual (exactly the classical controller) while they take off, wait, 
 A policy trained with the memory fields of the observation (``env.error_filter_s``,
 ``env.observe_previous_action``) gets them from an :class:`~aerial_print_env.envs.common.ObservationMemory`
 kept here and cleared while a UAV is not printing, so each print starts from a clear memory as in training.
-The files of ``aerial-print simulate`` (metrics.json, beads.ply, final.png) are written by that
-command's own writer; the bead deviations against time feed the tracking plot.
+The files of ``aerial-print simulate`` (metrics.json, beads.ply, final.png) are written by the
+same writer (:mod:`aerial_print_env.report.print_files`); the bead deviations against time feed the tracking plot.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
                     progress: bool = True, bar_position: int | None = None, render: bool = True) -> FleetPrint:
     """Print the plan in ``plan_dir`` with the fleet; ``policy`` None means the classical controller;
     ``render`` False leaves out ``final.png`` (a MuJoCo render of the beads, ~30 s on a CPU)."""
-    from ..cli.simulate import write_results
+    from .print_files import write_results
     from ..envs.common import ObservationMemory, memory_dim
     from ..envs.parallel import AerialPrintParallelEnv
 

@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from ..config.schema import ConfigError, merge
-from .config import load_train_config, parse_override
+from ..config.schema import ConfigError, merge, parse_override
+from .config import load_train_config
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -100,18 +100,3 @@ def load_train_config(path: str | Path | None = None, overrides: Mapping[str, An
     if overrides:
         data = merge(data, overrides)
     return from_mapping(TrainConfig, data)
-
-
-def parse_override(text: str) -> dict[str, Any]:
-    """``"ppo.n_steps=256"`` -> ``{"ppo": {"n_steps": 256}}`` (the value parsed as YAML)."""
-    import yaml
-
-    if "=" not in text:
-        raise ConfigError(f"an override must look like key=value, got {text!r}")
-    key, raw = text.split("=", 1)
-    if not key.strip():
-        raise ConfigError(f"an override needs a key before '=', got {text!r}")
-    value: Any = yaml.safe_load(raw) if raw.strip() else ""
-    for part in reversed(key.strip().split(".")):
-        value = {part: value}
-    return value

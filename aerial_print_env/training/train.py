@@ -23,7 +23,7 @@ import yaml
 from ..config.schema import to_mapping
 from .callbacks import SaveStatsOnBest, TqdmCallback, WallClockLimit
 from .config import TrainConfig
-from .policy import save_policy
+from ..evaluation.policy import save_policy
 from .signals import QuietWorker, interruptible
 
 EnvFactory = Callable[[], gym.Env]
@@ -140,7 +140,7 @@ def residual_scales(cfg: TrainConfig) -> dict[str, float | int | bool]:
     if not cfg.env_id.startswith("AerialPrint"):
         return {}
     from ..envs.common import resolve_config
-    from .policy import POLICY_ENV_KEYS
+    from ..evaluation.policy import POLICY_ENV_KEYS
 
     kwargs = default_env_factory(cfg).kwargs if cfg.scenario else dict(cfg.env_kwargs)
     env_cfg = resolve_config(kwargs)[0].env
@@ -273,7 +273,7 @@ def train(
 
 def _plot_curve(run: Path) -> None:
     """``training_curve.png`` in the run folder: returns and the held-out RMS ratio against steps."""
-    from ..report.plots import plot_training_curve
+    from .curve import plot_training_curve
 
     try:
         plot_training_curve(run, run / "training_curve.png")

@@ -16,8 +16,9 @@ from aerial_print_env.config import ConfigError
 from aerial_print_env.evaluation.config import load_eval_config
 from aerial_print_env.evaluation.controllers import ControllerSpec
 from aerial_print_env.evaluation.runner import evaluate
-from aerial_print_env.training.config import load_train_config, parse_override
-from aerial_print_env.training.policy import load_policy, resolve_policy_path, stats_path
+from aerial_print_env.config.schema import parse_override
+from aerial_print_env.training.config import load_train_config
+from aerial_print_env.evaluation.policy import load_policy, resolve_policy_path, stats_path
 from aerial_print_env.training.train import train
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -173,7 +174,7 @@ def test_sac_zero_init_mean_starts_at_the_classical_controller_with_its_log_std(
 
 
 def test_residual_scales_travel_with_the_policy(tmp_path):
-    from aerial_print_env.training.policy import policy_env_overrides, save_policy
+    from aerial_print_env.evaluation.policy import policy_env_overrides, save_policy
     from aerial_print_env.training.train import residual_scales
 
     cfg = load_train_config(None, {"env_kwargs": {"overrides": {"env": {"residual_position": 0.003,
@@ -197,7 +198,7 @@ def test_residual_scales_travel_with_the_policy(tmp_path):
 def test_numpy_actor_matches_predict(algo):
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from aerial_print_env.training.policy import numpy_actor
+    from aerial_print_env.evaluation.policy import numpy_actor
     from aerial_print_env.training.train import _build_model
 
     venv = DummyVecEnv([ToyFactory()])

@@ -9,7 +9,7 @@ import pytest
 
 from aerial_print_env.config import ConfigError, ScheduleConfig, load_config
 from aerial_print_env.geometry import builtin_mesh
-from aerial_print_env.planning.separation import separation
+from aerial_print_env.geometry.separation import separation
 
 SHELTER = Path(__file__).resolve().parents[2] / "configs" / "shelter.yaml"
 

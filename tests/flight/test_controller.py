@@ -11,7 +11,7 @@ from aerial_print_env.config import FleetConfig, FlightConfig
 from aerial_print_env.flight.controller import (ControlInputError, SE3Controller, desired_attitude,
                                                 flat_feedforward, vee)
 from aerial_print_env.flight.params import GRAVITY, VehicleParams
-from aerial_print_env.flight.runner import simulate
+from aerial_print_env.sim.runner import simulate
 from aerial_print_env.flight.state import FlatReference, FleetState
 from aerial_print_env.flight.trajectory import Reference
 

@@ -16,7 +16,7 @@ from aerial_print_env.geometry import builtin_mesh, chunk_mesh
 from aerial_print_env.geometry.concurrency import ConcurrencyModel, greedy_independent_set
 from aerial_print_env.geometry.cut import Piece
 from aerial_print_env.planning.dependencies import build_dependency_graph
-from aerial_print_env.planning.separation import separation
+from aerial_print_env.geometry.separation import separation
 
 SHELTER = Path(__file__).resolve().parents[2] / "configs" / "shelter.yaml"
 

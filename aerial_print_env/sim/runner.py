@@ -31,11 +31,11 @@ import numpy as np
 from ..config.fleet import FleetConfig
 from ..config.flight import FlightConfig
 from ..slicing.toolpath import Toolpath
-from .controller import ControlInputError, SE3Controller
-from .kinematics import arm_vector, forward
-from .params import VehicleParams
-from .state import FleetState
-from .trajectory import Reference, body_reference_from, nozzle_reference
+from ..flight.controller import ControlInputError, SE3Controller
+from ..flight.kinematics import arm_vector, forward
+from ..flight.params import VehicleParams
+from ..flight.state import FleetState
+from ..flight.trajectory import Reference, body_reference_from, nozzle_reference
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +121,7 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
     flight and returns what was flown (``failure == "interrupted"``)."""
     from tqdm import tqdm
 
-    from ..sim.mjcf import FleetIndex, TankMass, fleet_mjcf
+    from .mjcf import FleetIndex, TankMass, fleet_mjcf
 
     flight = flight or FlightConfig()
     t_setup = time.perf_counter()

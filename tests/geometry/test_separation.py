@@ -7,7 +7,7 @@ import math
 import pytest
 
 from aerial_print_env.config import ArmConfig, FleetConfig
-from aerial_print_env.planning.separation import (
+from aerial_print_env.geometry.separation import (
     arm_reach, conflict_pairs, footprint, footprint_distances, separation,
 )
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerial_print_env.config import FleetConfig, FlightConfig
-from aerial_print_env.flight.runner import fly_toolpath, simulate
+from aerial_print_env.sim.runner import fly_toolpath, simulate
 from aerial_print_env.flight.shapes import circle, square
 from aerial_print_env.flight.trajectory import body_reference_from, nozzle_reference
 

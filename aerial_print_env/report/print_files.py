@@ -1,0 +1,94 @@
+"""What a fleet print leaves on disk: ``metrics.json``, ``beads.ply`` and ``final.png``.
+
+Written by ``aerial-print simulate`` and by the demo's fleet prints alike (one writer, so both
+produce the same files).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+
+def part_camera(sim) -> dict:  # noqa: ANN001
+    """A camera that frames the printed part."""
+    import numpy as np
+
+    lo = np.min([t.extent_lo for t in sim.graph.tasks], axis=0)
+    hi = np.max([t.extent_hi for t in sim.graph.tasks], axis=0)
+    centre = (lo + hi) / 2
+    size = float(np.max(hi - lo))
+    return {"lookat": centre, "distance": 2.2 * size + 0.3, "azimuth": 135.0, "elevation": -28.0}
+
+
+def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
+                  steps: int, render: bool = True) -> None:
+    """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far."""
+    from ..envs.common import episode_metrics
+
+    sim = env.sim
+    sim.deposition.finish()
+    whole, per = episode_metrics(sim, env.paths)
+    doc = {
+        "scenario": env.config.scenario.name,
+        "interrupted": interrupted,
+        "sim_seconds": sim.time,
+        "wall_seconds": wall,
+        "realtime_factor": sim.time / wall if wall > 0 else None,
+        "setup_seconds": setup_s,
+        "steps": steps,
+        "makespan_planned_s": env.assets.graph.makespan_s,
+        "whole": whole,
+        "chunks": {str(k): v for k, v in per.items()},
+        "crashes": whole["crash_events"],
+    }
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False, default=_plain) + "\n")
+    sim.deposition.save_ply(out / "beads.ply")
+    if render:
+        final_png(sim, out / "final.png")
+    print(f"wrote {out / 'metrics.json'}, {out / 'beads.ply'}" + (f", {out / 'final.png'}" if render else "") +
+          f" ({whole['beads']} beads, coverage {whole['coverage']:.3f}, RMS {whole['rms_mm']:.2f} mm,"
+          f" within 1 mm {whole['within_1mm']:.3f}, unsupported {whole['unsupported']:.3f},"
+          f" {whole['crashes']} crashes{', interrupted' if interrupted else ''})")
+
+
+def _plain(x):  # noqa: ANN001, ANN202
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if hasattr(x, "item"):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {x!r}")
+
+
+def final_png(sim, path: Path) -> None:  # noqa: ANN001
+    """The printed structure (beads coloured by chunk): a MuJoCo render, or a matplotlib scatter
+    where offscreen rendering is unavailable."""
+    import imageio.v2 as imageio
+
+    try:
+        img = sim.render(1280, 720, camera=part_camera(sim), max_beads=30000)
+        imageio.imwrite(path, img)
+        return
+    except Exception:
+        pass
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..sim.deposition import chunk_colors
+
+    dep = sim.deposition
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    if dep.count:
+        step = max(1, dep.count // 30000)
+        c = dep.centre[::step]
+        ax.scatter(c[:, 0], c[:, 1], c[:, 2], s=2, c=chunk_colors(dep.chunk[::step]) / 255.0, depthshade=False)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title("printed beads by chunk")
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
