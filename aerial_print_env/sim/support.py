@@ -130,6 +130,28 @@ def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, he
                 _insert(lo, hi, count, i, j, top, top + thick, join)
 
 
+@njit(cache=True, nogil=True)
+def fill_part(lo, hi, count, x0, y0, cell, occupy, centres, height, low, high):
+    """Lay a part printed before (beads ``centres`` (M, 3), all held up) into the map at once: each
+    cell its footprints touch gets one interval from the lowest bead bottom to the highest top
+    there (``low``/``high``: scratch (nx, ny), +inf/-inf on entry and on return)."""
+    nx, ny = count.shape[0], count.shape[1]
+    for b in range(centres.shape[0]):
+        ci = int(math.floor((centres[b, 0] - x0) / cell))
+        cj = int(math.floor((centres[b, 1] - y0) / cell))
+        z = centres[b, 2]
+        for f in range(occupy.shape[0]):
+            i, j = ci + occupy[f, 0], cj + occupy[f, 1]
+            if 0 <= i < nx and 0 <= j < ny:
+                low[i, j] = min(low[i, j], z - height)
+                high[i, j] = max(high[i, j], z)
+    for i in range(nx):
+        for j in range(ny):
+            if high[i, j] > low[i, j]:
+                _insert(lo, hi, count, i, j, low[i, j], high[i, j], 1e-6)
+                low[i, j], high[i, j] = np.inf, -np.inf
+
+
 def footprint(radius: float, cell: float) -> np.ndarray:
     """Cell offsets (F, 2) whose centres lie within ``radius`` of a cell's centre."""
     r = max(int(math.ceil(radius / cell)), 0)
@@ -167,10 +189,26 @@ class SupportMap:
         self.lo = np.zeros((*self.shape, SLOTS), dtype=np.float32)
         self.hi = np.zeros((*self.shape, SLOTS), dtype=np.float32)
         self.count = np.zeros(self.shape, dtype=np.int8)
+        self._low: np.ndarray | None = None  # scratch of fill()
+        self._high: np.ndarray | None = None
 
     def reset(self) -> None:
         """No material on the site (the ground remains)."""
         self.count[:] = 0
+
+    def fill(self, centres: np.ndarray) -> None:
+        """Lay a part printed before (beads (M, 3)) as held up, at once: each cell it covers holds one
+        interval of material from its lowest to its highest bead there (a column model of that part:
+        a void below its bottom stays a void, one inside it is filled). Thousands of times faster
+        than settling the beads one by one, for the part an episode starts on."""
+        centres = np.ascontiguousarray(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
+        if not len(centres):
+            return
+        if self._low is None:
+            self._low = np.full(self.shape, np.inf)
+            self._high = np.full(self.shape, -np.inf)
+        fill_part(self.lo, self.hi, self.count, self.x0, self.y0, self.cell, self.occupy, centres, self.height,
+                  self._low, self._high)
 
     def settle(self, centres: np.ndarray, volume: np.ndarray, force: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Settle beads (M, 3) of ``volume`` (M,) m^3 in order; their fall (M,), m, and whether each

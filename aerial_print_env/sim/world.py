@@ -240,7 +240,7 @@ class FleetSim:
             centre, vol = ideal_beads(tp, self.deposition.spacing)
             new = self.deposition.lay(centre, vol, -1.0, cid, -1)
             self.grid.add(self.deposition.centre[new])
-            self.support.settle(centre, vol, force=True)  # the part printed before holds
+            self.support.fill(centre)  # the part printed before holds
             done = float(vol.sum())
             for u in {self.mission.slots[cid].uav} if cid in self.mission.slots else set():
                 self.material[u] = max(self.material[u] - done, 0.0)

@@ -11,7 +11,7 @@ from aerial_print_env.geometry.separation import (
     arm_reach, conflict_pairs, footprint, footprint_distances, separation,
 )
 
-from .conftest import box
+from ..planning.conftest import box
 
 
 def test_distance_formula_rigid_arm() -> None:

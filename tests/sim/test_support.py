@@ -98,3 +98,17 @@ def test_footprint_and_bad_parameters() -> None:
         SupportMap(np.zeros(3), np.ones(3), W, 0.0)
     with pytest.raises(ValueError, match="min_fraction"):
         SupportMap(np.zeros(3), np.ones(3), W, H, min_fraction=0.0)
+
+
+def test_a_part_filled_at_once_holds_like_one_settled_bead_by_bead() -> None:
+    """``fill`` (the part an episode starts on) supports the next layer as settling it would."""
+    walls = np.concatenate([line(0.0, (k + 1) * H) for k in range(4)])
+    a, b = site(), site()
+    a.fill(walls)
+    b.settle(walls, VOL, force=True)
+    for m in (a, b):
+        _, unsupported = m.settle(line(0.0, 5 * H), VOL)
+        assert not unsupported.any()
+        _, unsupported = m.settle(line(0.0, 5 * H + 0.02), VOL)
+        assert unsupported.all()
+    a.fill(np.zeros((0, 3)))  # nothing to lay: nothing happens
