@@ -10,30 +10,14 @@ non-finite state is reported apart, since it ends the whole episode.
 
 from __future__ import annotations
 
-import enum
 import math
 
 import numpy as np
 
 from ..config.fleet import FleetConfig
 from ..config.scenario import FailureConfig
+from .failure_codes import Failure as Failure  # re-exported: the codes live in failure_codes
 from .kernels import failure_codes
-
-
-class Failure(enum.IntEnum):
-    """Why a UAV was terminated (0: it was not)."""
-
-    NONE = 0
-    HIT_GROUND = 1
-    HIT_UAV = 2
-    HIT_PART = 3
-    FLIP = 4
-    LEFT_SITE = 5
-    NAN_STATE = 6
-
-    @property
-    def reason(self) -> str:
-        return self.name.lower()
 
 
 class UAVShape:

@@ -16,12 +16,14 @@ import numpy as np
 from numba import njit
 
 from ..flight.kernel import lee_fleet
+from .failure_codes import Failure
+from .references import FLOW, REF_YAW
 
 #: columns of the state block written by :func:`read_fleet`
 S_POS, S_VEL, S_OMEGA, S_QUAT, S_ROT, S_ARM, S_ARM_RATE, S_NOZZLE = (
     slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 13), slice(13, 22), 22, 23, slice(24, 27))
 STATE_WIDTH = 27
-_POOL_YAW, _POOL_FLOW = 24, 27  # yaw and flow columns of a track-pool row (sim.references)
+_POOL_YAW, _POOL_FLOW = REF_YAW, FLOW  # yaw and flow columns of a track-pool row (sim.references)
 
 
 @njit("void(float64[:], float64[:], int64[:], int64[:], int64[:], int64[:], float64, float64, float64,"
@@ -83,7 +85,9 @@ def gather_columns_ahead(data, offset, start_tick, length, tick, ahead, col, out
                 out[i, m, j] = data[r, col + j]
 
 
-_F_LEFT_SITE, _F_FLIP, _F_HIT_GROUND, _F_HIT_UAV, _F_HIT_PART, _F_NAN = 5, 4, 1, 2, 3, 6  # sim.failures.Failure
+# the failure codes, as compile-time constants of the kernels (their one layout: sim.failure_codes)
+_F_LEFT_SITE, _F_FLIP, _F_HIT_GROUND = int(Failure.LEFT_SITE), int(Failure.FLIP), int(Failure.HIT_GROUND)
+_F_HIT_UAV, _F_HIT_PART, _F_NAN = int(Failure.HIT_UAV), int(Failure.HIT_PART), int(Failure.NAN_STATE)
 
 
 @njit(cache=True)

@@ -51,8 +51,8 @@ from .kernels import (M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, S_ARM, S_AR
                       read_fleet, step_masks)
 from .mission import ChunkState, Mission, Phase
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
-from .references import (NOZZLE, PATH_S, REF_YAW, Track, TrackPool, flat_from_rows, nozzle_from_rows,
-                         segment_from_rows)
+from .references import (BODY, BODY_ACC, BODY_VEL, NOZZLE, OMEGA_D, PATH_S, REF_YAW, Track, TrackPool,
+                         flat_from_rows, nozzle_from_rows, segment_from_rows)
 from .support import SupportMap
 
 _DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
@@ -272,12 +272,12 @@ class FleetSim:
         """Put UAV ``u`` on a reference row: position, velocity, flat attitude, body rates."""
         from ..flight.kinematics import flat_attitude
 
-        rot = flat_attitude(row[6:9][None], np.array([row[REF_YAW]]))[0]
+        rot = flat_attitude(row[BODY_ACC][None], np.array([row[REF_YAW]]))[0]
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, rot.ravel())
         d, idx = self.data, self.index
-        d.qpos[idx.qpos[u]] = np.r_[row[0:3], quat]
-        d.qvel[idx.qvel[u]] = np.r_[row[3:6], row[15:18]]
+        d.qpos[idx.qpos[u]] = np.r_[row[BODY], quat]
+        d.qvel[idx.qvel[u]] = np.r_[row[BODY_VEL], row[OMEGA_D]]
         if self._has_arm[u]:
             d.qpos[idx.arm_qpos[u]] = self.config.fleet.arm.tilt
             d.qvel[idx.arm_qvel[u]] = 0.0
