@@ -121,7 +121,6 @@ class AerialPrintParallelEnv(ParallelEnv):
             self.memory.reset()
         self.agents = [a for a in self.possible_agents]
         self._live = set(self.agents)
-        self._finished: set[str] = set()
         obs = self._observe()
         return obs, dict(zip(self.agents, self._infos([self.agent_index[a] for a in self.agents])))
 
@@ -134,9 +133,6 @@ class AerialPrintParallelEnv(ParallelEnv):
             idx = self._rows_of.setdefault(names, np.array([self.agent_index[a] for a in names], dtype=np.int64))
         o = observations(self.sim, self.config.env, idx, self.memory)
         return {a: o[j] for j, a in enumerate(self.agents)}
-
-    def _info(self, u: int) -> dict:
-        return self._infos([u])[0]
 
     def _infos(self, uavs: list[int]) -> list[dict]:
         """The per-agent info of the given UAVs (arrays read once as lists: this runs every step)."""

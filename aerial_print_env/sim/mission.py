@@ -18,7 +18,7 @@ runs only over the UAVs that change phase, at policy-step boundaries.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
@@ -66,7 +66,6 @@ class ChunkLog:
     end_s: float = float("nan")
     done_s: float = float("nan")
     state: ChunkState = ChunkState.PENDING
-    extra: dict = field(default_factory=dict)
 
 
 class Mission:
@@ -170,20 +169,8 @@ class Mission:
         return self.offset + np.minimum(np.maximum(k + ahead, 0), self.length - 1)
 
     @property
-    def printing(self) -> np.ndarray:
-        return self.phase == _PRINT
-
-    @property
-    def held(self) -> np.ndarray:
-        """UAVs held kinematically: docked or finished (on the pad)."""
-        return (self.phase == _DOCKED) | (self.phase == _FINISHED)
-
-    @property
     def flying(self) -> np.ndarray:
         return (self.phase != _DOCKED) & (self.phase != _FINISHED) & (self.phase != _FAILED)
-
-    def track_done(self, tick: int) -> np.ndarray:
-        return tick - self.start_tick >= self.length - 1
 
     # -- chunk logic -------------------------------------------------------------------------
     def _ready(self, cid: int) -> bool:
@@ -235,7 +222,7 @@ class Mission:
             phase[u] != _FINISHED and phase[u] != _FAILED and (tick - start[u] >= length[u] - 1 or phase[u] == _HOLD)))]
         if not due:
             return events
-        done = [tick - s >= ln - 1 for s, ln in zip(start, length)]  # track_done(tick), as a list
+        done = [tick - s >= ln - 1 for s, ln in zip(start, length)]
         for u in due:
             ph = int(self.phase[u])
             if ph in (_FAILED, _FINISHED):

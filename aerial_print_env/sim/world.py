@@ -39,7 +39,7 @@ import trimesh
 from ..config import Config, ConfigError
 from ..flight.controller import SE3Controller
 from ..flight.kernel import OUT_WIDTH
-from ..flight.params import GRAVITY, VehicleParams
+from ..flight.params import VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
@@ -491,11 +491,6 @@ class FleetSim:
 
     def chunk_states(self) -> dict[int, str]:
         return {cid: log.state.name.lower() for cid, log in self.mission.log.items()}
-
-    def hover_check(self) -> float:
-        """Weight of the heaviest UAV over its rotors' total thrust (a sanity figure)."""
-        p = VehicleParams.from_fleet(self.config.fleet, n=self.n)
-        return float(np.max(p.mass * GRAVITY / (4 * p.max_thrust)))
 
     # -- rendering -------------------------------------------------------------------------
     def render(self, width: int = 640, height: int = 480, camera: dict | None = None,
