@@ -12,7 +12,7 @@ arm), and a learned controller sends its policy's action.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -46,6 +46,17 @@ class ControllerSpec:
 #: the env settings the disturbance observer needs: the filtered nozzle error, measured from where
 #: the residual sent the nozzle (observation only: they never change a rollout)
 OBSERVER_ENV = {"error_filter_s": 1.0, "error_filter_reference": "commanded"}
+
+
+def with_observer_filter(env: Mapping[str, Any], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """``env`` settings plus what the nozzle disturbance observer must see: the filtered,
+    commanded-referenced nozzle error, unless ``env`` (or the ``base`` settings it goes over)
+    already observes a filtered error."""
+    out = dict(env)
+    if not ({**(base or {}), **out}.get("error_filter_s") or 0) > 0:
+        out.update(OBSERVER_ENV)
+    out.setdefault("error_filter_reference", OBSERVER_ENV["error_filter_reference"])
+    return out
 
 
 def classical_controllers(ki: float = DEFAULT_KI, observer: bool = True) -> list[ControllerSpec]:

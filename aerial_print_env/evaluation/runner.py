@@ -20,7 +20,7 @@ import gymnasium as gym
 from tqdm.auto import tqdm
 
 from .config import EvalConfig
-from .controllers import OBSERVER_ENV, Actor, ControllerSpec, make_actor
+from .controllers import Actor, ControllerSpec, make_actor, with_observer_filter
 from .metrics import episode_record
 from .results import Results
 from .scenarios import env_kwargs, scenario_name
@@ -91,10 +91,7 @@ class GymEnvMaker:
         kwargs = env_kwargs(scenario, ki=ki, extra=self.extra)
         env_over = dict(self.shared)
         if spec.observer:
-            base = (kwargs.get("overrides") or {}).get("env", {})
-            if not (env_over.get("error_filter_s", base.get("error_filter_s", 0.0)) or 0) > 0:
-                env_over.update(OBSERVER_ENV)
-            env_over.setdefault("error_filter_reference", OBSERVER_ENV["error_filter_reference"])
+            env_over = with_observer_filter(env_over, (kwargs.get("overrides") or {}).get("env", {}))
         if env_over and self.env_id.startswith("AerialPrint"):
             kwargs["overrides"] = merge(kwargs.get("overrides") or {}, {"env": env_over})
         return gym.make(self.env_id, **kwargs)

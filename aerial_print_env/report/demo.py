@@ -137,12 +137,11 @@ def _run_prints(jobs: list[tuple[str, Config, Path | None]], plan_dir: Path, roo
 def shared_settings(policy: Path | None) -> dict[str, Any]:
     """The env settings every controller of the demo runs in: the shipped policy's (policy rate,
     residual scales, observation fields), and the disturbance observer's filtered error."""
-    from ..evaluation.controllers import OBSERVER_ENV
-    from ..evaluation.policy import policy_env_overrides
+    from ..evaluation.controllers import ControllerSpec, with_observer_filter
+    from ..evaluation.runner import shared_env_settings
 
-    shared = dict(policy_env_overrides(policy)) if policy is not None else {}
-    if not shared.get("error_filter_s", 0.0) > 0:
-        shared.update(OBSERVER_ENV)
+    policies = [ControllerSpec("residual", policy=str(policy))] if policy is not None else []
+    shared = with_observer_filter(shared_env_settings(policies))
     shared.setdefault("policy_rate_hz", 10.0)
     shared.setdefault("residual_position", 0.008)
     return shared

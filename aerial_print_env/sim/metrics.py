@@ -133,11 +133,8 @@ class PathDistance:
         local = np.arange(len(seg)) - np.repeat(offsets, pieces)
         # sample at the middle of each piece: spacing along the segment at most h
         t = (local + 0.5) / pieces[seg]
-        self.sample_seg = seg
         self._sample_t = t
-        self.sample_weight = self.length[seg] / pieces[seg]
         self.samples = self.a[seg] + t[:, None] * (self.b[seg] - self.a[seg])
-        self._sample_tree = cKDTree(self.samples)
         ends = np.concatenate([self.a, self.b])
         self._tree = cKDTree(np.concatenate([self.samples, ends]))
         self._point_seg = np.concatenate([seg, np.arange(len(ext)), np.arange(len(ext))])
@@ -195,25 +192,6 @@ class PathDistance:
                                    np.ascontiguousarray(s[known]), 0.25 * self.bead_width, d)
             out[known] = d
         return out
-
-    def samples_near(self, points: np.ndarray, radius: float | None = None) -> np.ndarray:
-        """Indices of the path samples within ``radius`` (default half a bead width) of any point."""
-        points = np.asarray(points, dtype=float).reshape(-1, 3)
-        if len(points) == 0:
-            return np.zeros(0, dtype=np.int64)
-        radius = 0.5 * self.bead_width if radius is None else radius
-        hits = self._sample_tree.query_ball_point(points, radius * (1 + 1e-9))
-        return np.unique(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits]))
-
-    def covered_length(self, beads: np.ndarray, radius: float | None = None) -> float:
-        """Planned extrusion length with a bead centre within ``radius`` (default half a bead width), m."""
-        beads = np.asarray(beads, dtype=float).reshape(-1, 3)
-        if len(beads) == 0:
-            return 0.0
-        radius = 0.5 * self.bead_width if radius is None else radius
-        d, _ = cKDTree(beads).query(self.samples, distance_upper_bound=radius * (1 + 1e-9))
-        return float(self.sample_weight[np.isfinite(d)].sum())
-
 
     # -- material along the path -------------------------------------------------------------
     def bins(self) -> tuple[np.ndarray, np.ndarray]:
