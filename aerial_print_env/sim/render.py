@@ -1,13 +1,15 @@
 """Offscreen frames of the fleet world: UAVs and arms from MuJoCo, beads as scene spheres by chunk.
 
 MuJoCo renders offscreen through EGL (``MUJOCO_GL=egl``, GPU or Mesa's software rasteriser) or
-OSMesa (``MUJOCO_GL=osmesa``); without a display :mod:`aerial_print_env.sim` picks ``egl``. Beads are not
+OSMesa (``MUJOCO_GL=osmesa``); when rendering starts without a display and with ``MUJOCO_GL`` unset,
+:func:`ensure_offscreen_gl` picks ``egl``. Beads are not
 MuJoCo bodies: they are added to the scene as user geoms (``mjv_initGeom``), at most
 ``max_beads`` of them (evenly thinned, drawn larger when thinned so the part still looks solid).
 """
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -16,6 +18,21 @@ from .deposition import chunk_colors
 
 if TYPE_CHECKING:
     from .world import FleetSim
+
+
+def ensure_offscreen_gl() -> None:
+    """Use EGL for MuJoCo's offscreen contexts when no display is there and ``MUJOCO_GL`` is unset.
+
+    MuJoCo reads ``MUJOCO_GL`` when it is imported, which may have happened long before the first
+    frame; so the context class it picked (GLFW, which needs a display) is replaced by EGL's too.
+    """
+    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return
+    os.environ["MUJOCO_GL"] = "egl"
+    from mujoco.egl import GLContext
+    from mujoco.rendering.classic import gl_context
+
+    gl_context.GLContext = GLContext
 
 
 def default_camera(sim: "FleetSim") -> dict:
@@ -56,6 +73,7 @@ def render_frame(sim: "FleetSim", width: int, height: int, camera: dict | None, 
     if r is None or r.width != width or r.height != height:
         if r is not None:
             r.close()
+        ensure_offscreen_gl()
         model = sim.model
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
