@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -56,49 +59,14 @@ def handler(args: argparse.Namespace) -> int:
                quiet=args.quiet)
 
 
-def run(cfg, plan_dir: Path, out: Path, seed: int = 0, video: bool = False, frames: int = 600,  # noqa: ANN001
+def run(cfg: Config, plan_dir: Path, out: Path, seed: int = 0, video: bool = False, frames: int = 600,
         quiet: bool = False) -> int:
     """Simulate the plan in ``plan_dir`` and write the results into ``out``; returns the exit code."""
-    from tqdm import tqdm
+    from ..report.fleet_print import run_fleet_print
 
-    from ..envs.parallel import AerialPrintParallelEnv
-    from ..report.print_files import part_camera, write_results
-
-    t_setup = time.perf_counter()
-    env = AerialPrintParallelEnv(config=cfg, plan=plan_dir)
-    setup_s = time.perf_counter() - t_setup
-    sim = env.sim
-    env.reset(seed=seed)
-    limit = env.time_limit
-    writer = None
-    if video:
-        from ..sim.video import VideoWriter
-
-        writer = VideoWriter(out / "print", fps=20)
-    frame_every = max(1, int(round(limit / frames / env.dt))) if video else 0
-    steps, interrupted = 0, False
-    t0 = time.perf_counter()
-    bar = tqdm(total=round(limit), unit="sim s", disable=quiet, desc=f"simulate ({cfg.scenario.name})",
-               dynamic_ncols=True)
-    info: dict = {}
     try:
-        while env.agents:
-            _, _, _, _, info = env.step({})
-            steps += 1
-            if steps % 50 == 0:
-                bar.n = min(round(sim.time), bar.total)
-                bar.set_postfix(beads=sim.deposition.count, done=sum(s == "done" for s in sim.chunk_states().values()),
-                                refresh=False)
-                bar.refresh()
-            if writer is not None and steps % frame_every == 0:
-                writer.add(sim.render(cfg.env.render_width, cfg.env.render_height, camera=part_camera(sim)))
+        run_fleet_print(cfg, plan_dir, out, "se3", seed=seed, progress=not quiet,
+                        video=video, video_frames=frames)
     except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        bar.close()
-        wall = time.perf_counter() - t0
-        write_results(env, out, info, interrupted, wall, setup_s, steps)
-        if writer is not None:
-            print(f"wrote {writer.close()} ({writer.frames} frames)")
-        env.close()
-    return 130 if interrupted else 0
+        return 130
+    return 0

@@ -25,7 +25,7 @@ from .common import (ACTION_DIM, ObservationMemory, RewardTracker, check_action,
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
 PHASE_NAMES = [p.name.lower() for p in Phase]
 FAILURE_NAMES = ["" if f == Failure.NONE else f.reason for f in Failure]
-_FINISHED = int(Phase.FINISHED)
+_FINISHED, _PRINT = int(Phase.FINISHED), int(Phase.PRINT)
 
 
 class AerialPrintParallelEnv(ParallelEnv):
@@ -37,7 +37,9 @@ class AerialPrintParallelEnv(ParallelEnv):
     (``control_mode="residual"``), ``plan`` (a ChunkPlan or a plan folder), ``toolpaths``
     (chunk id -> Toolpath), ``graph`` (a TaskGraph), ``render_mode`` (``"rgb_array"`` or
     ``"human"``); an unknown keyword raises ConfigError. Planning, slicing and reference
-    generation run once and are cached (:mod:`aerial_print_env.envs.assets`).
+    generation run once and are cached (:mod:`aerial_print_env.envs.assets`). The optional memory
+    fields of the observation are cleared for every UAV that did not print during a step, so each
+    print starts from a clear memory, as an episode of the single-UAV environment does.
 
     **Control modes.** ``classical``: the SE(3) controller flies every UAV and actions are ignored
     (pass ``{}``); the environment is the baseline. ``residual``: each agent's action (Box
@@ -176,9 +178,11 @@ class AerialPrintParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset()")
         acc, pos, taken = self._residuals(actions or {})
+        printing = self.sim.mission.phase == _PRINT
         info = self.sim.step(acc, pos)
         if self.memory is not None:
             self.memory.update(self.sim, taken)
+            self.memory.reset(~printing)  # each print starts from a clear memory, as a single-env episode
         failed = np.zeros(self.sim.n, bool)
         failed[info["failed"]] = True
         reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed)

@@ -4,11 +4,11 @@ The classical controller runs the env in ``classical`` mode; a residual policy (
 disturbance observer, :func:`observer_policy`) runs it in ``residual`` mode and acts only for
 UAVs that are printing (the phase it was trained in), with
 the zero residual (exactly the classical controller) while they take off, wait, transit or land.
-A policy trained with the memory fields of the observation (``env.error_filter_s``,
-``env.observe_previous_action``) gets them from an :class:`~aerial_print_env.envs.common.ObservationMemory`
-kept here and cleared while a UAV is not printing, so each print starts from a clear memory as in training.
-The files of ``aerial-print simulate`` (metrics.json, beads.ply, final.png) are written by the
-same writer (:mod:`aerial_print_env.report.print_files`); the bead deviations against time feed the tracking plot.
+The observation's memory fields (``env.error_filter_s``, ``env.observe_previous_action``) are the
+environment's own, cleared while a UAV is not printing, so each print starts from a clear memory
+as in training. ``aerial-print simulate`` runs this same loop; the files (metrics.json,
+beads.ply, final.png) come from one writer (:mod:`aerial_print_env.report.print_files`); the
+bead deviations against time feed the tracking plot.
 """
 
 from __future__ import annotations
@@ -55,20 +55,20 @@ class FleetPrint:
 
 def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, controller: str,
                     policy: Callable[[np.ndarray], np.ndarray] | None = None, seed: int = 0,
-                    progress: bool = True, bar_position: int | None = None, render: bool = True) -> FleetPrint:
-    """Print the plan in ``plan_dir`` with the fleet; ``policy`` None means the classical controller;
-    ``render`` False leaves out ``final.png`` (a MuJoCo render of the beads, ~30 s on a CPU)."""
-    from .print_files import write_results
-    from ..envs.common import ObservationMemory, memory_dim
+                    progress: bool = True, bar_position: int | None = None, render: bool = True,
+                    video: bool = False, video_frames: int = 600) -> FleetPrint:
+    """Print the plan in ``plan_dir`` with the fleet and write its files into ``out_dir``.
+
+    The one episode loop of ``aerial-print simulate`` and of the demo. ``policy`` None means the
+    classical controller; ``render`` False leaves out ``final.png`` (a MuJoCo render of the beads,
+    ~30 s on a CPU); ``video`` also writes ``print.mp4`` (``print.gif`` without imageio-ffmpeg)
+    of ``video_frames`` frames. Ctrl-C stops the print, writes the files for what was printed
+    and raises KeyboardInterrupt again."""
+    from .print_files import part_camera, write_results
     from ..envs.parallel import AerialPrintParallelEnv
 
     mode = "classical" if policy is None else "residual"
     cfg = from_mapping(Config, merge(to_mapping(config), {"env": {"control_mode": mode}}))
-    with_memory = policy is not None and memory_dim(cfg.env) > 0
-    memory_cfg = cfg.env
-    if with_memory:  # the env observes the base fields; the memory fields are added here
-        cfg = from_mapping(Config, merge(to_mapping(cfg), {"env": {"error_filter_s": 0.0,
-                                                                   "observe_previous_action": False}}))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_setup = time.perf_counter()
@@ -77,8 +77,12 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     obs, infos = env.reset(seed=seed)
     sim = env.sim
     zero = np.zeros(env.action_space(env.possible_agents[0]).shape, dtype=np.float32)
-    memory = ObservationMemory(sim.n, memory_cfg, env.dt, sim.config.flight.kx) if with_memory else None
-    index = env.agent_index
+    writer, frame_every = None, 0
+    if video:
+        from ..sim.video import VideoWriter
+
+        writer = VideoWriter(out / "print", fps=20)
+        frame_every = max(1, int(round(env.time_limit / video_frames / env.dt)))
     bar = tqdm(total=round(env.time_limit), unit="sim s", desc=f"fleet print ({controller})",
                disable=not progress, dynamic_ncols=True, leave=False, position=bar_position)
     steps, interrupted, info = 0, False, {}
@@ -90,38 +94,26 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
                 printing = [a for a in env.agents if infos.get(a, {}).get("phase") == "print"]
                 actions = {a: zero for a in env.agents}
                 if printing:
-                    x = np.stack([obs[a] for a in printing])
-                    if memory is not None:
-                        u = np.array([index[a] for a in printing])
-                        rt = np.swapaxes(sim.measured.rotation[u], 1, 2)
-                        x = np.concatenate([x, memory.features(rt, u)], axis=1).astype(np.float32)
-                    acts = policy(x)
+                    acts = policy(np.stack([obs[a] for a in printing]))
                     actions.update({a: np.clip(acts[j], -1.0, 1.0) for j, a in enumerate(printing)})
             obs, _, _, _, infos = env.step(actions)
-            if memory is not None:
-                taken = np.zeros((sim.n, zero.shape[0]))
-                for a, act in actions.items():
-                    taken[index[a]] = act
-                memory.update(sim, taken)
-                acted = np.zeros(sim.n, bool)
-                acted[[index[a] for a in printing]] = True
-                memory.reset(~acted)  # a print's first observation has a clear memory, as in training
             info = infos
             steps += 1
             if steps % 100 == 0:
                 bar.n = min(round(sim.time), bar.total)
                 bar.set_postfix(beads=sim.deposition.count, refresh=False)
                 bar.refresh()
+            if writer is not None and steps % frame_every == 0:
+                writer.add(sim.render(cfg.env.render_width, cfg.env.render_height, camera=part_camera(sim)))
     except KeyboardInterrupt:
         interrupted = True
     finally:
         bar.close()
-    wall = time.perf_counter() - t0
-    write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall, setup_s, steps,
-                  render=render)
-    import json
-
-    metrics = json.loads((out / "metrics.json").read_text())
+        wall = time.perf_counter() - t0
+        metrics = write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall,
+                                setup_s, steps, render=render)
+        if writer is not None:
+            print(f"wrote {writer.close()} ({writer.frames} frames)")
     dep = sim.deposition
     n = dep.count
     dev = np.full(n, np.nan)

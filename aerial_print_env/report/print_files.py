@@ -23,8 +23,9 @@ def part_camera(sim) -> dict:  # noqa: ANN001
 
 
 def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
-                  steps: int, render: bool = True) -> None:
-    """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far."""
+                  steps: int, render: bool = True) -> dict:
+    """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far;
+    returns what metrics.json holds (non-finite figures as None)."""
     from ..envs.common import episode_metrics
 
     sim = env.sim
@@ -43,7 +44,8 @@ def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, se
         "chunks": {str(k): v for k, v in per.items()},
         "crashes": whole["crash_events"],
     }
-    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False, default=_plain) + "\n")
+    text = json.dumps(doc, indent=2, allow_nan=False, default=_plain)
+    (out / "metrics.json").write_text(text + "\n")
     sim.deposition.save_ply(out / "beads.ply")
     if render:
         final_png(sim, out / "final.png")
@@ -51,6 +53,7 @@ def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, se
           f" ({whole['beads']} beads, coverage {whole['coverage']:.3f}, RMS {whole['rms_mm']:.2f} mm,"
           f" within 1 mm {whole['within_1mm']:.3f}, unsupported {whole['unsupported']:.3f},"
           f" {whole['crashes']} crashes{', interrupted' if interrupted else ''})")
+    return json.loads(text)
 
 
 def _plain(x):  # noqa: ANN001, ANN202

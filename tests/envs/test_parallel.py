@@ -169,18 +169,23 @@ def test_render_returns_a_nonblank_image(kwargs) -> None:
 
 
 def test_memory_fields_of_the_observation(kwargs) -> None:
-    """With the memory fields on, each agent observes the filtered nozzle error and its previous action."""
-    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=2.0, error_filter_s=0.5,
+    """With the memory fields on, a printing agent observes the filtered nozzle error and its previous
+    action; an agent that is not printing has a clear memory, so each print starts from it."""
+    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=30.0, error_filter_s=0.5,
                                 observe_previous_action=True))
     base = parallel_env(**kwargs(control_mode="residual", max_episode_s=2.0))
     assert env.observation_space("uav_0").shape == (obs_dim(base.config.env) + 9,)
-    obs, _ = env.reset(seed=0)
+    obs, info = env.reset(seed=0)
     np.testing.assert_array_equal(obs["uav_0"][-9:], 0.0)
+    zero = np.zeros(6, np.float32)
+    while info["uav_0"]["phase"] != "print":
+        obs, _, _, _, info = env.step({a: zero for a in env.agents})
     act = np.array([0.1, -0.2, 0.3, 0.0, 0.05, -0.05], np.float32)
     for _ in range(20):
-        obs, *_ = env.step({a: act for a in env.agents})
-    np.testing.assert_allclose(obs["uav_1"][-6:], act, atol=1e-7)
-    assert np.all(np.isfinite(obs["uav_1"][-9:-6]))
-    env.reset(seed=0)
+        obs, _, _, _, info = env.step({a: act for a in env.agents})
+    assert info["uav_0"]["phase"] == "print" and info["uav_1"]["phase"] != "print"
+    np.testing.assert_allclose(obs["uav_0"][-6:], act, atol=1e-7)
+    assert np.all(np.isfinite(obs["uav_0"][-9:-6])) and np.any(obs["uav_0"][-9:-6] != 0.0)
+    np.testing.assert_array_equal(obs["uav_1"][-9:], 0.0)  # not printing: nothing remembered
     obs, _ = env.reset(seed=0)
-    np.testing.assert_array_equal(obs["uav_1"][-9:], 0.0)  # a new episode forgets
+    np.testing.assert_array_equal(obs["uav_0"][-9:], 0.0)  # a new episode forgets
