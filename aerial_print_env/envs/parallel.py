@@ -19,8 +19,9 @@ from ..sim.mission import Phase
 from ..sim.world import FleetSim
 from . import common
 from .assets import WorldAssets, build_assets, load_plan_dir
-from .common import (ACTION_DIM, ObservationMemory, RewardTracker, check_action, episode_metrics, memory_dim, obs_dim,
-                     observations)
+from .common import check_action
+from .observation import ACTION_DIM, ObservationMemory, memory_dim, obs_dim, observations
+from .reward import RewardTracker, episode_metrics
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
 PHASE_NAMES = [p.name.lower() for p in Phase]
@@ -52,7 +53,7 @@ class AerialPrintParallelEnv(ParallelEnv):
     ``flight.controller_rate_hz`` (100 Hz) and the physics at ``flight.physics_rate_hz`` (500 Hz).
 
     **Observation** (Box, float32, ``28 + 3 L`` values; L = ``env.lookahead_points``, 5): see
-    :mod:`aerial_print_env.envs.common` for the table: nozzle and body position errors, velocity
+    :mod:`aerial_print_env.envs.observation` for the table: nozzle and body position errors, velocity
     and velocity error in the body frame, the attitude matrix, body rates, arm angle and rate,
     the next L reference nozzle points relative to the nozzle, the extrusion flag, the material
     left.
@@ -60,7 +61,7 @@ class AerialPrintParallelEnv(ParallelEnv):
     **Reward** of agent i per step: deposition (the material laid, scored by its deviation from
     the G-code move it was meant to be), tracking (the nozzle against its reference while that
     extrudes), progress (planned path newly covered correctly), failure; each term also in
-    ``info["reward_<term>"]`` (formula in :mod:`aerial_print_env.envs.common`).
+    ``info["reward_<term>"]`` (formula in :mod:`aerial_print_env.envs.reward`).
 
     **Termination and truncation.** An agent terminates when its UAV fails (``info["failure"]``:
     hit_ground, hit_uav, hit_part, flip, left_site) or when it has printed its chunks and is back

@@ -11,7 +11,7 @@ UAVs away from it. ``env.max_episode_s`` caps an episode (truncation); it termin
 chunk's print track ends or the UAV fails.
 
 Observation, action (Box [-1, 1]^6, residual on the SE(3) controller) and reward are those of
-one agent of the ParallelEnv (:mod:`aerial_print_env.envs.common`), plus, when enabled, the
+one agent of the ParallelEnv (:mod:`aerial_print_env.envs.observation`), plus, when enabled, the
 memory fields (``env.error_filter_s``: the filtered nozzle error; ``env.observe_previous_action``). ``control_mode`` is
 ``residual`` unless set; with ``classical`` the action is ignored. ``info`` holds the phase, the
 chunk, the failure reason, and on the last step ``metrics``: the episode's beads against the
@@ -36,7 +36,9 @@ from ..sim.mission import Phase
 from ..sim.references import PATH_S, SEGMENT
 from ..sim.world import FleetSim
 from . import common
-from .common import ACTION_DIM, ObservationMemory, RewardTracker, check_action, obs_dim, observations
+from .common import check_action
+from .observation import ACTION_DIM, ObservationMemory, obs_dim, observations
+from .reward import RewardTracker
 from .parallel import make_assets
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")

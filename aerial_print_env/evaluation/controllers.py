@@ -69,7 +69,7 @@ def classical_controllers(ki: float = DEFAULT_KI, observer: bool = True) -> list
 def observer_actor(action_space: Any, env_cfg: Any) -> Actor:
     """The nozzle disturbance observer: the setpoint offset by minus the observation's filtered
     nozzle error turned into the world frame, ``a[3:6] = clip(-R f / residual_position)``."""
-    from ..envs.common import observation_structure
+    from ..envs.observation import observation_structure
 
     layout = observation_structure(env_cfg)
     if "filtered_error" not in layout or env_cfg.error_filter_reference != "commanded":

@@ -26,7 +26,7 @@ def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, se
                   steps: int, render: bool = True) -> dict:
     """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far;
     returns what metrics.json holds (non-finite figures as None)."""
-    from ..envs.common import episode_metrics
+    from ..envs.reward import episode_metrics
 
     sim = env.sim
     sim.deposition.finish()

@@ -19,8 +19,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-
-from .kernels import lay_beads
+from numba import njit
 
 _FIELDS = ("centre", "volume", "time", "chunk", "uav", "ref", "drop", "unsupported")
 
@@ -335,3 +334,114 @@ def read_beads_ply(path: str | Path) -> dict[str, np.ndarray]:
         "drop": rows["drop"].astype(float) if "drop" in names else zeros,
         "unsupported": rows["unsupported"].astype(bool) if "unsupported" in names else np.zeros(m, bool),
     }
+
+
+@njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], int64[:], float64[:], float64[:], float64[:],"
+      " float64[:, :], float64[:], int64[:], float64[:], boolean[:]))(float64[:, :, :], float64[:, :], int64[:, :],"
+      " float64[:, :], float64, float64, float64, float64[:], float64[:], float64[:, :], float64[:], int64[:],"
+      " float64[:])", cache=True, nogil=True)
+def lay_beads(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, last_pos, last_time,  # noqa: ANN001, ANN201
+              last_chunk, last_ref):  # noqa: ANN001
+    """The beads of K ticks for N UAVs (:meth:`aerial_print_env.sim.deposition.Deposition.deposit`):
+    a bead every ``spacing`` m of extruding arc length, located by linear interpolation within its
+    tick, its volume the material that flowed since the previous bead, its reference ``ref`` (K, N:
+    where the reference was along the extrusion path, :data:`~aerial_print_env.sim.references.PATH_S`)
+    interpolated like its centre; then, for the UAVs whose extruder stopped, one bead with the
+    pending material where extrusion ended. Returns the new beads (centre, volume, time, chunk,
+    uav, ref; by UAV, then in order), and the new arc, pending material, last extrusion position,
+    time, chunk and reference, and extruder state per UAV. The same
+    arithmetic, in the same order, as the vectorised numpy formulation it replaced."""
+    k, n = extruded.shape
+    seg = np.zeros((k, n))
+    cum_arc = np.empty((k, n))
+    cum_vol = np.empty((k, n))
+    for i in range(n):
+        c, v = 0.0, 0.0
+        for t in range(k):
+            if extruded[t, i] > 0:
+                d0 = positions[t + 1, i, 0] - positions[t, i, 0]
+                d1 = positions[t + 1, i, 1] - positions[t, i, 1]
+                d2 = positions[t + 1, i, 2] - positions[t, i, 2]
+                seg[t, i] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            c += seg[t, i]
+            v += extruded[t, i]
+            cum_arc[t, i] = arc[i] + c
+            cum_vol[t, i] = v
+    first = np.empty(n, np.int64)
+    counts = np.empty(n, np.int64)
+    total = 0
+    span = -np.inf
+    for i in range(n):
+        first[i], counts[i] = 0, 0
+        if math.isfinite(arc[i]) and math.isfinite(cum_arc[k - 1, i]):  # a non-finite path lays nothing
+            first[i] = np.int64(math.floor(arc[i] / spacing)) + 1
+            counts[i] = max(np.int64(math.floor(cum_arc[k - 1, i] / spacing)) - first[i] + 1, 0)
+            span = max(span, cum_arc[k - 1, i])
+        total += counts[i]
+    span = span + spacing + 1.0
+    stopped = np.zeros(n, np.bool_)
+    new_pending = np.empty(n)
+    for i in range(n):
+        new_pending[i] = pending[i] + cum_vol[k - 1, i]
+    m = 0
+    centre = np.empty((total + n, 3))
+    volume = np.empty(total + n)
+    when = np.empty(total + n)
+    bead_chunk = np.empty(total + n, np.int64)
+    bead_uav = np.empty(total + n, np.int64)
+    bead_ref = np.empty(total + n)
+    for i in range(n):
+        prev = 0.0
+        vol_abs = 0.0
+        for b in range(counts[i]):
+            a = (first[i] + b) * spacing
+            key = a + span * i
+            t = 0  # first tick whose (keyed) cumulative arc reaches the bead's
+            while t < k and cum_arc[t, i] + span * i < key:
+                t += 1
+            t = min(t, k - 1)
+            seg_b = seg[t, i]
+            before = cum_arc[t, i] - seg_b
+            frac = min(max((a - before) / (seg_b if seg_b > 0 else 1.0), 0.0), 1.0)
+            for j in range(3):
+                centre[m, j] = positions[t, i, j] + frac * (positions[t + 1, i, j] - positions[t, i, j])
+            vol_before = cum_vol[t - 1, i] if t > 0 else 0.0
+            vol_abs = pending[i] + vol_before + frac * extruded[t, i]
+            volume[m] = vol_abs - prev
+            prev = vol_abs
+            when[m] = t0 + (t + frac) * dt
+            # ref[t] is the reference at the start of tick t: carry it on over the tick at its rate
+            r0 = ref[t - 1, i] if t > 0 else last_ref[i]
+            rate = ref[t, i] - r0 if math.isfinite(r0) and abs(ref[t, i] - r0) < spacing else 0.0
+            bead_ref[m] = ref[t, i] + frac * rate
+            bead_chunk[m] = chunk[t, i]
+            bead_uav[m] = i
+            m += 1
+        if counts[i] > 0:
+            new_pending[i] = pending[i] + cum_vol[k - 1, i] - vol_abs
+    new_arc = cum_arc[k - 1].copy()
+    lp, lt, lc, lr = last_pos.copy(), last_time.copy(), last_chunk.copy(), last_ref.copy()
+    extruding = np.empty(n, np.bool_)
+    for i in range(n):
+        last_on = -1
+        for t in range(k):
+            if extruded[t, i] > 0:
+                last_on = t
+        if last_on >= 0:
+            for j in range(3):
+                lp[i, j] = positions[last_on + 1, i, j]
+            lt[i] = t0 + (last_on + 1) * dt
+            lc[i] = chunk[last_on, i]
+        if k > 0:
+            lr[i] = ref[k - 1, i]
+        extruding[i] = extruded[k - 1, i] > 0
+        stopped[i] = not extruding[i] and new_pending[i] > 0
+    for i in range(n):  # flush the extruders that stopped: one bead with what is pending
+        if stopped[i]:
+            for j in range(3):
+                centre[m, j] = lp[i, j]
+            volume[m], when[m], bead_chunk[m], bead_uav[m], bead_ref[m] = new_pending[i], lt[i], lc[i], i, lr[i]
+            new_pending[i] = 0.0
+            m += 1
+    return (centre[:m], volume[:m], when[:m], bead_chunk[:m], bead_uav[:m], bead_ref[:m], new_arc, new_pending, lp,
+            lt, lc, lr, extruding)

@@ -12,10 +12,55 @@ import math
 
 import numpy as np
 
-from ..config.scenario import NoiseConfig, WindConfig
 from numba import njit
 
-from .kernels import MEASURED_WIDTH, noisy_state, quadratic_drag
+from ..config.scenario import NoiseConfig, WindConfig
+
+#: columns of the measured state block written by :func:`noisy_state` (one row per UAV)
+M_POS, M_VEL, M_ROT, M_OMEGA, M_ARM, M_NOZZLE = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 18), 18, slice(19, 22)
+MEASURED_WIDTH = 22
+
+
+@njit("void(float64[:, :], float64[:, :], float64, float64[:, :])", cache=True, nogil=True)
+def quadratic_drag(wind, vel, k, out):  # noqa: ANN001, ANN201
+    """Drag k |w - v| (w - v) on each UAV into ``out`` (N, 3); ``wind`` is (N, 3) or (1, 3) (shared)."""
+    shared = wind.shape[0] == 1
+    for i in range(vel.shape[0]):
+        w = 0 if shared else i
+        r0, r1, r2 = wind[w, 0] - vel[i, 0], wind[w, 1] - vel[i, 1], wind[w, 2] - vel[i, 2]
+        s = k * math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        out[i, 0], out[i, 1], out[i, 2] = s * r0, s * r1, s * r2
+
+
+@njit("void(float64[:, :], float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64[:, :], float64, float64,"
+      " float64[:, :])", cache=True, nogil=True)
+def noisy_state(pos, vel, rot, omega, arm, z, l_ex, l_g, out):  # noqa: ANN001, ANN201
+    """The measured state from the true one and the scaled noise ``z`` (N, 13): position + z[0:3],
+    velocity + z[3:6], R dR with dR the rotation of the vector z[6:9] (Rodrigues), body rates
+    + z[9:12], arm angle + z[12], and the nozzle those give (p + R r(theta)); into ``out``
+    (N, MEASURED_WIDTH), columns ``M_*``."""
+    for i in range(pos.shape[0]):
+        for j in range(3):
+            out[i, j] = pos[i, j] + z[i, j]
+            out[i, 3 + j] = vel[i, j] + z[i, 3 + j]
+            out[i, 15 + j] = omega[i, j] + z[i, 9 + j]
+        vx, vy, vz = z[i, 6], z[i, 7], z[i, 8]
+        theta = math.sqrt(vx * vx + vy * vy + vz * vz)
+        d = np.eye(3)
+        if theta > 1e-12:
+            kx, ky, kz = vx / theta, vy / theta, vz / theta
+            s, c = math.sin(theta), 1.0 - math.cos(theta)
+            k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+            d = d + s * k + c * (k @ k)
+        for r in range(3):
+            for col in range(3):
+                out[i, 6 + 3 * r + col] = rot[i, r, 0] * d[0, col] + rot[i, r, 1] * d[1, col] + rot[i, r, 2] * d[2, col]
+        a = arm[i] + z[i, 12]
+        out[i, 18] = a
+        ax, az = -l_g * math.sin(a), -l_ex - l_g * math.cos(a)
+        for r in range(3):
+            out[i, 19 + r] = out[i, r] + out[i, 6 + 3 * r] * ax + out[i, 6 + 3 * r + 2] * az
+
 
 
 @njit("void(float64[:], float64[:, :], float64[:, :], float64, float64, float64, float64, float64[:], float64[:],"
@@ -118,7 +163,7 @@ class Wind:
         return self._velocity
 
     def field(self) -> np.ndarray:
-        """Wind velocity rows for :func:`aerial_print_env.sim.kernels.quadratic_drag`: (N, 3) with
+        """Wind velocity rows for :func:`quadratic_drag`: (N, 3) with
         gusts, else the mean wind as one shared row (1, 3)."""
         return self._gusty() if self.enabled_gusts else self._mean_row
 
@@ -173,7 +218,7 @@ class SensorNoise:
     def measure(self, pos: np.ndarray, vel: np.ndarray, rot: np.ndarray, omega: np.ndarray, arm: np.ndarray,
                 length_to_joint: float, length_to_nozzle: float) -> np.ndarray:
         """The noisy state and the nozzle it implies, packed (N, MEASURED_WIDTH) as
-        :func:`~aerial_print_env.sim.kernels.noisy_state` writes it (one compiled call)."""
+        :func:`noisy_state` writes it (one compiled call)."""
         out = np.empty((self.n, MEASURED_WIDTH))
         noisy_state(pos, vel, rot, omega, np.ascontiguousarray(arm, dtype=np.float64), self.draw(),
                     float(length_to_joint), float(length_to_nozzle), out)

@@ -1,5 +1,5 @@
 """The failure codes of the fleet simulator: one named layout, read by the compiled failure checks
-(:mod:`aerial_print_env.sim.kernels`), the simulator, the environments and the tests."""
+(:func:`aerial_print_env.sim.failures.failure_kernel`), the simulator, the environments and the tests."""
 
 from __future__ import annotations
 

@@ -16,8 +16,13 @@ import numpy as np
 
 from ..config.fleet import FleetConfig
 from ..config.scenario import FailureConfig
+from numba import njit
+
 from .failure_codes import Failure as Failure  # re-exported: the codes live in failure_codes
-from .kernels import failure_codes
+
+# the failure codes, as compile-time constants of the kernel (their one layout: sim.failure_codes)
+_F_LEFT_SITE, _F_FLIP, _F_HIT_GROUND = int(Failure.LEFT_SITE), int(Failure.FLIP), int(Failure.HIT_GROUND)
+_F_HIT_UAV, _F_HIT_PART, _F_NAN = int(Failure.HIT_UAV), int(Failure.HIT_PART), int(Failure.NAN_STATE)
 
 
 class UAVShape:
@@ -100,7 +105,7 @@ def detect_failures(
     ``nozzle_ref`` is more than ``ground_drop`` higher: it fell), another UAV (any two spheres
     of two UAVs overlap; both are flagged), the printed part (the centre or one of the six
     extreme points of a sphere not near the nozzle in an occupied voxel). A non-finite pose is
-    NAN_STATE. One compiled call (:func:`aerial_print_env.sim.kernels.failure_codes`).
+    NAN_STATE. One compiled call (:func:`aerial_print_env.sim.failures.failure_kernel`).
     """
     pos, rot, nozzle = (np.asarray(a, dtype=np.float64) for a in (pos, rot, nozzle))
     n = len(pos)
@@ -111,7 +116,7 @@ def detect_failures(
     else:
         occ, lo, voxel, occupied = grid.occ, grid.lo, grid.voxel, grid.any
     centres = np.empty((n, len(shape.fixed) + len(shape.arm_fraction), 3))
-    failure_codes(pos, rot, nozzle, np.asarray(active, dtype=bool), ref, nozzle_ref is not None,
+    failure_kernel(pos, rot, nozzle, np.asarray(active, dtype=bool), ref, nozzle_ref is not None,
                   shape.fixed, shape.fixed_radius, shape.arm_fraction, float(shape.arm_radius),
                   float(shape.exempt_near_nozzle), float(cfg.site_radius), float(cfg.ceiling),
                   math.cos(math.radians(cfg.max_tilt_deg)), float(ground_penetration), float(ground_drop),
@@ -120,3 +125,125 @@ def detect_failures(
 
 
 _NO_GRID = np.zeros((1, 1, 1), dtype=bool)
+
+
+@njit(cache=True)
+def _occupied(occ, lo, voxel, x, y, z):  # noqa: ANN001, ANN202
+    i = math.floor((x - lo[0]) / voxel)
+    j = math.floor((y - lo[1]) / voxel)
+    k = math.floor((z - lo[2]) / voxel)
+    if i < 0 or j < 0 or k < 0 or i >= occ.shape[0] or j >= occ.shape[1] or k >= occ.shape[2]:
+        return False
+    return occ[int(i), int(j), int(k)]
+
+
+@njit("void(float64[:, :], float64[:, :, :], float64[:, :], boolean[:], float64[:, :], boolean, float64[:, :],"
+      " float64[:], float64[:], float64, float64, float64, float64, float64, float64, float64,"
+      " boolean[:, :, :], float64[:], float64, boolean, float64[:, :, :], int64[:])", cache=True, nogil=True)
+def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_radius, arm_fraction,  # noqa: ANN001, ANN201
+                  arm_radius, exempt, site_radius, ceiling, cos_tilt, ground_penetration, ground_drop,  # noqa: ANN001
+                  occ, lo, voxel, grid_any, centres, code):  # noqa: ANN001
+    """The failure code of every UAV (see :func:`aerial_print_env.sim.failures.detect_failures`)
+    into ``code`` (N,); ``centres`` (N, S, 3) is scratch for the collision spheres."""
+    n, nf, na = pos.shape[0], fixed.shape[0], arm_fraction.shape[0]
+    ns = nf + na
+    ok = np.zeros(n, np.bool_)
+    reach_arm = 0.0
+    for u in range(n):
+        code[u] = 0
+        if not active[u]:
+            continue
+        finite = True
+        for j in range(3):
+            finite &= math.isfinite(pos[u, j]) and math.isfinite(nozzle[u, j])
+            for k in range(3):
+                finite &= math.isfinite(rot[u, j, k])
+        if not finite:
+            code[u] = _F_NAN
+            continue
+        ok[u] = True
+        for s in range(nf):
+            for j in range(3):
+                centres[u, s, j] = pos[u, j] + (rot[u, j, 0] * fixed[s, 0] + rot[u, j, 1] * fixed[s, 1]
+                                                + rot[u, j, 2] * fixed[s, 2])
+        for s in range(na):
+            for j in range(3):
+                centres[u, nf + s, j] = pos[u, j] + arm_fraction[s] * (nozzle[u, j] - pos[u, j])
+        d0, d1, d2 = nozzle[u, 0] - pos[u, 0], nozzle[u, 1] - pos[u, 1], nozzle[u, 2] - pos[u, 2]
+        reach_arm = max(reach_arm, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
+    body_reach = 0.0
+    for s in range(nf):
+        r = math.sqrt(fixed[s, 0] ** 2 + fixed[s, 1] ** 2 + fixed[s, 2] ** 2) + fixed_radius[s]
+        body_reach = max(body_reach, r)
+    reach = 2.0 * (body_reach + reach_arm + arm_radius)
+    hit_uav = np.zeros(n, np.bool_)
+    for a in range(n):
+        if not ok[a]:
+            continue
+        for b in range(a + 1, n):
+            if not ok[b]:
+                continue
+            dx, dy, dz = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1], pos[a, 2] - pos[b, 2]
+            if not math.sqrt(dx * dx + dy * dy + dz * dz) < reach:
+                continue
+            touch = False
+            for s in range(ns):
+                ra = fixed_radius[s] if s < nf else arm_radius
+                for t in range(ns):
+                    rb = fixed_radius[t] if t < nf else arm_radius
+                    ex = centres[a, s, 0] - centres[b, t, 0]
+                    ey = centres[a, s, 1] - centres[b, t, 1]
+                    ez = centres[a, s, 2] - centres[b, t, 2]
+                    if math.sqrt(ex * ex + ey * ey + ez * ez) < ra + rb:
+                        touch = True
+            if touch:
+                hit_uav[a] = True
+                hit_uav[b] = True
+    span = reach_arm + 1.0
+    for u in range(n):
+        if not ok[u]:
+            continue
+        p0, p1, p2 = pos[u, 0], pos[u, 1], pos[u, 2]
+        if p0 * p0 + p1 * p1 > site_radius * site_radius or p2 > ceiling:
+            code[u] = _F_LEFT_SITE
+            continue
+        if rot[u, 2, 2] < cos_tilt:
+            code[u] = _F_FLIP
+            continue
+        low = np.inf
+        for s in range(ns - 1):
+            r = fixed_radius[s] if s < nf else arm_radius
+            low = min(low, centres[u, s, 2] - r)
+        zz = nozzle[u, 2]
+        down = low < -ground_penetration or zz < -ground_penetration
+        if has_ref:
+            down = down or (zz < ground_penetration and nozzle_ref[u, 2] - zz > ground_drop)
+        if down:
+            code[u] = _F_HIT_GROUND
+            continue
+        if hit_uav[u]:
+            code[u] = _F_HIT_UAV
+            continue
+        if not grid_any:
+            continue
+        close = True
+        for j in range(3):
+            hi = lo[j] + voxel * occ.shape[j]
+            close &= pos[u, j] > lo[j] - span and pos[u, j] < hi + span
+        if not close:
+            continue
+        hit = False
+        for s in range(ns):
+            r = fixed_radius[s] if s < nf else arm_radius
+            c0, c1, c2 = centres[u, s, 0], centres[u, s, 1], centres[u, s, 2]
+            e0, e1, e2 = c0 - nozzle[u, 0], c1 - nozzle[u, 1], c2 - nozzle[u, 2]
+            if not math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) > exempt + r:
+                continue
+            if (_occupied(occ, lo, voxel, c0, c1, c2) or _occupied(occ, lo, voxel, c0 + r, c1, c2)
+                    or _occupied(occ, lo, voxel, c0 - r, c1, c2) or _occupied(occ, lo, voxel, c0, c1 + r, c2)
+                    or _occupied(occ, lo, voxel, c0, c1 - r, c2) or _occupied(occ, lo, voxel, c0, c1, c2 + r)
+                    or _occupied(occ, lo, voxel, c0, c1, c2 - r)):
+                hit = True
+                break
+        if hit:
+            code[u] = _F_HIT_PART

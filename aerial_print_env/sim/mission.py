@@ -26,8 +26,13 @@ import numpy as np
 from ..config import Config
 from ..planning.taskgraph import TaskGraph
 from .legs import leg_duration
-from .references import Track, TrackPool, leg_track
+from .references import BODY, Track, TrackPool, leg_track
 
+
+#: columns of the mission's track block (N, TRACK_WIDTH): each UAV's current reference track in the
+#: pool (its first row, the tick it starts at, its rows); the compiled tick reads it (sim.tick)
+TRACK_OFFSET, TRACK_START, TRACK_LENGTH = 0, 1, 2
+TRACK_WIDTH = 3
 
 class Phase(enum.IntEnum):
     """What a UAV is doing."""
@@ -113,9 +118,11 @@ class Mission:
         self.pool.reset()
         n = self.n
         self.phase = np.full(n, Phase.DOCKED, dtype=np.int64)
-        self.offset = np.zeros(n, dtype=np.int64)
-        self.length = np.ones(n, dtype=np.int64)
-        self.start_tick = np.zeros(n, dtype=np.int64)
+        self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
+        self.track[:, TRACK_LENGTH] = 1
+        # named views of the block's columns (written in place, so the block stays current)
+        self.offset, self.start_tick, self.length = (self.track[:, c] for c in (TRACK_OFFSET, TRACK_START,
+                                                                                TRACK_LENGTH))
         self.chunk = np.full(n, -1, dtype=np.int64)
         self.jobs = {u: list(self.jobs_template.get(u, [])) for u in range(n)}
         self.log = {cid: ChunkLog(uav=s.uav) for cid, s in self.slots.items()}
@@ -160,13 +167,9 @@ class Mission:
         self._follow(u, Track(np.concatenate([p.rows for p in parts])), tick)
 
     # -- per tick ----------------------------------------------------------------------------
-    def rows(self, tick: int, ahead: np.ndarray | int = 0) -> np.ndarray:
-        """Pool rows of every UAV at ``tick`` (+ ``ahead`` ticks, (L,) gives (N, L))."""
-        k = tick - self.start_tick
-        if np.ndim(ahead):
-            k = k[:, None] + np.asarray(ahead)[None, :]
-            return self.offset[:, None] + np.minimum(np.maximum(k, 0), (self.length - 1)[:, None])
-        return self.offset + np.minimum(np.maximum(k + ahead, 0), self.length - 1)
+    def rows(self, tick: int) -> np.ndarray:
+        """Pool row of every UAV's reference at ``tick`` (N,), clamped to its track."""
+        return self.offset + np.minimum(np.maximum(tick - self.start_tick, 0), self.length - 1)
 
     @property
     def flying(self) -> np.ndarray:
@@ -253,7 +256,7 @@ class Mission:
                     events.append((u, "return", cid))
                 elif self._ready(cid):
                     start = self.tracks[cid].start_body
-                    here = self.pool.data[self.rows(tick)[u], 0:3].copy()
+                    here = self.pool.data[self.rows(tick)[u], BODY].copy()
                     over = np.array([*start[:2], self.cruise_z[u]])
                     self._legs(u, [here, over, start], tick)
                     self.phase[u] = _APPROACH
@@ -293,7 +296,7 @@ class Mission:
         return events
 
     def _go_home(self, u: int, tick: int) -> None:
-        here = self.pool.data[self.rows(tick)[u], 0:3].copy()
+        here = self.pool.data[self.rows(tick)[u], BODY].copy()
         up = np.array([*here[:2], self.cruise_z[u]])
         over = np.array([*self.docks[u][:2], self.cruise_z[u]])
         self._legs(u, [here, up, over, self.docks[u]], tick)

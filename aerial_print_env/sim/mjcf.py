@@ -48,13 +48,13 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from ..config.fleet import FleetConfig
 from ..flight.allocation import ROTOR_SPIN, rotor_positions
 from ..flight.kinematics import arm_vector
 from ..flight.params import GRAVITY, VehicleParams, tank_dimensions, tank_inertia
 from ..flight.trajectory import TAKEOFF_CLEARANCE
-from .kernels import tank_masses
 
 MIN_PHYSICS_RATE_HZ = 500.0
 
@@ -308,3 +308,29 @@ class TankMass:
             mujoco.mj_setConst(self.model, self._scratch)
             self._last = m.copy()
         return m
+
+
+@njit("int64(float64[:], float64[:], float64, float64, float64[:, :], float64[:], float64[:, :], int64[:],"
+      " float64[:], float64, float64[:])", cache=True, nogil=True)
+def tank_masses(material, capacity, empty, density, inertia_per_kg, body_mass, body_inertia, tank_body, last,  # noqa: ANN001, ANN201
+                fraction, mass):  # noqa: ANN001
+    """Tank masses (empty + density * material, at least 1e-6 kg) into ``mass`` and into the
+    model's ``body_mass``/``body_inertia`` rows of the tank bodies. Returns -1 (nothing written)
+    when a material is non-finite, below 0 or above its capacity; 1 when some tank changed by
+    more than ``fraction`` of its ``last`` mass (derived constants need refreshing); else 0."""
+    n = material.shape[0]
+    for i in range(n):
+        x = material[i]
+        if not math.isfinite(x) or x < -1e-12 or x - capacity[i] * (1 + 1e-9) > 0:
+            return -1
+    changed = 0
+    for i in range(n):
+        m = max(empty + density * max(material[i], 0.0), 1e-6)
+        mass[i] = m
+        b = tank_body[i]
+        body_mass[b] = m
+        for j in range(3):
+            body_inertia[b, j] = m * inertia_per_kg[i, j]
+        if abs(m - last[i]) - fraction * last[i] > 0:
+            changed = 1
+    return changed

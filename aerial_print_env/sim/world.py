@@ -16,13 +16,13 @@ detected geometrically, so MuJoCo's contact detection is off (``fleet_mjcf(conta
 docked UAVs are held on their pads kinematically and a UAV that hits something is frozen.
 
 Speed: each controller tick is two compiled calls around ``mj_step``
-(:mod:`aerial_print_env.sim.kernels`): :func:`~aerial_print_env.sim.kernels.control_tick` (the
+(:mod:`aerial_print_env.sim.tick`): :func:`~aerial_print_env.sim.tick.control_tick` (the
 reference gather with the residuals, the SE(3) law of
 :func:`aerial_print_env.flight.kernel.lee_fleet` with the controller's own parameters and
 integral state, the rotor commands, the drag and the pinning) and
-:func:`~aerial_print_env.sim.kernels.read_fleet` (the state read-out); the failure checks, the
+:func:`~aerial_print_env.sim.fleet_state.read_fleet` (the state read-out); the failure checks, the
 observation block and the per-step masks are compiled too. ``SE3Controller.compute`` runs the
-same law; ``tests/sim/test_kernels.py`` checks the two paths agree.
+same law; ``tests/sim/test_tick.py`` checks the two paths agree.
 
 A failed UAV is frozen where it failed and takes no further part (its chunks are abandoned); a
 non-finite state ends the episode (``nan_reason``).
@@ -43,12 +43,12 @@ from ..flight.params import VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
-from .disturbances import SensorNoise, Wind
-from .failures import Failure, PartGrid, UAVShape, detect_failures
 from ..slicing.toolpath import Toolpath
-from .kernels import (M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS,
-                      S_QUAT, S_ROT, S_VEL, STATE_WIDTH, all_finite, control_tick, gather_columns_ahead, gather_rows,
-                      read_fleet, step_masks)
+from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
+from .failures import Failure, PartGrid, UAVShape, detect_failures
+from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
+from .tick import (ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, SC_DT, SC_K_DRAG, SC_TILT, SC_WIDTH, all_finite,
+                   control_tick, gather_columns_ahead, gather_rows, step_masks)
 from .mission import ChunkState, Mission, Phase
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .references import (BODY, BODY_ACC, BODY_VEL, NOZZLE, OMEGA_D, PATH_S, REF_YAW, Track, TrackPool,
@@ -171,9 +171,10 @@ class FleetSim:
                                   sup.min_fraction)
         self._has_arm = self.index.arm_qpos >= 0
         self._tilt = fleet.arm.tilt
-        self._ctrl_idx = np.ascontiguousarray(self.index.ctrl, dtype=np.int64)
-        self._body_idx = np.ascontiguousarray(self.index.body, dtype=np.int64)
-        self._zero3 = np.zeros((self.n, 3))
+        self._actuators = np.empty((self.n, ACT_WIDTH), dtype=np.int64)  # the tick's actuator block
+        self._actuators[:, ACT_BODY] = self.index.body
+        self._actuators[:, ACT_ROTOR:ACT_ROTOR + 4] = self.index.ctrl
+        self._zero_residual = np.zeros((self.n, 6))
         self._k_drag = 0.5 * config.scenario.wind.air_density * config.scenario.wind.drag_area
         self._qadr = np.ascontiguousarray(self.index.qpos[:, 0], dtype=np.int64)
         self._vadr = np.ascontiguousarray(self.index.qvel[:, 0], dtype=np.int64)
@@ -321,26 +322,32 @@ class FleetSim:
         chunk[:] = mission.chunk
         ref_s = np.empty((k_ticks, n))
         t0 = self.time
-        masks = np.empty((4, n), dtype=bool)
+        masks = np.empty((MASKS, n), dtype=bool)
         flags = step_masks(mission.phase, self.failure, _DOCKED, _FINISHED, _PRINT, masks)
         alive, held, pinned, printing = masks
         any_pinned, any_printing = bool(flags & 1), bool(flags & 2)
         self._allow_sleep(pinned)
-        drag = self._drag
         if any_pinned:  # a sleeping UAV stays put by itself; writing its qpos would wake it
             awake = pinned & (d.tree_asleep[self._tree] < 0)
             pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = self._pin_targets(awake, held & alive & awake)
         else:
             pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
-        has_res = residual_acc is not None or residual_pos is not None
-        res_acc = self._zero3 if residual_acc is None else np.asarray(residual_acc, dtype=np.float64)
-        res_pos = self._zero3 if residual_pos is None else np.asarray(residual_pos, dtype=np.float64)
-        packed, gains, integral, saturated = self.controller.kernel_arguments()
+        pins = (pin_q, pin_v, pin_arm_q, pin_arm_v)
+        residual = self._zero_residual  # the tick's residual block: acceleration (0:3), position setpoint (3:6)
+        if residual_acc is not None or residual_pos is not None:
+            residual = np.zeros((n, 6))
+            if residual_acc is not None:
+                residual[:, 0:3] = residual_acc
+            if residual_pos is not None:
+                residual[:, 3:6] = residual_pos
+        law = self.controller.kernel_arguments()
         pool = self.pool.data
-        ctrl, xfrc, ctrl_idx, body_idx = d.ctrl, d.xfrc_applied, self._ctrl_idx, self._body_idx
-        gusts = drag and self.wind.enabled_gusts
+        mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
+        scalars = np.empty(SC_WIDTH)
+        scalars[SC_TILT], scalars[SC_DT] = float(self._tilt), self.dt
+        scalars[SC_K_DRAG] = self._k_drag if self._drag else 0.0
+        gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
-        qpos, qvel, tilt = d.qpos, d.qvel, float(self._tilt)
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))
@@ -350,11 +357,9 @@ class FleetSim:
             meas = self.measured
             # reference rows, the law, rotor commands, drag, the pinned UAVs held, the material
             # extruded: one compiled call
-            control_tick(pool, mission.offset, mission.start_tick, mission.length, self.tick, res_acc, res_pos,
-                         has_res, meas.position, meas.velocity, meas.rotation, meas.angular_velocity, packed,
-                         gains, integral, saturated, out, rows, alive, ctrl, ctrl_idx, drag, wind, self.vel,
-                         self._k_drag, pinned, xfrc, body_idx, qpos, qvel, pin_q, pin_val, pin_v, pin_arm_q,
-                         pin_arm_v, tilt, printing, self.material, vol, k, self.dt)
+            control_tick(pool, mission.track, self.tick, residual,
+                         (meas.position, meas.velocity, meas.rotation, meas.angular_velocity), law, out, rows,
+                         masks, self._actuators, mj, pins, pin_val, wind, self.vel, self.material, vol, scalars, k)
             self.last_rows = rows
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, self.nstep)
@@ -465,7 +470,7 @@ class FleetSim:
         """Every UAV's pool row at ``tick`` as float64 (N, width), one compiled gather."""
         ms = self.mission
         rows = np.empty((self.n, self.pool.data.shape[1]))
-        gather_rows(self.pool.data, ms.offset, ms.start_tick, ms.length, int(tick), rows)
+        gather_rows(self.pool.data, ms.track, int(tick), rows)
         return rows
 
     def reference_nozzle(self, ahead: np.ndarray | None = None) -> np.ndarray:
@@ -475,8 +480,7 @@ class FleetSim:
         ms = self.mission
         ahead = np.ascontiguousarray(ahead, dtype=np.int64).reshape(-1)
         out = np.empty((self.n, len(ahead), 3))
-        gather_columns_ahead(self.pool.data, ms.offset, ms.start_tick, ms.length, int(self.tick), ahead,
-                             NOZZLE.start, out)
+        gather_columns_ahead(self.pool.data, ms.track, int(self.tick), ahead, NOZZLE.start, out)
         return out
 
     def reference_rows(self) -> np.ndarray:

@@ -9,7 +9,8 @@ import pytest
 
 from aerial_print_env.config import ConfigError
 from aerial_print_env.config.env import EnvConfig
-from aerial_print_env.envs.common import ObservationMemory, resolve_config
+from aerial_print_env.envs.common import resolve_config
+from aerial_print_env.envs.observation import ObservationMemory
 from aerial_print_env.sim.references import NOZZLE
 
 
@@ -54,7 +55,7 @@ def test_filtered_error_from_the_plan_or_from_where_the_residual_sent_the_nozzle
 
 def test_observation_structure_names_every_value_once() -> None:
     from aerial_print_env.config.env import EnvConfig
-    from aerial_print_env.envs.common import obs_dim, observation_structure
+    from aerial_print_env.envs.observation import obs_dim, observation_structure
 
     for cfg in (EnvConfig(), EnvConfig(lookahead_points=2, error_filter_s=1.0, observe_previous_action=True)):
         layout = observation_structure(cfg)

@@ -7,7 +7,7 @@ import pytest
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from aerial_print_env.config import ConfigError
-from aerial_print_env.envs.common import obs_dim
+from aerial_print_env.envs.observation import obs_dim
 from aerial_print_env.envs.parallel import AerialPrintParallelEnv, parallel_env
 from aerial_print_env.sim.failures import Failure
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
-from aerial_print_env.envs.common import REWARD_TERMS
+from aerial_print_env.envs.reward import REWARD_TERMS
 from aerial_print_env.sim.references import BODY_ACC
 
 SEEDS = (3, 4, 5)

@@ -149,7 +149,7 @@ def test_memory_fields_leave_the_rollout_unchanged(kwargs) -> None:
 
 def test_memory_fields_need_a_memory(kwargs) -> None:
     from aerial_print_env.config import ConfigError
-    from aerial_print_env.envs.common import observations
+    from aerial_print_env.envs.observation import observations
 
     env = make(kwargs, error_filter_s=0.5)
     env.reset(seed=0)

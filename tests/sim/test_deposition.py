@@ -129,7 +129,7 @@ def test_ply_round_trip_and_trimesh_reads_it(tmp_path) -> None:
 
 
 class _NumpyDeposition(Deposition):
-    """Deposition with the numpy ``deposit`` that :func:`aerial_print_env.sim.kernels.lay_beads` replaced."""
+    """Deposition with the numpy ``deposit`` that :func:`aerial_print_env.sim.deposition.lay_beads` replaced."""
 
     def deposit(self, positions: np.ndarray, extruded: np.ndarray, chunk: np.ndarray, t0: float,
                 dt: float) -> np.ndarray:

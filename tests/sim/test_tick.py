@@ -1,18 +1,15 @@
-"""The simulator's compiled helpers against the plain numpy / MuJoCo computations they replace."""
+"""The compiled control tick against the public controller path and plain numpy."""
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from aerial_print_env.envs.assets import build_assets
 from aerial_print_env.flight.controller import SE3Controller
 from aerial_print_env.flight.kernel import O_THRUSTS, OUT_WIDTH
 from aerial_print_env.flight.params import VehicleParams
 from aerial_print_env.flight.state import FleetState
-from aerial_print_env.sim import kernels as K
+from aerial_print_env.sim import tick as K
 from aerial_print_env.sim import references as R
 from aerial_print_env.sim.mission import Phase
 from aerial_print_env.sim.world import FleetSim
@@ -24,31 +21,13 @@ def test_pool_columns_match_the_track_layout() -> None:
     names = list(R.COLUMNS)
     assert names.index("position") == 0 and names.index("velocity") == 1 and names.index("acceleration") == 2
     assert 3 * names.index("omega_d") == 15 and 3 * names.index("domega_d") == 18
-    assert K._POOL_YAW == R.REF_YAW and K._POOL_FLOW == R.FLOW
+    assert K._YAW == R.REF_YAW and K._FLOW == R.FLOW
 
 
-@settings(max_examples=50, deadline=None)
-@given(st.integers(0, 2 ** 32 - 1))
-def test_state_readout_equals_mujoco_conversions(seed) -> None:
-    rng = np.random.default_rng(seed)
-    n = 3
-    qpos, qvel = rng.normal(size=7 * n + 2), rng.normal(size=6 * n + 2)
-    qadr, vadr = np.arange(n) * 7, np.arange(n) * 6
-    for a in qadr:
-        qpos[a + 3: a + 7] /= np.linalg.norm(qpos[a + 3: a + 7])
-    qpos[qadr[0] + 3: qadr[0] + 7] = (1.0, 0.0, 0.0, 0.0)  # the identity shortcut
-    arm_q, arm_v = np.array([7 * n, -1, 7 * n + 1]), np.array([6 * n, -1, 6 * n + 1])
-    out = np.empty((n, K.STATE_WIDTH))
-    K.read_fleet(qpos, qvel, qadr, vadr, arm_q, arm_v, 0.2, 0.1, 0.3, out)
-    for i in range(n):
-        mat = np.zeros(9)
-        mujoco.mju_quat2Mat(mat, qpos[qadr[i] + 3: qadr[i] + 7])
-        np.testing.assert_allclose(out[i, K.S_ROT], mat, atol=1e-15)
-        th = qpos[arm_q[i]] if arm_q[i] >= 0 else 0.2
-        arm = np.array([-0.3 * np.sin(th), 0.0, -0.1 - 0.3 * np.cos(th)])
-        np.testing.assert_allclose(out[i, K.S_NOZZLE], qpos[qadr[i]: qadr[i] + 3] + mat.reshape(3, 3) @ arm,
-                                   atol=1e-14)
-        assert out[i, K.S_ARM] == th and out[i, K.S_ARM_RATE] == (qvel[arm_v[i]] if arm_v[i] >= 0 else 0.0)
+def track_rows(mission, tick: int, ahead: np.ndarray) -> np.ndarray:
+    """Pool rows (N, L) of every UAV's reference ``ahead`` ticks after ``tick``, clamped to its track."""
+    k = tick - mission.start_tick[:, None] + np.asarray(ahead)[None, :]
+    return mission.offset[:, None] + np.minimum(np.maximum(k, 0), (mission.length - 1)[:, None])
 
 
 def _sim(plan, tmp_path, **over) -> FleetSim:
@@ -79,12 +58,16 @@ def test_control_tick_equals_the_public_controller_path(plan, tmp_path) -> None:
     empty = np.zeros(0, dtype=np.int64)
     printing, vol = alive.copy(), np.zeros((2, n))
     vol[0] = 0.6 * sim.material  # the first tick of the step used most of what is left
-    bad = K.control_tick(sim.pool.data, ms.offset, ms.start_tick, ms.length, sim.tick, res_acc, res_pos, True,
-                         m.position, m.velocity, m.rotation, m.angular_velocity, *fused.kernel_arguments(), out,
-                         rows, alive, ctrl, sim.index.ctrl.astype(np.int64), True, sim.wind.field(), sim.vel,
-                         0.5 * 1.225 * 0.08, pinned, xfrc, sim.index.body.astype(np.int64), qpos, qvel, pin_q,
-                         pin_val, pin_v, empty, empty, 0.0, printing, sim.material, vol, 1,
-                         sim.dt)
+    masks = np.zeros((K.MASKS, n), dtype=bool)
+    masks[K.MASK_ALIVE], masks[K.MASK_PINNED], masks[K.MASK_PRINTING] = alive, pinned, printing
+    actuators = np.empty((n, K.ACT_WIDTH), dtype=np.int64)
+    actuators[:, K.ACT_BODY], actuators[:, K.ACT_ROTOR:K.ACT_ROTOR + 4] = sim.index.body, sim.index.ctrl
+    scalars = np.empty(K.SC_WIDTH)
+    scalars[K.SC_TILT], scalars[K.SC_DT], scalars[K.SC_K_DRAG] = 0.0, sim.dt, 0.5 * 1.225 * 0.08
+    bad = K.control_tick(sim.pool.data, ms.track, sim.tick, np.hstack([res_acc, res_pos]),
+                         (m.position, m.velocity, m.rotation, m.angular_velocity), fused.kernel_arguments(), out,
+                         rows, masks, actuators, (ctrl, xfrc, qpos, qvel), (pin_q, pin_v, empty, empty), pin_val,
+                         sim.wind.field(), sim.vel, sim.material, vol, scalars, 1)
     assert bad == 0
     gathered = sim.pool.gather(ms.rows(sim.tick))
     np.testing.assert_array_equal(rows[:, 21:], gathered[:, 21:])
@@ -108,11 +91,11 @@ def test_lookahead_gather_and_step_masks(plan, tmp_path) -> None:
     for _ in range(30):
         sim.step()
     ahead = np.array([1, 5, 40, 10 ** 6])
-    want = R.nozzle_from_rows(sim.pool.gather(sim.mission.rows(sim.tick, ahead)))
+    want = R.nozzle_from_rows(sim.pool.gather(track_rows(sim.mission, sim.tick, ahead)))
     np.testing.assert_array_equal(sim.reference_nozzle(ahead), want)
     phase = np.array([0, 4, 7, 4, 2], dtype=np.int64)
     failure = np.array([0, 0, 0, 3, 0], dtype=np.int64)
-    masks = np.empty((4, 5), dtype=bool)
+    masks = np.empty((K.MASKS, 5), dtype=bool)
     flags = K.step_masks(phase, failure, int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT), masks)
     alive, held = failure == 0, (phase == 0) | (phase == 7)
     np.testing.assert_array_equal(masks, [alive, held, held | ~alive, (phase == 4) & alive])

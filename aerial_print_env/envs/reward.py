@@ -1,0 +1,144 @@
+"""The step reward of an agent and the episode's metrics.
+
+Reward of agent i for one step (w: bead width; h: layer height; B_i: the beads UAV i laid this
+step, v_b a bead's material and d_b its deviation from the planned move it was meant to be, the
+move at the reference's path position when its material left the nozzle; e_i: the distance of
+UAV i's true nozzle from its reference after the step; ds_i: how far its reference advanced
+along the chunk's extrusion path this step)::
+
+    r_i = - reward_deviation * sum_{b in B_i} (v_b / (w h)) / w * d_b / w      (deposition)
+          - reward_tracking  * ds_i / w * e_i / w                               (tracking)
+          + reward_progress  * sum_{b in B_i} (v_b / (w h)) / w * max(0, 1 - 2 d_b / w)   (progress)
+          - crash_penalty    * [UAV i failed this step]                         (failure)
+
+Material and path are both counted in bead widths of planned path (v_b / (w h) is the length of
+path a bead's material plans for), so a step that lays the planned material at deviation d
+scores about -2 d / w per bead width of path, plus 1 - 2 d / w for the path it stands for (smooth
+in d, so that no tolerance makes the reward jump); a step without beads while the reference
+extrudes still pays for the nozzle's distance from it and gains no progress.
+Each term is returned in ``info`` as ``reward_<name>`` (as Gymnasium's MuJoCo environments do).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..config.env import EnvConfig
+from ..sim.metrics import PathDistance
+from ..sim.references import NOZZLE, PATH_S
+from ..sim.world import FleetSim
+
+
+@njit("void(int64[:], float64[:], float64[:], float64, float64, float64[:, :])", cache=True, nogil=True)
+def bead_terms(uav, dist, vol, bead_area, w, acc):  # noqa: ANN001, ANN201
+    """Per UAV, over the beads it laid this step (uav < 0 or a NaN deviation: skipped), into
+    ``acc`` (4, N): the deposition penalty sum (v / (w h)) / w * d / w, the progress length
+    sum (v / (w h)) * max(0, 1 - 2 d / w), the material sum v and sum v d / w (for the mean)."""
+    for k in range(uav.shape[0]):
+        u, d = uav[k], dist[k]
+        if u < 0 or not math.isfinite(d):
+            continue
+        length = vol[k] / bead_area  # the path length the bead's material plans for
+        acc[0, u] += length / w * d / w
+        acc[1, u] += length * min(max(1.0 - d / (0.5 * w), 0.0), 1.0)
+        acc[2, u] += vol[k]
+        acc[3, u] += vol[k] * d / w
+
+
+#: the terms of the step reward, in the order they are added; ``info["reward_<name>"]`` holds each
+REWARD_TERMS: tuple[str, ...] = ("deposition", "tracking", "progress", "failure")
+
+
+class RewardTracker:
+    """Per-UAV step rewards (module docstring): the material laid scored by its correspondence
+    deviation, the nozzle's tracking of its reference while it extrudes, the planned path the
+    material stands for, counted less the farther it lies, and the failure penalty; kept apart as
+    ``REWARD_TERMS``."""
+
+    def __init__(self, sim: FleetSim, paths: dict[int, PathDistance], cfg: EnvConfig) -> None:
+        self.sim, self.paths, self.cfg = sim, paths, cfg
+        self.w = sim.bead_width
+        self.bead_area = sim.bead_width * sim.config.slicer.layer_height  # cross-section of a planned bead
+        self.reset()
+
+    def reset(self) -> None:
+        rows = self.sim.reference_rows()
+        self._s = rows[:, PATH_S].copy()
+        self._chunk = self.sim.mission.chunk.copy()
+
+    def step(self, new_beads: np.ndarray, failed: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Rewards (N,), the volume-weighted mean correspondence deviation / w of the beads laid
+        (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step."""
+        n, w, cfg, sim = self.sim.n, self.w, self.cfg, self.sim
+        terms = {name: np.zeros(n) for name in REWARD_TERMS}
+        mean_dev = np.full(n, np.nan)
+        if len(new_beads):
+            dep = sim.deposition
+            centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
+            vol, ref = dep.volume[new_beads], dep.ref[new_beads]
+            dist = np.full(len(new_beads), np.nan)
+            for cid in set(chunk.tolist()):
+                path = self.paths.get(cid)
+                if path is not None:
+                    sel = chunk == cid
+                    dist[sel] = path.corresponding(centre[sel], ref[sel])
+            acc = np.zeros((4, n))  # deviation-scored length, progress length, material, material x deviation
+            bead_terms(uav.astype(np.int64), dist, vol, self.bead_area, w, acc)
+            has = acc[2] > 0
+            mean_dev[has] = acc[3][has] / acc[2][has]
+            terms["deposition"] = -cfg.reward_deviation * acc[0]
+            terms["progress"] = cfg.reward_progress * acc[1] / w
+        # tracking: the true nozzle against its reference, per path length the reference advanced
+        rows = sim.reference_rows()
+        s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
+        advance = s_now - self._s
+        moving = (advance > 0) & (chunk_now == self._chunk) & (self._s >= 0)
+        if moving.any():
+            diff = sim.nozzle - rows[:, NOZZLE]
+            err = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+            terms["tracking"] = np.where(moving & np.isfinite(err),
+                                         -cfg.reward_tracking * (advance / w) * (err / w), 0.0)
+        self._s, self._chunk = s_now, chunk_now.copy()
+        if failed.any():
+            terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
+        reward = terms["deposition"] + terms["tracking"] + terms["progress"] + terms["failure"]
+        return reward, mean_dev, terms
+
+
+def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[int] | None = None
+                    ) -> tuple[dict, dict]:
+    """Whole-print metrics (with crashes and chunk counts) and per-chunk metrics of the episode."""
+    from ..sim.failures import Failure
+    from ..sim.metrics import print_metrics
+
+    dep = sim.deposition
+    use = paths if chunks is None else {c: paths[c] for c in chunks}
+    env = sim.config.env
+    per, total = print_metrics(use, dep.centre, dep.volume, dep.time, dep.chunk, sim.bead_width, ref=dep.ref,
+                               unsupported=dep.unsupported, spacing=dep.spacing, within_mm=env.within_mm,
+                               coverage_mm=env.coverage_mm)
+    states = sim.chunk_states()
+    crashes = [
+        {"uav": int(u), "reason": Failure(int(sim.failure[u])).reason, "time_s": float(sim.failure_time[u]),
+         "chunk": int(sim.failure_chunk[u])}
+        for u in np.flatnonzero(sim.failure != Failure.NONE)
+    ]
+    whole = {
+        **total.to_json(),
+        "crashes": len(crashes),
+        "crash_events": crashes,
+        "chunks_done": int(sum(s == "done" for s in states.values())),
+        "chunks_total": len(states),
+        "sim_time_s": float(sim.time),
+        "nan_reason": sim.nan_reason,
+    }
+    per_chunk = {}
+    for cid, m in per.items():
+        log = sim.mission.log[cid]
+        per_chunk[int(cid)] = {**m.to_json(), "uav": log.uav, "state": states[cid],
+                               "start_s": None if np.isnan(log.start_s) else log.start_s,
+                               "end_s": None if np.isnan(log.end_s) else log.end_s}
+    return whole, per_chunk
