@@ -7,7 +7,7 @@ Main entry points: :func:`nozzle_reference`, :func:`body_reference_from`, :class
 :class:`FleetState` / :class:`FlatReference` arrays.
 """
 
-from .allocation import Allocation, Allocator, allocation_matrix
+from .allocation import Allocator, allocation_matrix
 from .controller import ControlInfo, ControlInputError, SE3Controller, flat_feedforward
 from .kinematics import arm_vector, body_position, body_reference, flat_attitude, forward
 from .params import GRAVITY, VehicleParams
@@ -16,7 +16,6 @@ from .trajectory import Reference, body_reference_from, nozzle_reference
 
 __all__ = [
     "GRAVITY",
-    "Allocation",
     "Allocator",
     "ControlInfo",
     "ControlInputError",

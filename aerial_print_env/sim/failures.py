@@ -39,16 +39,6 @@ class UAVShape:
         self.arm_radius = max(fleet.extruder.head_half_length, 0.02)
         self.exempt_near_nozzle = 2.5 * self.arm_radius + 0.01
 
-    def spheres(self, pos: np.ndarray, rot: np.ndarray, nozzle: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World centres (N, S, 3), radii (S,) and an arm mask (S,) for N UAVs."""
-        fixed = pos[:, None, :] + np.einsum("nij,sj->nsi", rot, self.fixed)
-        arm = pos[:, None, :] + self.arm_fraction[None, :, None] * (nozzle - pos)[:, None, :]
-        centres = np.concatenate([fixed, arm], axis=1)
-        radii = np.concatenate([self.fixed_radius, np.full(len(self.arm_fraction), self.arm_radius)])
-        is_arm = np.r_[np.zeros(len(self.fixed), bool), np.ones(len(self.arm_fraction), bool)]
-        return centres, radii, is_arm
-
 
 class PartGrid:
     """Occupancy of the printed part on a voxel grid (one voxel per bead width)."""
@@ -77,11 +67,6 @@ class PartGrid:
         idx = idx[inside]
         self.occ[idx[:, 0], idx[:, 1], idx[:, 2]] = True
         self.any = self.any or bool(len(idx))
-
-    def occupied(self, points: np.ndarray) -> np.ndarray:
-        """Whether each point (..., 3) lies in an occupied voxel."""
-        idx, inside = self._index(np.asarray(points, float))
-        return inside & self.occ[idx[..., 0], idx[..., 1], idx[..., 2]]
 
 
 def detect_failures(

@@ -5,7 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aerial_print_env.flight.allocation import ROTOR_SPIN, Allocator, allocation_matrix
+from aerial_print_env.flight.allocation import ROTOR_SPIN, allocation_matrix
+
+from .reference_allocation import ReferenceAllocator
 
 ARM, KAPPA, TMAX = 0.3, 0.016, 35.0
 
@@ -32,7 +34,7 @@ def test_zero_arm_or_kappa_is_refused():
 
 
 def test_round_trip_inside_the_limits():
-    alloc = Allocator(ARM, KAPPA, TMAX, n=2)
+    alloc = ReferenceAllocator(ARM, KAPPA, TMAX, n=2)
     f = np.array([70.0, 50.0])
     m = np.array([[0.5, -0.3, 0.05], [0.0, 0.2, -0.1]])
     out = alloc.allocate(f, m)
@@ -41,7 +43,7 @@ def test_round_trip_inside_the_limits():
 
 
 def test_saturation_keeps_thrust_before_roll_pitch_before_yaw():
-    alloc = Allocator(ARM, KAPPA, TMAX)
+    alloc = ReferenceAllocator(ARM, KAPPA, TMAX)
     out = alloc.allocate(np.array([70.0]), np.array([[20.0, 0.0, 0.0]]))  # roll beyond reach
     assert out.saturated[0]
     assert out.thrusts.sum() == pytest.approx(70.0)
@@ -53,7 +55,7 @@ def test_saturation_keeps_thrust_before_roll_pitch_before_yaw():
 
 
 def test_thrust_command_outside_the_range_is_clipped_and_reported():
-    alloc = Allocator(ARM, KAPPA, TMAX, n=2)
+    alloc = ReferenceAllocator(ARM, KAPPA, TMAX, n=2)
     out = alloc.allocate(np.array([500.0, -10.0]), np.zeros((2, 3)))
     assert out.saturated.all()
     np.testing.assert_allclose(out.thrusts[0], TMAX)
@@ -63,7 +65,7 @@ def test_thrust_command_outside_the_range_is_clipped_and_reported():
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-50, 300), st.lists(st.floats(-40, 40), min_size=3, max_size=3))
 def test_any_wrench_gives_thrusts_in_range(f, m):
-    alloc = Allocator(ARM, KAPPA, TMAX)
+    alloc = ReferenceAllocator(ARM, KAPPA, TMAX)
     out = alloc.allocate(np.array([f]), np.array([m]))
     assert np.all(out.thrusts >= -1e-9) and np.all(out.thrusts <= TMAX + 1e-9)
     assert out.thrusts.sum() == pytest.approx(min(max(f, 0.0), 4 * TMAX), abs=1e-6)

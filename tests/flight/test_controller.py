@@ -162,7 +162,9 @@ def test_hat_vee_cross_agree_with_numpy():
 
 def _lee_reference(params, i, cfg, dt, x, v, R, W, xd, vd, ad, yaw, Wd, dWd):
     """Thrusts (4,), f, M (3,), e_R, e_Omega, R_d of UAV ``i``, written from the paper's equations."""
-    from aerial_print_env.flight.allocation import Allocator, allocation_matrix
+    from aerial_print_env.flight.allocation import allocation_matrix
+
+    from .reference_allocation import ReferenceAllocator
 
     def hat_(a):
         return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
@@ -188,7 +190,7 @@ def _lee_reference(params, i, cfg, dt, x, v, R, W, xd, vd, ad, yaw, Wd, dWd):
     T = np.linalg.solve(A, np.r_[f, M])
     saturated = bool(np.any(T < 0) or np.any(T > params.max_thrust[i]))
     if saturated:  # the priority rules of the Allocator (tested on their own in test_allocation)
-        T = Allocator(params.rotor_arm[i], params.torque_coefficient[i], params.max_thrust[i]).allocate(
+        T = ReferenceAllocator(params.rotor_arm[i], params.torque_coefficient[i], params.max_thrust[i]).allocate(
             np.array([f]), M[None]).thrusts[0]
     return T, f, M, eR, eW, Rd, saturated
 

@@ -85,6 +85,24 @@ def test_hitting_the_part_but_not_printing_on_it() -> None:
 _PROBES = np.array([[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
 
 
+def spheres(shape, pos: np.ndarray, rot: np.ndarray, nozzle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World centres (N, S, 3), radii (S,) and an arm mask (S,) of a UAVShape's spheres for N UAVs."""
+    fixed = pos[:, None, :] + np.einsum("nij,sj->nsi", rot, shape.fixed)
+    arm = pos[:, None, :] + shape.arm_fraction[None, :, None] * (nozzle - pos)[:, None, :]
+    centres = np.concatenate([fixed, arm], axis=1)
+    radii = np.concatenate([shape.fixed_radius, np.full(len(shape.arm_fraction), shape.arm_radius)])
+    is_arm = np.r_[np.zeros(len(shape.fixed), bool), np.ones(len(shape.arm_fraction), bool)]
+    return centres, radii, is_arm
+
+
+def occupied(grid, points: np.ndarray) -> np.ndarray:
+    """Whether each point (..., 3) lies in an occupied voxel of a PartGrid."""
+    idx = np.floor((np.asarray(points, float) - grid.lo) / grid.voxel).astype(np.int64)
+    inside = np.all((idx >= 0) & (idx < np.array(grid.occ.shape)), axis=-1)
+    idx = np.where(inside[..., None], idx, 0)
+    return inside & grid.occ[idx[..., 0], idx[..., 1], idx[..., 2]]
+
+
 def _reference_codes(
     shape: UAVShape,
     cfg: FailureConfig,
@@ -106,7 +124,7 @@ def _reference_codes(
     if len(ok) == 0:
         return code
     p, r, z = pos[ok], rot[ok], nozzle[ok]
-    centres, radii, _ = shape.spheres(p, r, z)
+    centres, radii, _ = spheres(shape, p, r, z)
     found = np.zeros(len(ok), dtype=np.int64)
 
     def flag(mask: np.ndarray, reason: Failure) -> None:
@@ -145,7 +163,7 @@ def _reference_codes(
             far = np.linalg.norm(c - zc[:, None, :], axis=2) > shape.exempt_near_nozzle + radii[None, :]
             probes = c[:, :, None, :] + radii[None, :, None, None] * _PROBES[None, None, :, :]
             hit = np.zeros(len(ok), bool)
-            hit[close] = (grid.occupied(probes).any(axis=2) & far).any(axis=1)
+            hit[close] = (occupied(grid, probes).any(axis=2) & far).any(axis=1)
             flag(hit, Failure.HIT_PART)
     code[ok] = found
     return code
