@@ -27,7 +27,7 @@ def parse_fleet(text: str) -> tuple[int, float]:
 
 
 def add_mesh_args(parser: argparse.ArgumentParser) -> None:
-    """``--mesh PATH [--units m|mm]`` or ``--builtin NAME`` (default: the config's mesh, else the dome)."""
+    """``--mesh PATH [--units m|mm] [--repair]`` or ``--builtin NAME`` (default: the config's mesh, else the dome)."""
     from ..geometry.builtins import BUILTINS
 
     group = parser.add_mutually_exclusive_group()
@@ -35,6 +35,9 @@ def add_mesh_args(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--builtin", choices=sorted(BUILTINS), help="a built-in mesh")
     parser.add_argument("--units", choices=("m", "mm"), default=None,
                         help="units of --mesh (default: config's mesh_units)")
+    parser.add_argument("--repair", action="store_true", default=None,
+                        help="close small holes of an open mesh (pymeshfix) and report the changes, instead of"
+                             " refusing it (config: mesh_repair: true)")
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -60,11 +63,17 @@ def config_from_args(args: argparse.Namespace) -> Config:
         overrides["mesh"] = args.builtin
     if getattr(args, "units", None):
         overrides["mesh_units"] = args.units
+    if getattr(args, "repair", None):
+        overrides["mesh_repair"] = True
     return load_config(getattr(args, "config", None), overrides)
 
 
 def mesh_from_args(args: argparse.Namespace, config: Config) -> trimesh.Trimesh:
-    """The mesh named by the options or the config: a built-in name or a file path."""
+    """The mesh named by the options or the config: a built-in name or a file path.
+
+    With ``--repair`` (config ``mesh_repair``) an open mesh file has its small holes closed, and
+    what changed is printed, so that a repaired mesh never passes unnoticed.
+    """
     from ..geometry.builtins import BUILTINS, builtin_mesh
     from ..geometry.meshes import load_mesh
 
@@ -75,4 +84,7 @@ def mesh_from_args(args: argparse.Namespace, config: Config) -> trimesh.Trimesh:
     if not path.is_absolute() and getattr(args, "mesh", None) is None and getattr(args, "config", None):
         candidate = Path(args.config).parent / path
         path = candidate if candidate.exists() else path
-    return load_mesh(path, config.mesh_units)
+    mesh = load_mesh(path, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole)
+    if "repair" in mesh.metadata:
+        print(mesh.metadata["repair"].summary())
+    return mesh

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 from ..data import CONFIG_DIR, named_config
 from .fleet import LITRE, ArmConfig, ExtruderConfig, FleetConfig, UAVConfig
 from .flight import FlightConfig
-from .schema import ConfigError, from_mapping, merge, nested, read_yaml, to_mapping
+from .schema import ConfigError, bounded, flag, from_mapping, merge, nested, read_yaml, to_mapping
 from .search import SearchConfig
 from .slicer import SlicerConfig
 from .scenario import FailureConfig, NoiseConfig, ScenarioConfig, WindConfig
@@ -24,6 +24,11 @@ class Config:
 
     mesh: str = "dome"
     mesh_units: str = "m"
+    mesh_repair: bool = flag(False, doc="close the small holes of an open mesh file (pymeshfix) instead of"
+                                    " refusing it, and report what changed; the CLI's --repair")
+    mesh_repair_max_hole: float = bounded(0.05, lo=0.0, hi=1.0, lo_open=True,
+                                          doc="largest hole mesh_repair closes: its flat cap's area as a share"
+                                              " of the surface; a larger hole is refused")
     fleet: FleetConfig = nested(FleetConfig)
     search: SearchConfig = nested(SearchConfig)
     slicer: SlicerConfig = nested(SlicerConfig)
@@ -35,8 +40,6 @@ class Config:
     def __post_init__(self) -> None:
         if self.mesh_units not in ("m", "mm"):
             raise ConfigError(f"config key 'mesh_units' must be 'm' or 'mm', got {self.mesh_units!r}")
-
-
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Config:

@@ -45,6 +45,11 @@ def choice(default: str, options: tuple[str, ...], doc: str = "") -> Any:
     return dataclasses.field(default=default, metadata={"choices": options, "doc": doc})
 
 
+def flag(default: bool, doc: str = "") -> Any:
+    """A true/false field (YAML ``true``/``false`` only: ``1`` or ``"yes"`` is refused on load)."""
+    return dataclasses.field(default=default, metadata={"doc": doc})
+
+
 def nested(factory: Any) -> Any:
     """A field holding another config dataclass, built with its defaults."""
     return dataclasses.field(default_factory=factory)

@@ -73,13 +73,19 @@ def _mesh_digest(config: Config) -> str:
     return f"builtin:{config.mesh}"
 
 
+def _repair_key(config: Config) -> tuple:
+    """What of the hole repair the mesh depends on: nothing without it, so older cache keys stay valid."""
+    return ("mesh_repair", config.mesh_repair_max_hole) if config.mesh_repair else ()
+
+
 def assets_key(config: Config, plan: ChunkPlan | None) -> str:
     """The content hash of what the assets depend on."""
     dt, _, _ = rates(config)
     parts = {
         "version": CACHE_VERSION,
         "plan": plan_digest(plan) if plan is not None else None,
-        "mesh": None if plan is not None else (_mesh_digest(config), config.mesh_units, to_mapping(config.search)),
+        "mesh": None if plan is not None else (_mesh_digest(config), config.mesh_units, to_mapping(config.search),
+                                               *_repair_key(config)),
         "fleet": to_mapping(config.fleet),
         "slicer": to_mapping(config.slicer),
         "flight": to_mapping(config.flight),
@@ -95,7 +101,8 @@ def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
     from ..geometry.builtins import BUILTINS
 
     key = hashlib.sha256(json.dumps([_mesh_digest(config), config.mesh_units, to_mapping(config.search),
-                                     to_mapping(config.fleet)], sort_keys=True).encode()).hexdigest()[:24]
+                                     to_mapping(config.fleet), *_repair_key(config)],
+                                    sort_keys=True).encode()).hexdigest()[:24]
     path = cache_dir(config) / f"plan-{key}.pkl"
     if use_cache and path.is_file():
         try:
@@ -105,7 +112,8 @@ def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
                 return plan
         except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
             pass  # rebuilt below
-    mesh = builtin_mesh(config.mesh) if config.mesh in BUILTINS else load_mesh(config.mesh, config.mesh_units)
+    mesh = builtin_mesh(config.mesh) if config.mesh in BUILTINS else load_mesh(
+        config.mesh, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole)
     plan = chunk_mesh(mesh, config)
     if use_cache:
         _write(path, plan)
