@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -68,3 +69,18 @@ def test_plan_with_slice_uses_gcode_times(tmp_path) -> None:
     assert sorted(p.name for p in (out / "gcode").glob("chunk_*.gcode")) == [f"chunk_{i}.gcode" for i in range(4)]
     estimate = 2e-3 / (0.010 * 0.006 * 0.1)  # 2 L at the default bead section and speed
     assert all(c["print_s"] > 0.9 * estimate for c in doc["chunks"])  # walls, infill and travel at G-code feeds
+
+
+@pytest.mark.skipif(importlib.util.find_spec("pymeshfix") is None, reason="pymeshfix not installed")
+def test_plan_repair_closes_small_holes(tmp_path, capsys) -> None:
+    from .geometry.test_repair import holed_sphere
+
+    path = tmp_path / "holes.stl"
+    holed_sphere()[1].export(path)
+    out = tmp_path / "run"
+    args = ["plan", "--mesh", str(path), "--fleet", "1x5", "--out", str(out), "--quiet", "--no-pictures"]
+    assert main(args) == 2
+    assert "29 open or non-manifold edges" in capsys.readouterr().err
+    assert main([*args, "--repair"]) == 0
+    assert "filled 3 holes" in capsys.readouterr().out
+    assert json.loads((out / "schedule.json").read_text())["makespan_s"] > 0

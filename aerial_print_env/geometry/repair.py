@@ -82,7 +82,7 @@ class RepairReport:
         dv = (self.volume_after_m3 - self.volume_before_m3) / self.volume_before_m3 if self.volume_before_m3 else 0.0
         sizes = ", ".join(str(h.edges) for h in sorted(self.holes, key=lambda h: -h.edges))
         lines = [
-            f"repaired {self.name}: filled {self.holes_filled} holes ({sizes} boundary edges)"
+            f"repaired {self.name}: filled {_holes(self.holes_filled)} ({sizes} boundary edges)"
             + (f", removed {self.debris_components} loose components ({self.debris_faces} faces)"
                if self.debris_components else ""),
             f"  faces {self.faces_before} -> {self.faces_after} ({self.faces_after - self.faces_before:+d}),"
@@ -91,9 +91,15 @@ class RepairReport:
             f"  volume {self.volume_before_m3 * 1e3:.6g} L (holes capped flat) -> {self.volume_after_m3 * 1e3:.6g} L"
             f" ({dv:+.3%})",
             f"  max displacement {self.max_displacement_m * 1e3:.3g} mm (original vertices moved"
-            f" {self.vertex_shift_m * 1e3:.3g} mm, new ones lie within {self.patch_reach_m * 1e3:.3g} mm of them)",
+            f" {self.vertex_shift_m * 1e3:.3g} mm, new ones lie within {self.patch_reach_m * 1e3:.3g} mm"
+            " of an original one)",
         ]
         return "\n".join(lines)
+
+
+def _holes(n: int) -> str:
+    """``'1 hole'``, ``'3 holes'``."""
+    return f"{n} hole" + ("" if n == 1 else "s")
 
 
 def _boundary_edges(mesh: trimesh.Trimesh) -> np.ndarray:
@@ -192,7 +198,7 @@ def close_holes(mesh: trimesh.Trimesh, name: str = "mesh",
     if too_big:
         worst = max(too_big, key=lambda h: h.cap_area_m2)
         raise MeshError(
-            f"{name}: not a closed volume: {open_edge_count(start)} open edges in {len(holes)} holes;"
+            f"{name}: not a closed volume: {open_edge_count(start)} open edges in {_holes(len(holes))};"
             f" {len(too_big)} too large to close safely (largest: {worst.edges} edges,"
             f" {worst.cap_area_m2 / surface:.1%} of the surface; --repair closes holes up to"
             f" {max_hole_share:.1%}, config mesh_repair_max_hole): model the missing surface instead"
@@ -206,7 +212,7 @@ def close_holes(mesh: trimesh.Trimesh, name: str = "mesh",
     out = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int64), process=False)
     remaining = open_edge_count(out)
     if remaining:
-        raise MeshError(f"{name}: still not a closed volume after closing {len(holes)} holes:"
+        raise MeshError(f"{name}: still not a closed volume after closing {_holes(len(holes))}:"
                         f" {remaining} open or non-manifold edges remain")
     there = cKDTree(start.vertices).query(out.vertices)[0]
     back = cKDTree(out.vertices).query(start.vertices)[0]
