@@ -161,7 +161,7 @@ def _drop_debris(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, int, int]:
     boundary_faces[mesh.edges_face[edge_use_counts(mesh) != 2]] = True
     open_component = np.bincount(labels, weights=boundary_faces, minlength=len(sizes)) > 0
     debris = open_component & (sizes < DEBRIS_SHARE * len(mesh.faces))
-    if not debris.any():
+    if not debris.any() or debris.all():  # all fragments: nothing is the body, so nothing is debris
         return mesh, 0, 0
     keep = ~debris[labels]
     out = trimesh.Trimesh(mesh.vertices.copy(), mesh.faces[keep], process=False)
@@ -212,7 +212,7 @@ def close_holes(mesh: trimesh.Trimesh, name: str = "mesh",
     out = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int64), process=False)
     remaining = open_edge_count(out)
     if remaining:
-        raise MeshError(f"{name}: still not a closed volume after closing {_holes(len(holes))}:"
+        raise MeshError(f"{name}: still not a closed volume after hole filling ({_holes(len(holes))} found):"
                         f" {remaining} open or non-manifold edges remain")
     there = cKDTree(start.vertices).query(out.vertices)[0]
     back = cKDTree(out.vertices).query(start.vertices)[0]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.resources
 import importlib.util
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -101,6 +102,28 @@ def test_missing_pymeshfix_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "pymeshfix", None)  # import fails as when it is not installed
     _, holed = holed_sphere()
     with pytest.raises(MeshError, match=r"needs the pymeshfix package: pip install pymeshfix"):
+        validate_mesh(holed, fill_holes=True)
+
+
+def test_result_still_open_is_refused(monkeypatch):
+    """A filler that leaves the holes (stands in for a MeshFix failure): refused, naming the open edges."""
+
+    class NoFill:
+        def set_quiet(self, quiet):
+            pass
+
+        def load_array(self, v, f):
+            self.arrays = (v, f)
+
+        def fill_small_boundaries(self, nbe=0, refine=True):
+            return 0
+
+        def return_arrays(self):
+            return self.arrays
+
+    monkeypatch.setitem(sys.modules, "pymeshfix", types.SimpleNamespace(PyTMesh=NoFill))
+    _, holed = holed_sphere()
+    with pytest.raises(MeshError, match=r"still not a closed volume after hole filling \(3 holes found\): 29 open"):
         validate_mesh(holed, fill_holes=True)
 
 
