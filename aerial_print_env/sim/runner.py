@@ -8,8 +8,8 @@ state from ``qpos``/``qvel`` (the quaternion through ``mju_quat2Mat``; ``xmat`` 
 ``mj_step(model, data, nstep=physics/controller)``. Per step only the state is copied out; the
 nozzle positions come after the loop from the recorded body poses and arm angles through
 :func:`aerial_print_env.flight.kinematics.forward` (vectorised), so Python work per physics step
-is nil. The tank empties by the reference's flow rate; the tank body's mass and the controller's
-mass model are updated every ``mass_update_steps`` controller steps.
+is nil. The tank empties by the reference's flow rate; the tank body and the controller's mass
+model follow it by the fleet simulator's own rule (:class:`~aerial_print_env.sim.payload.PayloadFollower`).
 
 Timing: ``wall_seconds`` is the loop's wall-clock time and ``realtime_factor`` = simulated /
 wall seconds; ``cpu_seconds`` (process time) gives ``realtime_factor_cpu``, less disturbed when
@@ -96,24 +96,22 @@ def nozzle_errors(error: np.ndarray, extruding: np.ndarray) -> tuple[float, floa
 def fly_toolpath(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfig | None = None, *,
                  arm_mode: str | None = None, speed: float | None = None,
                  pad: tuple[float, float, float] = (0.0, 0.0, 0.0), inversion: str = "stable",
-                 travel_speed: float = 0.3, mass_update_steps: int = 10,
-                 progress: bool = False) -> TrackResult:
+                 travel_speed: float = 0.3, progress: bool = False) -> TrackResult:
     """Fly ``toolpath`` from ``pad`` and back with one UAV; see the module docstring."""
     flight = flight or FlightConfig()
     t_setup = time.perf_counter()
     nozzle = nozzle_reference(toolpath, fleet, flight, pad=pad, speed=speed, travel_speed=travel_speed)
     body_ref = body_reference_from(nozzle, fleet, flight, inversion=inversion)
     setup = time.perf_counter() - t_setup
-    res = simulate(body_ref, fleet, flight, arm_mode=arm_mode, pad=pad, nozzle_ref=nozzle,
-                   mass_update_steps=mass_update_steps, toolpath=toolpath, progress=progress)
+    res = simulate(body_ref, fleet, flight, arm_mode=arm_mode, pad=pad, nozzle_ref=nozzle, toolpath=toolpath,
+                   progress=progress)
     return replace(res, setup_seconds=res.setup_seconds + setup, speed=speed,
                    extra={**res.extra, "inversion": inversion})
 
 
 def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | None = None, *,
              arm_mode: str | None = None, pad: tuple[float, float, float] = (0.0, 0.0, 0.0),
-             nozzle_ref: Reference | None = None, mass_update_steps: int = 10,
-             toolpath: Toolpath | None = None, arm_angle0: float | None = None,
+             nozzle_ref: Reference | None = None, toolpath: Toolpath | None = None, arm_angle0: float | None = None,
              progress: bool = False) -> TrackResult:
     """Track a body reference in MuJoCo (one UAV on ``pad``). The desired nozzle is
     ``nozzle_ref``, or, without one, the body reference plus the arm hanging from a level body.
@@ -122,6 +120,7 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
     from tqdm import tqdm
 
     from .mjcf import FleetIndex, TankMass, fleet_mjcf
+    from .payload import PayloadFollower
 
     flight = flight or FlightConfig()
     t_setup = time.perf_counter()
@@ -148,6 +147,7 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
     material = capacity.copy()
     params = VehicleParams.from_fleet(fleet, material_m3=material, n=1)
     ctrl = SE3Controller(params, flight, dt=dt_c)
+    payload = PayloadFollower(tank, fleet, ctrl, t0=float(tk[0]))
 
     q0, v0 = idx.qpos[0, 0], idx.qvel[0, 0]
     arm_adr = int(idx.arm_qpos[0])
@@ -170,7 +170,6 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
     if arm_adr >= 0:
         rec_arm[0] = data.qpos[arm_adr]
     used_per_step = ns.flow * dt_c
-    m_other = params.mass[0] - float(tank.mass(material)[0])
     saturated = 0
     failure = ""
     tank_start = float(tank.mass(material)[0])
@@ -192,10 +191,9 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
             rec_q[k + 1] = data.qpos[q0:q0 + 7]
             if arm_adr >= 0:
                 rec_arm[k + 1] = data.qpos[arm_adr]
-            material -= used_per_step[k]
-            if (k + 1) % mass_update_steps == 0:
-                np.maximum(material, 0.0, out=material)
-                ctrl.set_mass(m_other + tank.set(material))
+            if used_per_step[k] > 0:
+                np.maximum(material - used_per_step[k], 0.0, out=material)
+                payload.update(material, float(tk[k + 1]))
         k = steps
     except ControlInputError as exc:
         failure = f"controller stopped at t = {tk[k]:.3f} s: {exc}"

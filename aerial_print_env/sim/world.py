@@ -51,13 +51,13 @@ from .tick import (ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, SC_DT, SC_K_DRAG, SC_T
                    control_tick, gather_columns_ahead, gather_rows, step_masks)
 from .mission import ChunkState, Mission, Phase
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
+from .payload import PayloadFollower
 from .references import (BODY, BODY_ACC, BODY_VEL, NOZZLE, OMEGA_D, PATH_S, REF_YAW, Track, TrackPool,
                          flat_from_rows, nozzle_from_rows, segment_from_rows)
 from .support import SupportMap
 
 _DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
 
-MASS_UPDATE_S = 0.5  # the controller's mass model follows the tanks at this period
 FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
 _BAD_WARNING_IDS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                                             mujoco.mjtWarning.mjWARN_BADQACC))
@@ -216,7 +216,7 @@ class FleetSim:
         params = VehicleParams.from_fleet(self.config.fleet, material_m3=self.material, n=self.n)
         self.controller = SE3Controller(params,
                                         self.config.flight, on_invalid="flag", dt=self.dt)
-        self._next_mass_update = MASS_UPDATE_S
+        self.payload = PayloadFollower(self.tank, self.config.fleet, self.controller)
         self.wind = Wind(sc.wind, self.n, self.rng)
         self.noise = SensorNoise(sc.noise, self.n, self.rng)
         calm = not self.wind.enabled_gusts and not np.any(self.wind.mean)
@@ -411,11 +411,7 @@ class FleetSim:
             self.material = np.maximum(self.material - used, 0.0)
             self.extruded += used
         if used is not None and self.config.scenario.payload_mass_falls and used.any():
-            self.tank.set(self.material)
-            if self.time >= self._next_mass_update:
-                self.controller.set_params(VehicleParams.from_fleet(self.config.fleet, material_m3=self.material,
-                                                                    n=self.n))
-                self._next_mass_update = self.time + MASS_UPDATE_S
+            self.payload.update(self.material, self.time)
         # failures of the UAVs in flight; MuJoCo resets the data itself when qpos, qvel or qacc go
         # bad, so its warning counters tell too
         bad = self._bad_count()
