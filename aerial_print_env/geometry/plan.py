@@ -83,12 +83,79 @@ class BSPNode:
             yield from child.planes()
 
 
+@dataclass(frozen=True)
+class DirectionScore:
+    """One candidate build direction of a chunk and what printing along it costs.
+
+    ``overhang_m2``: area of the chunk's surface that overhangs the layers beyond the overhang limit
+    and rests on nothing (m^2); ``staircase_m``: the area-weighted mean cusp height h |n . d| of the
+    rest of its free surface (m); see :mod:`aerial_print_env.geometry.overhang`.
+    """
+
+    name: str
+    direction: tuple[float, float, float]
+    overhang_m2: float
+    staircase_m: float
+
+    @property
+    def tilt_deg(self) -> float:
+        """Angle of the direction to +z, degrees."""
+        return float(np.degrees(np.arccos(np.clip(self.direction[2], -1.0, 1.0))))
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "direction": [float(x) for x in self.direction],
+                "overhang_m2": float(self.overhang_m2), "staircase_m": float(self.staircase_m)}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "DirectionScore":
+        return cls(str(d["name"]), tuple(map(float, d["direction"])),  # type: ignore[arg-type]
+                   float(d["overhang_m2"]), float(d["staircase_m"]))
+
+
+@dataclass(frozen=True)
+class BuildChoice:
+    """The build direction a slicer mode gives a chunk, and the figures it was chosen on.
+
+    ``mode`` is the slicer mode (planar, base-parallel, auto); ``chosen`` the direction sliced
+    along; ``candidates`` every direction scored (for a fixed mode: planar and base-parallel, for
+    comparison). ``surface_m2`` is the chunk's whole surface, ``supported_m2`` the part of it that
+    rests on the ground, the base cut or chunks printed before it.
+    """
+
+    mode: str
+    overhang_limit_deg: float
+    layer_height: float
+    chosen: DirectionScore
+    candidates: tuple[DirectionScore, ...]
+    surface_m2: float
+    supported_m2: float
+
+    def candidate(self, name: str) -> DirectionScore:
+        for c in self.candidates:
+            if c.name == name:
+                return c
+        raise KeyError(f"no candidate {name!r} (have {[c.name for c in self.candidates]})")
+
+    def to_json(self) -> dict:
+        return {"mode": self.mode, "overhang_limit_deg": float(self.overhang_limit_deg),
+                "layer_height_m": float(self.layer_height), "chosen": self.chosen.to_json(),
+                "candidates": [c.to_json() for c in self.candidates], "surface_m2": float(self.surface_m2),
+                "supported_m2": float(self.supported_m2)}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "BuildChoice":
+        return cls(str(d["mode"]), float(d["overhang_limit_deg"]), float(d["layer_height_m"]),
+                   DirectionScore.from_json(d["chosen"]), tuple(DirectionScore.from_json(c) for c in d["candidates"]),
+                   float(d["surface_m2"]), float(d["supported_m2"]))
+
+
 @dataclass(frozen=True, eq=False)
 class Chunk:
     """One printable piece: a closed mesh, its volume, where it sits in the print, and its base.
 
     ``bounds`` are the cuts of the root-to-leaf path with the side the chunk lies on
     (-1 negative, +1 positive); ``base_plane`` is the cut it rests on (``None``: the ground).
+    ``build`` is the overhang analysis and build direction of the last slicing (``None``: not analysed).
     """
 
     id: int
@@ -99,6 +166,7 @@ class Chunk:
     base_plane: Plane | None = None
     bounds: tuple[tuple[Plane, int], ...] = field(default=())
     on_ground: bool = False  # also touches the ground (a chunk above a tilted cut can reach z = 0 too)
+    build: BuildChoice | None = None
 
 
 @dataclass(frozen=True, eq=False)

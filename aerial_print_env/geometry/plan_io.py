@@ -3,19 +3,23 @@
 The JSON holds every number of the plan (volumes in m^3, capacities in m^3, planes as normal and
 point, the BSP tree) so a later stage can start from it without the chunker; the STLs hold the
 chunks' closed meshes (binary STL, so vertex coordinates are stored in single precision).
+
+A chunk's entry may hold ``build``: the overhang analysis and build direction of the slicer mode
+(see :mod:`aerial_print_env.geometry.overhang`), written by ``aerial-print chunk`` and refreshed
+by each slicing; files without it (older plans) read back with ``Chunk.build`` None.
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import trimesh
 
-from .plan import BSPNode, Chunk, ChunkPlan, Plane
+from .plan import BSPNode, BuildChoice, Chunk, ChunkPlan, Plane
 
-__all__ = ["save_plan", "load_plan", "PLAN_FORMAT"]
+__all__ = ["save_plan", "load_plan", "update_builds", "PLAN_FORMAT"]
 
 PLAN_FORMAT = "aerial-print-env/chunk-plan"
 PLAN_VERSION = 1
@@ -58,6 +62,7 @@ def plan_to_json(plan: ChunkPlan) -> dict[str, Any]:
                 "base_plane": "ground" if c.base_plane is None else c.base_plane.to_json(),
                 "on_ground": bool(c.on_ground),
                 "bounds": [{**p.to_json(), "side": int(s)} for p, s in c.bounds],
+                **({} if c.build is None else {"build": c.build.to_json()}),
             }
         )
     return {
@@ -82,19 +87,42 @@ def save_plan(plan: ChunkPlan, directory: str | Path) -> Path:
     data = plan_to_json(plan)
     for c, entry in zip(plan.chunks, data["chunks"]):
         c.mesh.export(out / entry["stl"], file_type="stl")
-    path = out / "plan.json"
-    tmp = path.with_suffix(".json.tmp")
+    return _write_json(out / "plan.json", data)
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> Path:
+    tmp = path.with_suffix(".json.tmp")  # whole or absent, also on Ctrl-C
     tmp.write_text(json.dumps(data, indent=1))
     tmp.replace(path)
     return path
 
 
-def load_plan(directory: str | Path) -> ChunkPlan:
-    """Read a plan written by :func:`save_plan` back into the same objects."""
+def _plan_json_path(directory: str | Path) -> Path:
     root = Path(directory)
     path = root / "plan.json" if root.is_dir() else root
     if not path.is_file():
         raise FileNotFoundError(f"no plan.json in {directory}")
+    return path
+
+
+def update_builds(directory: str | Path, builds: Mapping[int, BuildChoice]) -> Path:
+    """Set the ``build`` entry of the chunks of an existing ``plan.json`` (by chunk id); STLs are untouched.
+
+    Raises ValueError when the file's chunk ids differ from those of ``builds`` (another plan).
+    """
+    path = _plan_json_path(directory)
+    data = json.loads(path.read_text())
+    ids = {int(e["id"]) for e in data["chunks"]}
+    if ids != set(builds):
+        raise ValueError(f"{path} holds chunks {sorted(ids)}, the build choices are for {sorted(builds)}")
+    for e in data["chunks"]:
+        e["build"] = builds[int(e["id"])].to_json()
+    return _write_json(path, data)
+
+
+def load_plan(directory: str | Path) -> ChunkPlan:
+    """Read a plan written by :func:`save_plan` back into the same objects."""
+    path = _plan_json_path(directory)
     data = json.loads(path.read_text())
     if data.get("format") != PLAN_FORMAT:
         raise ValueError(f"{path} is not a chunk plan (format {data.get('format')!r}, expected {PLAN_FORMAT!r})")
@@ -113,6 +141,7 @@ def load_plan(directory: str | Path) -> ChunkPlan:
                 base_plane=base,
                 bounds=bounds,
                 on_ground=bool(e.get("on_ground", False)),
+                build=BuildChoice.from_json(e["build"]) if e.get("build") else None,
             )
         )
     chunks.sort(key=lambda c: c.order)

@@ -1,8 +1,9 @@
 """Layer geometry: the frame the layers are stacked in, their heights, and each layer's section.
 
-A chunk is sliced in a local frame whose z axis is the build direction: world z (planar mode) or
-the base plane's normal (base-parallel mode). Layer k spans local heights (tops[k-1], tops[k]];
-its contour is the mesh's section at the layer's mid-height, and its nozzle runs at tops[k].
+A chunk is sliced in a local frame whose z axis is the build direction: world z (planar mode),
+the base plane's normal (base-parallel mode) or any direction (auto mode's choice per chunk).
+Layer k spans local heights (tops[k-1], tops[k]]; its contour is the mesh's section at the layer's
+mid-height, and its nozzle runs at tops[k].
 """
 
 from __future__ import annotations
@@ -16,8 +17,11 @@ import trimesh
 from shapely.geometry.base import BaseGeometry
 from trimesh.intersections import mesh_multiplane
 
-from ..geometry.plan import GROUND, Chunk, Plane
+from ..geometry.overhang import base_normal, frame_basis
+from ..geometry.plan import Chunk
 from .errors import SlicerError
+
+__all__ = ["LayerFrame", "LayerStack", "base_normal", "frame_basis", "layer_frame", "layer_tops", "slice_layers"]
 
 _SNAP = 1e-10  # m: section endpoints are rounded to this grid so shared endpoints coincide
 
@@ -54,31 +58,26 @@ class LayerStack:
         return len(self.tops)
 
 
-def frame_basis(n: np.ndarray) -> np.ndarray:
-    """A right-handed orthonormal basis (rows u, v, n) with n as its third row."""
-    n = n / np.linalg.norm(n)
-    ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = ref - (ref @ n) * n
-    u /= np.linalg.norm(u)
-    return np.vstack([u, np.cross(n, u), n])
+def layer_frame(chunk: Chunk, mode: str, direction: np.ndarray | None = None) -> LayerFrame:
+    """The layer frame of ``chunk``: local z = 0 at its lowest point along the build direction.
 
-
-def base_normal(chunk: Chunk) -> np.ndarray:
-    """The chunk's base normal, oriented into the chunk (towards the bulk of its vertices)."""
-    plane: Plane = chunk.base_plane if chunk.base_plane is not None else GROUND
-    n = plane.n / np.linalg.norm(plane.n)
-    d = plane.signed_distance(chunk.mesh.vertices)
-    return n if d.max() >= -d.min() else -n
-
-
-def layer_frame(chunk: Chunk, mode: str) -> LayerFrame:
-    """The layer frame of ``chunk``: local z = 0 at its lowest point along the build direction."""
-    if mode == "planar":
+    The build direction is ``direction`` when given (any unit vector: layers normal to it, the
+    tool axis along it; the auto mode's choice), else the mode's: +z (planar) or the base normal
+    (base-parallel).
+    """
+    if direction is not None:
+        d = np.asarray(direction, dtype=float)
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
+            raise SlicerError(f"a build direction must be a finite non-zero 3-vector, got {direction!r}")
+        rotation = frame_basis(d)
+    elif mode == "planar":
         rotation = np.eye(3)
     elif mode == "base-parallel":
         rotation = frame_basis(base_normal(chunk))
+    elif mode == "auto":
+        raise SlicerError("slicing mode 'auto' needs the chosen build direction (see geometry.overhang.choose_build)")
     else:
-        raise SlicerError(f"unknown slicing mode {mode!r} (expected 'planar' or 'base-parallel')")
+        raise SlicerError(f"unknown slicing mode {mode!r} (expected 'planar', 'base-parallel' or 'auto')")
     heights = chunk.mesh.vertices @ rotation[2]
     origin = rotation[2] * heights.min()
     return LayerFrame(origin=origin, rotation=rotation)
@@ -136,10 +135,11 @@ def _sections(mesh: trimesh.Trimesh, heights: np.ndarray) -> list[BaseGeometry]:
     return out
 
 
-def slice_layers(chunk: Chunk, mode: str, layer_height: float, first_layer_height: float) -> LayerStack:
-    """Stack the layers of ``chunk`` and section it at each layer's mid-height."""
+def slice_layers(chunk: Chunk, mode: str, layer_height: float, first_layer_height: float,
+                 direction: np.ndarray | None = None) -> LayerStack:
+    """Stack the layers of ``chunk`` (normal to ``direction`` when given) and section it at each layer's mid-height."""
     mesh = _check_mesh(chunk)
-    frame = layer_frame(chunk, mode)
+    frame = layer_frame(chunk, mode, direction)
     local = trimesh.Trimesh(frame.to_local(mesh.vertices), mesh.faces, process=False)
     height = float(np.ptp(local.vertices[:, 2]))
     if height < 1e-9:

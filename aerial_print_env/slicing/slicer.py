@@ -110,18 +110,41 @@ def _assemble(stack: LayerStack, layers: list[list[Path2]], cfg: SlicerConfig) -
                     tool_axis=np.tile(stack.frame.axis, (len(start), 1)))
 
 
-def slice_chunk(chunk: Chunk, cfg: SlicerConfig) -> Toolpath:
-    """Slice one chunk into a toolpath (world frame, SI units) with the backend ``cfg.backend`` names."""
+def slice_chunk(chunk: Chunk, cfg: SlicerConfig, *, direction: np.ndarray | None = None) -> Toolpath:
+    """Slice one chunk into a toolpath (world frame, SI units) with the backend ``cfg.backend`` names.
+
+    ``direction`` is the build direction of mode auto (see :func:`slice_chunk_builtin`).
+    """
     if cfg.backend == "cura":
         from .cura import slice_chunk_cura
 
         return slice_chunk_cura(chunk, cfg)
-    return slice_chunk_builtin(chunk, cfg)
+    return slice_chunk_builtin(chunk, cfg, direction=direction)
 
 
-def slice_chunk_builtin(chunk: Chunk, cfg: SlicerConfig) -> Toolpath:
-    """Slice one chunk into a toolpath (world frame, SI units) with the built-in slicer."""
-    stack = slice_layers(chunk, cfg.mode, cfg.layer_height, cfg.first_layer_height)
+def build_direction(chunk: Chunk, cfg: SlicerConfig, direction: np.ndarray | None = None) -> np.ndarray | None:
+    """The direction to slice along: ``direction`` in mode auto, or the auto choice for the chunk alone.
+
+    Alone, only the ground and the chunk's base support it; :func:`~.plan_slicer.slice_plan` passes
+    the choice made with the chunks printed before it. For planar and base-parallel: None (the mode's own).
+    """
+    if cfg.mode != "auto":
+        return None
+    if direction is not None:
+        return np.asarray(direction, dtype=float)
+    from ..geometry.overhang import choose_build
+
+    return np.asarray(choose_build(chunk, cfg).chosen.direction)
+
+
+def slice_chunk_builtin(chunk: Chunk, cfg: SlicerConfig, *, direction: np.ndarray | None = None) -> Toolpath:
+    """Slice one chunk into a toolpath (world frame, SI units) with the built-in slicer.
+
+    In mode auto the layers are normal to ``direction`` (the tool axis along it); without one the
+    chunk's own choice (:func:`build_direction`) is used. Other modes ignore ``direction``.
+    """
+    stack = slice_layers(chunk, cfg.mode, cfg.layer_height, cfg.first_layer_height,
+                         build_direction(chunk, cfg, direction))
     layers: list[list[Path2]] = []
     pos = np.zeros(2)
     for k in range(len(stack)):
