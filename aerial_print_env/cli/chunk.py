@@ -28,11 +28,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def format_table(plan: "ChunkPlan") -> str:
-    """The plan as a text table: chunk, volume in litres, UAV, print order."""
-    lines = [f"{'chunk':>5}  {'volume [L]':>10}  {'UAV':>3}  {'order':>5}  base"]
+    """The plan as a text table: chunk, volume in litres, UAV, print order, base, and the unsupported
+    overhang (cm^2) along the build direction of the slicer mode when the chunks were analysed."""
+    lines = [f"{'chunk':>5}  {'volume [L]':>10}  {'UAV':>3}  {'order':>5}  {'overhang [cm2]':>14}  base"]
     for c in plan.chunks:
         base = "ground" if c.base_plane is None else f"cut n=({', '.join(f'{x:.2f}' for x in c.base_plane.normal)})"
-        lines.append(f"{c.id:>5}  {c.volume_m3 / 1e-3:>10.3f}  {c.uav:>3}  {c.order:>5}  {base}")
+        over = "-" if c.build is None else f"{c.build.chosen.overhang_m2 * 1e4:.2f}"
+        lines.append(f"{c.id:>5}  {c.volume_m3 / 1e-3:>10.3f}  {c.uav:>3}  {c.order:>5}  {over:>14}  {base}")
     lines.append(
         f"{len(plan.chunks)} chunks, total {plan.volumes_m3.sum() / 1e-3:.3f} L of {plan.mesh_volume_m3 / 1e-3:.3f} L,"
         f" CV {plan.cv:.3g}, cost {plan.cost:.3g}, phi_max {plan.phi_max * 57.29577951308232:.1f} deg"
@@ -43,6 +45,7 @@ def format_table(plan: "ChunkPlan") -> str:
 def handler(args: argparse.Namespace) -> int:
     """Run the chunker and write ``plan.json``, ``chunks/*.stl``, ``chunks.png`` and ``tree.png``."""
     from ..geometry import chunk_mesh, save_plan
+    from ..geometry.overhang import annotate_plan
 
     config = config_from_args(args)
     mesh = mesh_from_args(args, config)
@@ -63,6 +66,7 @@ def handler(args: argparse.Namespace) -> int:
         plan = chunk_mesh(mesh, config, on_round=on_round)
     finally:
         bar.close()
+    plan = annotate_plan(plan, config.slicer)  # each chunk's overhang and build direction for slicer.mode
     save_plan(plan, args.out)
     print(format_table(plan))
     written = [args.out / "plan.json", args.out / "chunks"]

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..config import load_config
+
+if TYPE_CHECKING:
+    from ..slicing import ChunkSlice
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -15,19 +19,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description=__doc__)
     p.add_argument("plan_dir", type=Path, metavar="PLAN_DIR", help="folder with plan.json (from aerial-print chunk)")
     p.add_argument("--config", type=Path, help="YAML config whose 'slicer' section is used; defaults otherwise")
-    p.add_argument("--mode", choices=("planar", "base-parallel"), help="override slicer.mode")
+    p.add_argument("--mode", choices=("planar", "base-parallel", "auto"),
+                   help="override slicer.mode (auto: per chunk the build direction with the least overhang)")
     p.add_argument("--backend", choices=("builtin", "cura"), help="override slicer.backend")
     p.add_argument("--no-preview", action="store_true", help="skip the layers_<id>.png previews")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=handler)
 
 
-def format_table(rows: list[dict]) -> str:
-    """Per chunk: layers, extruded path, walls, material (litres) against the chunk's volume."""
-    lines = [f"{'chunk':>5}  {'layers':>6}  {'path [m]':>9}  {'walls [m]':>9}  {'material [L]':>12}  {'chunk [L]':>9}"]
+def format_table(rows: "list[ChunkSlice]") -> str:
+    """Per chunk: layers, extruded path, walls, material (litres) against the chunk's volume, and the build
+    direction with its unsupported overhang (cm^2) and staircase error (mean cusp height, mm)."""
+    lines = [f"{'chunk':>5}  {'layers':>6}  {'path [m]':>9}  {'walls [m]':>9}  {'material [L]':>12}  {'chunk [L]':>9}"
+             f"  {'overhang [cm2]':>14}  {'stair [mm]':>10}  build"]
     for r in rows:
         lines.append(f"{r.chunk:>5}  {r.layers:>6}  {r.path_m:>9.2f}  {r.wall_m:>9.2f}  {r.material_l:>12.3f}"
-                     f"  {r.chunk_volume_l:>9.3f}")
+                     f"  {r.chunk_volume_l:>9.3f}  {r.overhang_m2 * 1e4:>14.2f}  {r.staircase_m * 1e3:>10.3f}"
+                     f"  {r.build}")
+    total = sum(r.overhang_m2 for r in rows)
+    lines.append(f"unsupported overhang in all: {total * 1e4:.2f} cm^2")
     return "\n".join(lines)
 
 

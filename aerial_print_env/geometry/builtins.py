@@ -10,7 +10,12 @@ manifold3d (revolutions and booleans) so they are watertight by construction.
 * ``arch``: a bridge with a half-round tunnel, non-convex, so one cut can leave two legs on one
   side (about 34 L);
 * ``shelter``: a large dome, 3 m across with a 3 cm wall (about 0.415 m^3: a thin ferrocement /
-  fibre-reinforced shell, t / R = 1 / 50), for fleets that print in parallel.
+  fibre-reinforced shell, t / R = 1 / 50), for fleets that print in parallel;
+* ``bridge``: two piers and a deck over a free 0.50 m span whose underside is a pointed (corbelled)
+  arch of two flat soffits rising 30 degrees from the horizontal, that is leaning 60 degrees out
+  from vertical: beyond a 45 degree overhang limit for horizontal layers (about 0.069 m^2 of
+  overhang), printable without support when each half is built along a direction tilted 15 degrees
+  or more towards the span's centre (0.76 x 0.12 x 0.33 m, about 19.8 L, for the dome's 8 x 4 L fleet).
 """
 
 from __future__ import annotations
@@ -82,12 +87,31 @@ def _arch() -> trimesh.Trimesh:
     return from_manifold(block - tunnel)
 
 
+BRIDGE_HALF_LENGTH = 0.38  # m, pier outer face to the centre
+BRIDGE_HALF_SPAN = 0.25  # m, pier inner face to the centre
+BRIDGE_SPRING = 0.10  # m, height of the piers' vertical inner faces (where the soffits start)
+BRIDGE_SOFFIT_RISE_DEG = 30.0  # soffit slope above the horizontal: it leans 60 degrees out from vertical
+BRIDGE_HEIGHT = 0.33  # m, deck top
+BRIDGE_WIDTH = 0.12  # m, along y
+
+
+@lru_cache(maxsize=None)
+def _bridge() -> trimesh.Trimesh:
+    a, big, h = BRIDGE_HALF_SPAN, BRIDGE_HALF_LENGTH, BRIDGE_HEIGHT
+    apex = BRIDGE_SPRING + a * math.tan(math.radians(BRIDGE_SOFFIT_RISE_DEG))
+    outline = [[-big, 0.0], [-a, 0.0], [-a, BRIDGE_SPRING], [0.0, apex], [a, BRIDGE_SPRING], [a, 0.0],
+               [big, 0.0], [big, h], [-big, h]]  # the x-z section, counter-clockwise
+    solid = manifold3d.Manifold.extrude(manifold3d.CrossSection([outline]), BRIDGE_WIDTH)
+    return from_manifold(solid.rotate((90.0, 0.0, 0.0)).translate((0.0, BRIDGE_WIDTH / 2, 0.0)))
+
+
 BUILTINS: dict[str, Callable[[], trimesh.Trimesh]] = {
     "dome": _dome,
     "box": _box,
     "tower": _tower,
     "arch": _arch,
     "shelter": _shelter,
+    "bridge": _bridge,
 }
 
 

@@ -25,9 +25,13 @@ support, when it lies on
 The **unsupported overhang area** (m^2) of a direction is the area of the overhanging faces that
 rest on nothing. The **staircase error** of a direction is the standard cusp-height measure of
 layered manufacturing: a surface with unit normal n sliced at layer height h leaves steps of
-cusp height c = h |n . d| (0 on a wall parallel to d, h on a face parallel to the layers); the
-figure is the area-weighted mean cusp height over the chunk's free surface that does not
-overhang (faces that rest on something are hidden, overhanging ones fail in another way), in m.
+cusp height c = h |n . d| (0 on a wall parallel to d, h on a face parallel to the layers), except
+on a face parallel to the layers at the chunk's lowest or highest level along d, which the first
+layer's bottom or the last layer's top reproduces exactly (the slicer starts the stack at the
+chunk's lowest point and cuts the last layer to end at its top): c = 0 there. The figure is the
+area-weighted mean cusp height over the part of the chunk's surface that is the finished print's
+surface (not on a cut plane: cut faces are shared with a neighbour, inside the print; not resting
+on the ground) and does not overhang (overhanging faces fail in another way), in m.
 
 :func:`choose_build` scores candidate directions (vertical, the base normal, and cones of
 directions around vertical up to the arm's tilt limit) and picks, lexicographically, the least
@@ -55,6 +59,7 @@ __all__ = [
     "candidate_directions",
     "choose_build",
     "default_max_tilt",
+    "exposed_mask",
     "frame_basis",
     "overhang_mask",
     "plan_builds",
@@ -67,6 +72,7 @@ VERTICAL = (0.0, 0.0, 1.0)
 _PLANE_TOL = 1e-6  # m: a vertex this close to a plane lies on it (binary STL stores single precision)
 _OVERHANG_TIE = 1e-3  # fraction of the chunk's surface: overhang areas closer than this tie
 _STAIRCASE_TIE = 1e-3  # relative: staircase errors closer than this tie
+_FLAT_TOL = 1e-6  # 1 - |n . d| below this: the face is parallel to the layers
 
 
 def frame_basis(n: np.ndarray) -> np.ndarray:
@@ -151,6 +157,17 @@ def supported_area(chunk: Chunk, earlier: Sequence[Chunk] = (), *, ground: Plane
     return out
 
 
+def exposed_mask(chunk: Chunk, tol: float = _PLANE_TOL) -> np.ndarray:
+    """Faces of the finished print's surface: those on none of the chunk's cut planes (a cut face is
+    shared with a neighbouring chunk, inside the finished print)."""
+    inside = np.zeros(len(chunk.mesh.faces), dtype=bool)
+    for plane, _ in chunk.bounds:
+        inside |= _on_plane(chunk, plane, tol)
+    if chunk.base_plane is not None:
+        inside |= _on_plane(chunk, chunk.base_plane, tol)
+    return ~inside
+
+
 def overhang_mask(normals: np.ndarray, direction: np.ndarray, limit_rad: float) -> np.ndarray:
     """Faces (outward unit ``normals``, (F, 3)) that overhang layers normal to ``direction``: -n . d > sin(limit)."""
     d = np.asarray(direction, dtype=float)
@@ -159,19 +176,26 @@ def overhang_mask(normals: np.ndarray, direction: np.ndarray, limit_rad: float) 
 
 
 def score_direction(chunk: Chunk, supported: np.ndarray, direction: np.ndarray, limit_rad: float,
-                    layer_height: float, name: str = "") -> DirectionScore:
+                    layer_height: float, name: str = "", exposed: np.ndarray | None = None) -> DirectionScore:
     """Unsupported overhang area (m^2) and staircase error (m) of printing ``chunk`` along ``direction``.
 
-    ``supported`` is :func:`supported_area` of the chunk (computed once, it does not depend on the direction).
+    ``supported`` is :func:`supported_area` of the chunk and ``exposed`` its :func:`exposed_mask`
+    (computed once, they do not depend on the direction; ``exposed`` None: every face).
     """
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
     normals = chunk.mesh.face_normals
     free = np.clip(chunk.mesh.area_faces - supported, 0.0, None)
     over = overhang_mask(normals, d, limit_rad)
-    weight = np.where(over, 0.0, free)
+    weight = np.where(over | (False if exposed is None else ~exposed), 0.0, free)
     total = float(weight.sum())
-    cusp = layer_height * np.abs(normals @ d)
+    along = normals @ d
+    cusp = layer_height * np.abs(along)
+    heights = chunk.mesh.vertices[chunk.mesh.faces] @ d  # (F, 3)
+    lowest, highest = float(heights.min()), float(heights.max())
+    flat = np.abs(along) > 1 - _FLAT_TOL
+    exact = flat & (((heights - lowest) < _PLANE_TOL).all(axis=1) | ((highest - heights) < _PLANE_TOL).all(axis=1))
+    cusp[exact] = 0.0  # the first layer's bottom and the last layer's top lie on the face: no step
     staircase = float(weight @ cusp / total) if total > 0 else 0.0
     return DirectionScore(name=name, direction=tuple(float(x) for x in d),  # type: ignore[arg-type]
                           overhang_m2=float(free[over].sum()), staircase_m=staircase)
@@ -228,7 +252,8 @@ def choose_build(chunk: Chunk, cfg: SlicerConfig, *, earlier: Sequence[Chunk] = 
     if cfg.mode != "auto":
         cands = cands[:2]
     supported = supported_area(chunk, earlier)
-    scores = tuple(score_direction(chunk, supported, d, limit, cfg.layer_height, name) for name, d in cands)
+    exposed = exposed_mask(chunk)
+    scores = tuple(score_direction(chunk, supported, d, limit, cfg.layer_height, name, exposed) for name, d in cands)
     surface = float(chunk.mesh.area)
     if cfg.mode == "auto":
         chosen = _pick(scores, surface)
