@@ -130,7 +130,7 @@ def _covered_area(chunk: Chunk, faces: np.ndarray, plane: Plane, outward: np.nda
     out = np.zeros(int(faces.sum()))
     if not cover:
         return out
-    region = shapely.union_all(np.concatenate(cover)).buffer(tol)
+    region = shapely.union_all(np.concatenate(cover))
     mine = shapely.polygons(_triangles_2d(chunk, faces, basis))
     return np.minimum(shapely.area(shapely.intersection(mine, region)), chunk.mesh.area_faces[faces])
 
@@ -222,6 +222,7 @@ def candidate_directions(chunk: Chunk, max_tilt_rad: float, cone_directions: int
             for j in range(cone_directions):
                 az = 2 * math.pi * j / cone_directions
                 d = np.array([math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), math.cos(tilt)])
+                d[np.abs(d) < 1e-15] = 0.0  # no -0.0 from cos(90 deg)
                 out.append((f"tilt {math.degrees(tilt):.1f} az {math.degrees(az):.0f}", d))
     return out
 

@@ -35,3 +35,32 @@ def test_arch_cut_leaves_two_legs():
 def test_unknown_builtin():
     with pytest.raises(ValueError, match="unknown built-in mesh 'sphere'"):
         builtin_mesh("sphere")
+
+
+def test_bridge_overhangs_for_planar_layers_but_not_along_the_auto_directions():
+    """The bridge's soffits lean 60 deg out: horizontal layers leave them unsupported, the auto mode's
+    per-chunk directions (tilted towards the span's centre) do not, once the configured fleet's chunker has cut it."""
+    import math
+
+    from aerial_print_env.config import SlicerConfig, load_config
+    from aerial_print_env.geometry import chunk_mesh
+    from aerial_print_env.geometry.builtins import BRIDGE_HALF_SPAN, BRIDGE_SOFFIT_RISE_DEG, BRIDGE_WIDTH
+    from aerial_print_env.geometry.overhang import plan_builds, unsupported_overhang_area
+
+    mesh = builtin_mesh("bridge")
+    assert mesh.is_watertight and mesh.volume == pytest.approx(19.77e-3, rel=1e-3)
+    soffits = 2 * BRIDGE_HALF_SPAN / math.cos(math.radians(BRIDGE_SOFFIT_RISE_DEG)) * BRIDGE_WIDTH
+    from aerial_print_env.geometry.plan import Chunk
+
+    whole = Chunk(id=0, mesh=mesh, volume_m3=float(mesh.volume), order=0)
+    assert unsupported_overhang_area(whole) == pytest.approx(soffits, rel=1e-9)
+
+    config = load_config("bridge")
+    assert config.mesh == "bridge" and config.slicer.mode == "auto"
+    assert config.fleet.total_capacity_m3 >= mesh.volume
+    plan = chunk_mesh(mesh, config)
+    assert len(plan.chunks) >= 2
+    planar = sum(b.chosen.overhang_m2 for b in plan_builds(plan, SlicerConfig(mode="planar")).values())
+    auto = sum(b.chosen.overhang_m2 for b in plan_builds(plan, config.slicer).values())
+    assert planar == pytest.approx(soffits, rel=1e-6)  # the cuts leave every soffit face in some chunk
+    assert auto < 0.1 * planar
