@@ -1,4 +1,4 @@
-"""slicing stage: chunks become toolpaths (built-in planar or base-parallel slicer, or CuraEngine) and G-code.
+"""slicing stage: chunks become toolpaths (built-in planar, base-parallel or auto slicer, or CuraEngine) and G-code.
 
 :func:`slice_chunk` slices one chunk, :func:`slice_plan` a whole plan into ``gcode/chunk_<id>.gcode``;
 :func:`write_gcode` and :func:`read_gcode` convert between a :class:`Toolpath` and G-code (ours,
