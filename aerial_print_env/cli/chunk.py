@@ -29,12 +29,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def format_table(plan: "ChunkPlan") -> str:
     """The plan as a text table: chunk, volume in litres, UAV, print order, base, and the unsupported
-    overhang (cm^2) along the build direction of the slicer mode when the chunks were analysed."""
-    lines = [f"{'chunk':>5}  {'volume [L]':>10}  {'UAV':>3}  {'order':>5}  {'overhang [cm2]':>14}  base"]
+    overhang (cm^2) along the build direction of the slicer mode and along vertical, when analysed."""
+    lines = [f"{'chunk':>5}  {'volume [L]':>10}  {'UAV':>3}  {'order':>5}  {'overhang [cm2]':>14}"
+             f"  {'planar [cm2]':>12}  base"]
     for c in plan.chunks:
         base = "ground" if c.base_plane is None else f"cut n=({', '.join(f'{x:.2f}' for x in c.base_plane.normal)})"
         over = "-" if c.build is None else f"{c.build.chosen.overhang_m2 * 1e4:.2f}"
-        lines.append(f"{c.id:>5}  {c.volume_m3 / 1e-3:>10.3f}  {c.uav:>3}  {c.order:>5}  {over:>14}  {base}")
+        planar = "-" if c.build is None else f"{c.build.candidate('planar').overhang_m2 * 1e4:.2f}"
+        lines.append(f"{c.id:>5}  {c.volume_m3 / 1e-3:>10.3f}  {c.uav:>3}  {c.order:>5}  {over:>14}  {planar:>12}"
+                     f"  {base}")
     lines.append(
         f"{len(plan.chunks)} chunks, total {plan.volumes_m3.sum() / 1e-3:.3f} L of {plan.mesh_volume_m3 / 1e-3:.3f} L,"
         f" CV {plan.cv:.3g}, cost {plan.cost:.3g}, phi_max {plan.phi_max * 57.29577951308232:.1f} deg"

@@ -56,8 +56,14 @@ def load_chunk_toolpath(plan_dir: Path, chunk_id: int, config, quiet: bool = Tru
     gcode = plan_dir / "gcode" / f"chunk_{chunk_id}.gcode"
     if gcode.is_file():
         return plan, chunk, read_gcode(gcode), f"read {gcode}"
-    tp = slice_chunk(chunk, config.slicer)
-    write_gcode(tp, gcode, header=gcode_header(chunk, config.slicer, tp))
+    import numpy as np
+
+    from ..geometry.overhang import plan_builds
+
+    build = plan_builds(plan, config.slicer)[chunk_id]  # supported by the chunks before it, as slice_plan does
+    direction = np.asarray(build.chosen.direction) if config.slicer.mode == "auto" else None
+    tp = slice_chunk(chunk, config.slicer, direction=direction)
+    write_gcode(tp, gcode, header=gcode_header(chunk, config.slicer, tp, build))
     return plan, chunk, tp, f"sliced chunk {chunk_id} and wrote {gcode}"
 
 
