@@ -271,8 +271,7 @@ def plan_builds(plan: ChunkPlan, cfg: SlicerConfig) -> dict[int, BuildChoice]:
     limit) unless ``cfg.auto_max_tilt_deg`` sets one.
     """
     ordered = sorted(plan.chunks, key=lambda c: c.order)
-    return {c: choose_build(ch, cfg, earlier=ordered[:i], max_tilt_rad=plan.phi_max)
-            for i, (c, ch) in enumerate((ch.id, ch) for ch in ordered)}
+    return {c.id: choose_build(c, cfg, earlier=ordered[:i], max_tilt_rad=plan.phi_max) for i, c in enumerate(ordered)}
 
 
 def annotate_plan(plan: ChunkPlan, cfg: SlicerConfig) -> ChunkPlan:
