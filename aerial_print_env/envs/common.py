@@ -20,8 +20,11 @@ import numpy as np
 from ..config import CONFIG_DIR, Config, ConfigError, load_config
 from ..config.env import EnvConfig
 from ..config.schema import merge
-from .observation import ACTION_DIM
 
+#: the named layout of one agent's action: residual acceleration (times env.residual_acceleration),
+#: then residual position setpoint (times env.residual_position), world frame
+ACTION_ACC, ACTION_POS = slice(0, 3), slice(3, 6)
+ACTION_DIM = 6
 _SECTIONS = {f.name for f in dataclasses.fields(Config)}
 _ENV_KEYS = {f.name for f in dataclasses.fields(EnvConfig)}
 

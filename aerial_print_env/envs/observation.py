@@ -26,8 +26,7 @@ from ..config import ConfigError
 from ..config.env import EnvConfig
 from ..sim.references import BODY, BODY_VEL, EXTRUDING, NOZZLE
 from ..sim.world import FleetSim
-
-ACTION_DIM = 6
+from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
 
 #: every field of the observation in order: name, width (``"3L"``: 3 per lookahead point;
 #: ``"action"``: ACTION_DIM), meaning, unit, and the setting that enables it (None: always there)
@@ -127,7 +126,8 @@ class ObservationMemory:
         self.cfg = cfg
         self.alpha = 1.0 - np.exp(-dt / cfg.error_filter_s) if cfg.error_filter_s > 0 else 0.0
         # the nozzle shift an action of 1 commands, per component (setpoint offset; acceleration / kx)
-        self.shift = np.r_[np.full(3, cfg.residual_acceleration / kx), np.full(3, cfg.residual_position)]
+        self.shift = np.empty(ACTION_DIM)
+        self.shift[ACTION_ACC], self.shift[ACTION_POS] = cfg.residual_acceleration / kx, cfg.residual_position
         self.commanded = cfg.error_filter_reference == "commanded"
         self.error = np.zeros((n, 3))
         self.action = np.zeros((n, ACTION_DIM))
@@ -144,7 +144,7 @@ class ObservationMemory:
             e = sim.measured.nozzle - sim.reference_rows()[:, NOZZLE]
             if self.commanded and action is not None:
                 shift = action * self.shift
-                e = e - shift[:, :3] - shift[:, 3:]
+                e = e - shift[:, ACTION_ACC] - shift[:, ACTION_POS]
             self.error += self.alpha * (e - self.error)
         self.action[:] = 0.0 if action is None else action
 

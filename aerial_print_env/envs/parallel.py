@@ -19,8 +19,8 @@ from ..sim.mission import Phase
 from ..sim.world import FleetSim
 from . import common
 from .assets import WorldAssets, build_assets, load_plan_dir
-from .common import check_action
-from .observation import ACTION_DIM, ObservationMemory, memory_dim, obs_dim, observations
+from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
+from .observation import ObservationMemory, memory_dim, obs_dim, observations
 from .reward import RewardTracker, episode_metrics
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
@@ -173,7 +173,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         else:  # something is wrong: find and name it
             for agent, act in actions.items():
                 a[self.agent_index[agent]] = check_action(act, env, agent)
-        return a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position, a
+        return a[:, ACTION_ACC] * env.residual_acceleration, a[:, ACTION_POS] * env.residual_position, a
 
     def step(self, actions: dict) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:

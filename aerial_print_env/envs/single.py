@@ -36,8 +36,8 @@ from ..sim.mission import Phase
 from ..sim.references import PATH_S, SEGMENT
 from ..sim.world import FleetSim
 from . import common
-from .common import check_action
-from .observation import ACTION_DIM, ObservationMemory, obs_dim, observations
+from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
+from .observation import ObservationMemory, obs_dim, observations
 from .reward import RewardTracker
 from .parallel import make_assets
 
@@ -160,7 +160,7 @@ class AerialPrintEnv(gym.Env):
         env = self.config.env
         if env.control_mode == "residual":
             a = check_action(action, env, "the agent")[None, :]
-            out = self.sim.step(a[:, :3] * env.residual_acceleration, a[:, 3:] * env.residual_position)
+            out = self.sim.step(a[:, ACTION_ACC] * env.residual_acceleration, a[:, ACTION_POS] * env.residual_position)
         else:
             a, out = None, self.sim.step()
         self.memory.update(self.sim, a)

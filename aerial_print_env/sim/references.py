@@ -84,11 +84,11 @@ class Track:
 
     @property
     def start_body(self) -> np.ndarray:
-        return self.rows[0, 0:3].copy()
+        return self.rows[0, BODY].copy()
 
     @property
     def end_body(self) -> np.ndarray:
-        return self.rows[-1, 0:3].copy()
+        return self.rows[-1, BODY].copy()
 
     @property
     def volume(self) -> float:
@@ -145,10 +145,11 @@ def leg_track(a: np.ndarray, b: np.ndarray, config: Config, dt: float, yaw: floa
     pos, vel, acc, jerk, snap = evaluate_legs(np.tile(a, (k, 1)), np.tile(b, (k, 1)), np.zeros(k),
                                               np.full(k, dur), t)
     rows = _rows(k)
-    rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], rows[:, 9:12], rows[:, 12:15] = pos, vel, acc, jerk, snap
+    rows[:, BODY], rows[:, BODY_VEL], rows[:, BODY_ACC] = pos, vel, acc
+    rows[:, BODY_JERK], rows[:, BODY_SNAP] = jerk, snap
     rows[:, _YAW] = yaw
     ref = FlatReference(pos, vel, acc, jerk, snap, rows[:, _YAW], np.zeros(k), np.zeros(k))
-    rows[:, 15:18], rows[:, 18:21] = flat_feedforward(ref)
+    rows[:, OMEGA_D], rows[:, DOMEGA_D] = flat_feedforward(ref)
     arm = config.fleet.arm
     r = arm_vector(arm.tilt, arm.length_to_joint, arm.length_to_nozzle)
     rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
@@ -198,13 +199,13 @@ def flat_from_rows(r: np.ndarray, residual_acc: np.ndarray | None = None,
                    residual_pos: np.ndarray | None = None) -> FlatReference:
     """The controller's reference from gathered pool rows (N, width), plus optional residuals
     on the acceleration and the position setpoint (N, 3)."""
-    pos, acc = r[:, 0:3], r[:, 6:9]
+    pos, acc = r[:, BODY], r[:, BODY_ACC]
     if residual_pos is not None:
         pos = pos + residual_pos
     if residual_acc is not None:
         acc = acc + residual_acc
-    return FlatReference(pos, r[:, 3:6], acc, r[:, 9:12], r[:, 12:15], r[:, _YAW],
-                         r[:, _YAW + 1], r[:, _YAW + 2], r[:, 15:18], r[:, 18:21])
+    return FlatReference(pos, r[:, BODY_VEL], acc, r[:, BODY_JERK], r[:, BODY_SNAP], r[:, REF_YAW],
+                         r[:, REF_YAW_RATE], r[:, REF_YAW_ACC], r[:, OMEGA_D], r[:, DOMEGA_D])
 
 
 def nozzle_from_rows(r: np.ndarray) -> np.ndarray:

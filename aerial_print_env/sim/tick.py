@@ -25,6 +25,10 @@ MASKS = 4
 #: columns of the actuator block (N, ACT_WIDTH): the UAV's MuJoCo body, then its 4 rotor actuators
 ACT_BODY, ACT_ROTOR = 0, 1
 ACT_WIDTH = 5
+#: columns of the residual block (N, RES_WIDTH): added to the desired acceleration (m/s^2) and to
+#: the position setpoint (m), world frame
+RES_ACC, RES_POS = slice(0, 3), slice(3, 6)
+RES_WIDTH = 6
 #: the tick's scalars (float64): arm tilt (rad), controller period (s), drag 0.5 rho C_d A (kg/m; 0: no drag)
 SC_TILT, SC_DT, SC_K_DRAG = 0, 1, 2
 SC_WIDTH = 3
@@ -33,6 +37,7 @@ SC_WIDTH = 3
 _POS, _VEL, _ACC, _OM, _DOM = BODY.start, BODY_VEL.start, BODY_ACC.start, OMEGA_D.start, DOMEGA_D.start
 _YAW, _FLOW = REF_YAW, FLOW
 _OFF, _START, _LEN = TRACK_OFFSET, TRACK_START, TRACK_LENGTH
+_RES_ACC, _RES_POS = RES_ACC.start, RES_POS.start
 
 
 @njit("void(float32[:, :], int64[:, :], int64, float64[:, :])", cache=True, nogil=True)
@@ -70,7 +75,7 @@ def control_tick(pool, track, tick, residual, measured, law, out, rows, masks, a
     """One controller tick of the fleet simulator, for every UAV:
 
     - its pool row at ``tick`` (``track``: the mission's block) into ``rows`` (float64), the
-      ``residual`` (N, 6: acceleration, then position setpoint) added;
+      ``residual`` block (``RES_*``) added;
     - the SE(3) law (:func:`aerial_print_env.flight.kernel.lee_fleet` with ``law`` = its packed
       parameters, gains, integral and saturation state; its output into ``out``) on the
       ``measured`` state (position, velocity, rotation, body rates);
@@ -98,8 +103,8 @@ def control_tick(pool, track, tick, residual, measured, law, out, rows, masks, a
         for j in range(src.shape[0]):
             rows[i, j] = src[j]
         for j in range(3):
-            rows[i, _POS + j] = rows[i, _POS + j] + residual[i, 3 + j]
-            rows[i, _ACC + j] = rows[i, _ACC + j] + residual[i, j]
+            rows[i, _POS + j] = rows[i, _POS + j] + residual[i, _RES_POS + j]
+            rows[i, _ACC + j] = rows[i, _ACC + j] + residual[i, _RES_ACC + j]
     bad = lee_fleet(pos, vel, rot, omega, rows[:, _POS:_POS + 3], rows[:, _VEL:_VEL + 3], rows[:, _ACC:_ACC + 3],
                     rows[:, _YAW], rows[:, _OM:_OM + 3], rows[:, _DOM:_DOM + 3], P, gains, integral, saturated, out)
     for i in range(n):

@@ -47,8 +47,8 @@ from ..slicing.toolpath import Toolpath
 from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
-from .tick import (ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, SC_DT, SC_K_DRAG, SC_TILT, SC_WIDTH, all_finite,
-                   control_tick, gather_columns_ahead, gather_rows, step_masks)
+from .tick import (ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_POS, RES_WIDTH, SC_DT, SC_K_DRAG, SC_TILT,
+                   SC_WIDTH, all_finite, control_tick, gather_columns_ahead, gather_rows, step_masks)
 from .mission import ChunkState, Mission, Phase
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
@@ -174,7 +174,7 @@ class FleetSim:
         self._actuators = np.empty((self.n, ACT_WIDTH), dtype=np.int64)  # the tick's actuator block
         self._actuators[:, ACT_BODY] = self.index.body
         self._actuators[:, ACT_ROTOR:ACT_ROTOR + 4] = self.index.ctrl
-        self._zero_residual = np.zeros((self.n, 6))
+        self._zero_residual = np.zeros((self.n, RES_WIDTH))
         self._k_drag = 0.5 * config.scenario.wind.air_density * config.scenario.wind.drag_area
         self._qadr = np.ascontiguousarray(self.index.qpos[:, 0], dtype=np.int64)
         self._vadr = np.ascontiguousarray(self.index.qvel[:, 0], dtype=np.int64)
@@ -182,7 +182,7 @@ class FleetSim:
         self._arm_v = np.ascontiguousarray(self.index.arm_qvel, dtype=np.int64)
         self.failure_every = max(1, int(round(FAILURE_CHECK_S / self.step_dt)))
         self._dock_qpos = np.zeros((self.n, 7))
-        self._dock_qpos[:, 0:3] = self.mission.docks
+        self._dock_qpos[:, 0:3] = self.mission.docks  # a free joint's qpos: position, then quaternion
         self._dock_qpos[:, 3] = 1.0
         self._key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover")
         self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
@@ -333,13 +333,13 @@ class FleetSim:
         else:
             pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
         pins = (pin_q, pin_v, pin_arm_q, pin_arm_v)
-        residual = self._zero_residual  # the tick's residual block: acceleration (0:3), position setpoint (3:6)
+        residual = self._zero_residual  # the tick's residual block
         if residual_acc is not None or residual_pos is not None:
-            residual = np.zeros((n, 6))
+            residual = np.zeros((n, RES_WIDTH))
             if residual_acc is not None:
-                residual[:, 0:3] = residual_acc
+                residual[:, RES_ACC] = residual_acc
             if residual_pos is not None:
-                residual[:, 3:6] = residual_pos
+                residual[:, RES_POS] = residual_pos
         law = self.controller.kernel_arguments()
         pool = self.pool.data
         mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
