@@ -41,7 +41,7 @@ def _layer_range(text: str | None, toolpath):  # noqa: ANN001, ANN202
     return sub
 
 
-def load_chunk_toolpath(plan_dir: Path, chunk_id: int, config, quiet: bool = True):  # noqa: ANN001, ANN201
+def load_chunk_toolpath(plan_dir: Path, chunk_id: int, config):  # noqa: ANN001, ANN201
     """The chunk's toolpath from PLAN_DIR/gcode/chunk_<id>.gcode, slicing (and writing) it first
     when there is no G-code yet. Returns (plan, chunk, toolpath, how)."""
     from ..geometry.plan_io import load_plan

@@ -85,7 +85,7 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
         frame_every = max(1, int(round(env.time_limit / video_frames / env.dt)))
     bar = tqdm(total=round(env.time_limit), unit="sim s", desc=f"fleet print ({controller})",
                disable=not progress, dynamic_ncols=True, leave=False, position=bar_position)
-    steps, interrupted, info = 0, False, {}
+    steps, interrupted = 0, False
     t0 = time.perf_counter()
     try:
         while env.agents:
@@ -97,7 +97,6 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
                     acts = policy(np.stack([obs[a] for a in printing]))
                     actions.update({a: np.clip(acts[j], -1.0, 1.0) for j, a in enumerate(printing)})
             obs, _, _, _, infos = env.step(actions)
-            info = infos
             steps += 1
             if steps % 100 == 0:
                 bar.n = min(round(sim.time), bar.total)
@@ -110,8 +109,7 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     finally:
         bar.close()
         wall = time.perf_counter() - t0
-        metrics = write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall,
-                                setup_s, steps, render=render)
+        metrics = write_results(env, out, interrupted, wall, setup_s, steps, render=render)
         if writer is not None:
             print(f"wrote {writer.close()} ({writer.frames} frames)")
     dep = sim.deposition

@@ -22,7 +22,7 @@ def part_camera(sim) -> dict:  # noqa: ANN001
     return {"lookat": centre, "distance": 2.2 * size + 0.3, "azimuth": 135.0, "elevation": -28.0}
 
 
-def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
+def write_results(env, out: Path, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
                   steps: int, render: bool = True) -> dict:
     """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far;
     returns what metrics.json holds (non-finite figures as None)."""

@@ -199,7 +199,7 @@ class Mission:
                 out.append(c)
         return out
 
-    def fail(self, u: int, t: float) -> list[int]:
+    def fail(self, u: int) -> list[int]:
         """UAV ``u`` has failed: its current and future chunks are abandoned."""
         self.phase[u] = Phase.FAILED
         abandoned = []

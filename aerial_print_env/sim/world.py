@@ -431,7 +431,7 @@ class FleetSim:
             self.failure[u] = code[u]
             self.failure_time[u] = self.time
             self.failure_chunk[u] = self.mission.chunk[u]
-            abandoned += self.mission.fail(int(u), self.time)
+            abandoned += self.mission.fail(int(u))
             flushed = self.deposition.finish([int(u)])  # only the failed UAV's pending material
             self._settle(flushed)
             new = np.concatenate([new, flushed])

@@ -91,7 +91,7 @@ def _monitored(factory: EnvFactory) -> EnvFactory:
     return _Maker()
 
 
-def make_vec_env(cfg: TrainConfig, factory: EnvFactory, n_envs: int, seed: int, subproc: bool) -> Any:
+def make_vec_env(factory: EnvFactory, n_envs: int, seed: int, subproc: bool) -> Any:
     """A seeded VecEnv of ``n_envs`` monitored copies; subprocess workers ignore Ctrl-C."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -215,8 +215,8 @@ def train(
         eval_venv = make_shared_vec_env(cfg, n_envs=1, seed=cfg.eval_seed) if cfg.eval_freq > 0 else None
     else:
         factory = env_factory or default_env_factory(cfg)
-        venv = make_vec_env(cfg, factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
-        eval_venv = make_vec_env(cfg, factory, 1, cfg.eval_seed, subproc=False) if cfg.eval_freq > 0 else None
+        venv = make_vec_env(factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
+        eval_venv = make_vec_env(factory, 1, cfg.eval_seed, subproc=False) if cfg.eval_freq > 0 else None
     norm = cfg.normalize_obs or cfg.normalize_reward
     if norm:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,

@@ -61,7 +61,7 @@ def test_cruise_altitudes_are_staggered(plan, tmp_path) -> None:
 def test_failure_abandons_dependants(plan, tmp_path) -> None:
     m = mission(plan, tmp_path)
     play(m, 5.0)
-    lost = m.fail(0, 5.0)
+    lost = m.fail(0)
     assert set(lost) == {0, 1}
     assert m.phase[0] == Phase.FAILED
     play(m, 300.0)
