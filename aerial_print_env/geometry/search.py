@@ -8,8 +8,25 @@ candidates of all trees are then taken best-first and only then cut with manifol
 true cost. The first ``w_outer`` distinct trees, at most ``w_inner`` per parent, form the next
 beam, so trees that would be dropped are never cut. The search ends when the best
 tree is feasible (its chunks can be shared among the UAVs, by exact bin packing), and fails with
-:class:`SearchBoundError`, naming the best tree it found, if it reaches its round or time bound
-first.
+:class:`SearchBoundError`, naming the best tree it found, if it reaches its round or evaluation
+bound first (or the wall-clock bound, when that is explicitly turned on).
+
+Chunk counts: the look-ahead cost aims at a chunk count k (target volume V / k). It starts at K,
+the fewest equal chunks the fleet can carry; when the mesh nearly fills K tanks, a cut that leaves
+a side in several pieces can force a (K + 1)-th, unequal chunk. So, while no finished tree has
+``count_cv_goal`` or better, the search is rerun aiming at the next larger counts the fleet's tanks
+allow (at most ``extra_chunk_counts`` more), and the best finished tree of all is kept: the lowest
+plain CV plus the configured chunk-count, cut-area and concurrency terms (the one cost that is
+comparable across counts; on a finished tree of k chunks aimed at k it equals the look-ahead cost),
+the fewer chunks winning a tie within ``tie_tolerance``.
+
+``cost: paper`` runs the paper's search as written: plain CV, every vertex projection as an offset
+(no thinning, no aimed offsets), every leaf a candidate, no cap on the cuts per tree and no
+merging of symmetric copies, and the paper's stopping rule (Algorithm 1: extend the infeasible
+trees until every tree of the beam is feasible, then return the lowest-cost feasible tree). Its
+candidates are still ranked by the exact sweep and cut best-first (a cut whose side falls apart is
+re-ranked by its true cost), which finds the paper's W_inner best unless a cut that leaves a side in
+several pieces scores better than the sweep predicts for it.
 
 Trees are persistent: extending one rebuilds only the path from the root to the cut leaf and
 shares every other subtree (and each leaf's solid and cached candidates) with its parent tree.
@@ -19,8 +36,9 @@ from __future__ import annotations
 
 import heapq
 import math
+import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Iterator
 
 import manifold3d
@@ -29,19 +47,21 @@ import numpy as np
 from ..config import FleetConfig, SearchConfig
 from .binpack import pack
 from .concurrency import ConcurrencyModel
-from .cost import CostModel, fewest_equal_chunks, leaf_counts
+from .cost import CostModel, coefficient_of_variation, fewest_equal_chunks, leaf_counts
 from .cut import Piece, cut_solid
 from .normals import plane_offsets, sample_normals
 from .plan import Plane
 from .sweep import Sweep
 
-__all__ = ["SearchBoundError", "InsufficientFleetError", "SearchResult", "Tree", "TreeNode", "beam_search"]
+__all__ = [
+    "SearchBoundError", "InsufficientFleetError", "SearchResult", "Tree", "TreeNode", "beam_search", "chunk_counts",
+]
 
 Path = tuple[tuple[int, int], ...]  # (side: 0 negative / 1 positive, index among that side's pieces)
 
 
 class SearchBoundError(ValueError):
-    """The search reached its round or time bound without a feasible tree."""
+    """The search reached its round, evaluation or (opt-in) time bound without a feasible tree."""
 
 
 class InsufficientFleetError(ValueError):
@@ -102,6 +122,7 @@ class SearchResult:
     target_chunks: int
     cuts_made: int = 0
     leaves_swept: int = 0
+    counts_tried: tuple[int, ...] = ()  # the chunk counts the look-ahead aimed at, in order (the last run's first)
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,6 +146,16 @@ class _Context:
     cache: dict = field(default_factory=dict)
     cuts_made: int = 0
     max_chunk: float | None = None  # largest chunk's material (search.max_chunk_volume_l), m^3; None: the tanks
+    deadline: float = math.inf  # time.monotonic() past which the opt-in time bound stops the search
+
+    @property
+    def paper(self) -> bool:
+        """Whether this is the paper's search as written (``search.cost: paper``)."""
+        return self.config.cost == "paper"
+
+    def exhausted(self) -> bool:
+        """Whether the evaluation bound (or the opt-in time bound) is reached."""
+        return self.cuts_made >= self.config.max_evaluations or time.monotonic() > self.deadline
 
     def schedule_term(self, concurrent: int) -> float:
         """The schedule-aware cost term of a tree with ``concurrent`` leaves printable at once."""
@@ -137,6 +168,7 @@ class _Context:
         return self.cache[key]
 
 
+_PACK_TIME_LIMIT_S = 10.0  # an undecided packing raises BinPackingTimeout: it never changes a result silently
 _PAIRS_PER_BATCH = 2_000_000  # (triangle, normal) pairs per sweep batch: bounds memory on big meshes
 
 
@@ -157,7 +189,11 @@ def _batch_candidates(verts: np.ndarray, faces: np.ndarray, normals: np.ndarray,
                       levels: np.ndarray, volume: float) -> _Candidates:
     sweep = Sweep.prepare(verts, faces, normals)
     m = normals.shape[0]
-    fam = [plane_offsets(verts, n, cfg.offsets_per_normal, cfg.offset_tolerance) for n in normals]
+    if cfg.cost == "paper":  # every vertex projection (exact duplicates merged), unthinned
+        count, tol = sys.maxsize, 0.0
+    else:
+        count, tol = cfg.offsets_per_normal, cfg.offset_tolerance
+    fam = [plane_offsets(verts, n, count, tol) for n in normals]
     width = max(1, max(len(f) for f in fam))
     lo, hi = sweep.height_range()
     world_lo, world_hi = sweep.world_offsets(lo[:, None])[:, 0], sweep.world_offsets(hi[:, None])[:, 0]
@@ -236,7 +272,7 @@ def _feasible(ctx: _Context, tree: Tree) -> tuple[int, ...] | None:
         return None
     if ctx.max_chunk is not None and material.max() > ctx.max_chunk * (1 + 1e-9):
         return None
-    return pack(material, ctx.capacities, time_limit_s=max(1.0, ctx.config.time_limit_s / 10))
+    return pack(material, ctx.capacities, time_limit_s=_PACK_TIME_LIMIT_S)
 
 
 def _split_leaves(ctx: _Context, tree: Tree) -> list[int]:
@@ -300,16 +336,17 @@ def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
     vscale = 1e-7 * float(vols.sum())
     spatial = ctx.concurrency is not None  # where a cut lies matters: rotated copies are not the same
     for o in order:
-        key = (int(leaf[o]), round(float(below[o]) / vscale), round(float(area[o]) / 1e-6))
-        if spatial:
-            key += (int(rows[which[o]][5].normal[cidx[o]]),)
-        if key in seen:
-            continue
-        seen.add(key)
         cand = rows[which[o]][5]
+        if not ctx.paper:  # the paper's search neither merges symmetric copies nor caps the cuts per tree
+            key = (int(leaf[o]), round(float(below[o]) / vscale), round(float(area[o]) / 1e-6))
+            if spatial:
+                key += (int(cand.normal[cidx[o]]),)
+            if key in seen:
+                continue
+            seen.add(key)
         yield _Proposal(tree, int(leaf[o]), ctx.normals[cand.normal[cidx[o]]], float(cand.offset[cidx[o]]),
                         float(score[o]), float(area[o]), float(below[o]))
-        if len(seen) >= cfg.cuts_per_extension:
+        if not ctx.paper and len(seen) >= cfg.cuts_per_extension:
             return
 
 
@@ -341,7 +378,7 @@ def _materialise(ctx: _Context, prop: _Proposal) -> Tree | None:
     return Tree(tree.root.replaced(path, node), new_leaves, cut_area, cost, tree.cuts + 1, concurrent)
 
 
-def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
+def _next_beam(ctx: _Context, beam: list[Tree]) -> list[Tree]:
     """One round of Algorithm 1, evaluated lazily: the ``w_outer`` best extensions, at most ``w_inner``
     per tree. Proposals are taken best-first by predicted cost and only then cut; a cut whose sides
     fall apart into several pieces gets its true cost and goes back into the queue, so trees that
@@ -364,7 +401,7 @@ def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
     for tree in beam:
         streams[id(tree)] = _propose(ctx, tree)
         feed(tree)
-        if time.monotonic() > deadline:
+        if time.monotonic() > ctx.deadline:
             break
     kept: list[Tree] = []
     per_parent: dict[int, int] = {}
@@ -377,8 +414,11 @@ def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
             feed(item.tree)
             vols = np.delete(item.tree.volumes, item.leaf)
             predicted = np.concatenate([vols, [item.below, item.tree.leaves[item.leaf][1].volume - item.below]])
-            if ctx.concurrency is None and tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist())) in seen:
+            if (ctx.concurrency is None and not ctx.paper
+                    and tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist())) in seen):
                 continue  # the same volumes as a tree already kept (a symmetric copy): not worth a cut
+            if ctx.exhausted():
+                break  # the evaluation bound: no more cuts this search
             new = _materialise(ctx, item)
             if new is None:
                 continue
@@ -388,10 +428,11 @@ def _next_beam(ctx: _Context, beam: list[Tree], deadline: float) -> list[Tree]:
         parent, new = item
         if per_parent.get(id(parent), 0) >= cfg.w_inner:
             continue
-        sig = _signature(new, scale) + ((new.concurrent,) if ctx.concurrency is not None else ())
-        if sig in seen:
-            continue
-        seen.add(sig)
+        if not ctx.paper:  # the paper keeps the W_outer best, copies included
+            sig = _signature(new, scale) + ((new.concurrent,) if ctx.concurrency is not None else ())
+            if sig in seen:
+                continue
+            seen.add(sig)
         per_parent[id(parent)] = per_parent.get(id(parent), 0) + 1
         kept.append(new)
     return kept
@@ -416,6 +457,30 @@ def _concurrency_model(solid: manifold3d.Manifold, config: SearchConfig, k_targe
     return ConcurrencyModel(config.weight_concurrency, float(distance), k_target, ground_z, config.concurrency_scope)
 
 
+def chunk_counts(material: float, capacities: tuple[float, ...], first: int, extra: int,
+                 max_chunk: float | None = None, limit: int = 100000) -> tuple[int, ...]:
+    """``first`` and the next ``extra`` chunk counts k whose k equal chunks (material / k each, at most
+    ``max_chunk``) the fleet's tanks can carry: the counts the look-ahead may aim at."""
+    caps = np.asarray(capacities, dtype=float)
+    out = [first]
+    k = first
+    while len(out) <= extra and k < min(limit, first + 64 * (extra + 1)):
+        k += 1
+        size = material / k
+        if max_chunk is not None and size > max_chunk * (1 + 1e-9):
+            continue
+        if np.floor(caps / size * (1 + 1e-9)).sum() >= k:
+            out.append(k)
+    return tuple(out)
+
+
+def _final_score(ctx: _Context, tree: Tree) -> float:
+    """How finished trees of different chunk counts compare: plain CV plus the weighted terms."""
+    cfg = ctx.config
+    return (coefficient_of_variation(tree.volumes) + cfg.weight_chunks * len(tree.leaves)
+            + cfg.weight_cut_area * tree.cut_area + ctx.schedule_term(tree.concurrent))
+
+
 def beam_search(
     solid: manifold3d.Manifold,
     fleet: FleetConfig,
@@ -426,7 +491,9 @@ def beam_search(
 ) -> SearchResult:
     """Algorithm 1: the best feasible BSP tree of ``solid`` for ``fleet``, or :class:`SearchBoundError`.
 
-    ``separation`` (m) is the distance D the schedule-aware term uses when
+    With the look-ahead cost the search aims at K chunks, then (while no finished tree reaches
+    ``config.count_cv_goal``) at the next counts the tanks allow, and keeps the best finished tree
+    (see the module docstring). ``separation`` (m) is the distance D the schedule-aware term uses when
     ``config.weight_concurrency`` is positive (``config.separation_m`` when that is set).
     """
     start = time.monotonic()
@@ -443,20 +510,66 @@ def beam_search(
     phase = 0.0 if config.seed == 0 else float(np.random.default_rng(config.seed).uniform(0, 2 * math.pi))
     normals = sample_normals(config.n_normals, phi_max, phase)
     max_chunk = config.max_chunk_material_m3
-    k_target = fewest_equal_chunks(material, capacities, max_chunk=max_chunk)
+    k_fewest = fewest_equal_chunks(material, capacities, max_chunk=max_chunk)
+    extra = config.extra_chunk_counts if config.cost == "lookahead" else 0
+    counts = chunk_counts(material, capacities, k_fewest, extra, max_chunk)
+    deadline = start + config.time_limit_s if config.time_limit_s > 0 else math.inf
+    cache: dict = {}
+    best: tuple[float, SearchResult] | None = None
+    failure: SearchBoundError | None = None
+    tried: list[int] = []
+    cuts = 0
+    for k in counts:
+        tried.append(k)
+        ctx = _context(solid, config, normals, capacities, k, max_chunk, separation, cache, deadline)
+        try:
+            result = _search_count(ctx, solid, k, start, phi_max, on_round)
+        except SearchBoundError as exc:
+            failure = failure or exc
+            cuts += ctx.cuts_made
+            if time.monotonic() > deadline:
+                break
+            continue
+        cuts += ctx.cuts_made
+        score = _final_score(ctx, result.tree)
+        if best is None or score < best[0] - max(config.tie_tolerance, 1e-15):
+            best = (score, result)
+        if coefficient_of_variation(best[1].tree.volumes) <= config.count_cv_goal or time.monotonic() > deadline:
+            break
+    if best is None:
+        assert failure is not None
+        if len(tried) > 1:
+            raise SearchBoundError(f"{failure} (aimed at {', '.join(map(str, tried))} chunks)")
+        raise failure
+    return replace(best[1], elapsed_s=time.monotonic() - start, cuts_made=cuts, leaves_swept=len(cache),
+                   counts_tried=tuple(tried))
+
+
+def _context(solid: manifold3d.Manifold, config: SearchConfig, normals: np.ndarray, capacities: tuple[float, ...],
+             k_target: int, max_chunk: float | None, separation: float | None, cache: dict,
+             deadline: float) -> _Context:
+    """The search state's shared part for one chunk count: the cost aimed at ``k_target`` chunks."""
+    volume = float(solid.volume())
     max_piece = min(max(capacities), max_chunk or math.inf) / config.material_factor
-    cost = CostModel(
-        config.cost, volume, volume / k_target, max_piece, config.weight_chunks, config.weight_cut_area
-    )
+    kind = "cv" if config.cost == "paper" else config.cost
+    cost = CostModel(kind, volume, volume / k_target, max_piece, config.weight_chunks, config.weight_cut_area)
     concurrency = _concurrency_model(solid, config, k_target, separation)
-    ctx = _Context(config, normals, cost, capacities, config.material_factor, concurrency, max_chunk=max_chunk)
+    return _Context(config, normals, cost, capacities, config.material_factor, concurrency, cache,
+                    max_chunk=max_chunk, deadline=deadline)
+
+
+def _search_count(ctx: _Context, solid: manifold3d.Manifold, k_target: int, start: float, phi_max: float,
+                  on_round: Callable[[int, Tree], None] | None) -> SearchResult:
+    """Algorithm 1 aimed at ``k_target`` chunks: its best feasible tree, or :class:`SearchBoundError`."""
+    config, cost, concurrency = ctx.config, ctx.cost, ctx.concurrency
+    volume = cost.total_volume
     root_piece = Piece.of(solid)
     root_count = concurrency.concurrent([root_piece]) if concurrency is not None else 0
     root = Tree(TreeNode(piece=root_piece), (((), root_piece),), 0.0,
                 cost.score([volume], 0.0) + ctx.schedule_term(root_count), 0, root_count)
     assign = _feasible(ctx, root)
     if assign is not None:
-        return SearchResult(root, assign, 0, time.monotonic() - start, normals, phi_max, k_target, 0, 0)
+        return SearchResult(root, assign, 0, time.monotonic() - start, ctx.normals, phi_max, k_target, 0, 0)
     beam = [root]
     best_open = root
     best_feasible: tuple[Tree, tuple[int, ...]] | None = None
@@ -466,11 +579,14 @@ def beam_search(
         if rounds >= config.max_rounds:
             stop_reason = f"the round bound max_rounds={config.max_rounds}"
             break
-        if time.monotonic() - start > config.time_limit_s:
-            stop_reason = f"the time bound time_limit_s={config.time_limit_s:g}"
+        if ctx.cuts_made >= config.max_evaluations:
+            stop_reason = f"the evaluation bound max_evaluations={config.max_evaluations}"
+            break
+        if time.monotonic() > ctx.deadline:
+            stop_reason = f"the opt-in time bound time_limit_s={config.time_limit_s:g}"
             break
         rounds += 1
-        kept = _next_beam(ctx, beam, start + config.time_limit_s)
+        kept = _next_beam(ctx, beam)
         beam = []
         for t in kept:
             a = _feasible(ctx, t)
@@ -483,7 +599,10 @@ def beam_search(
             best_open = beam[0]
         if on_round is not None:
             on_round(rounds, best_feasible[0] if best_feasible else (beam[0] if beam else best_open))
-        if best_feasible is not None and (not beam or best_feasible[0].cost <= beam[0].cost):
+        if ctx.paper:
+            if best_feasible is not None and not beam:
+                break  # the paper's rule: every tree of the beam is feasible
+        elif best_feasible is not None and (not beam or best_feasible[0].cost <= beam[0].cost):
             break
         if not beam:
             stop_reason = "no tree could be extended further"
@@ -491,12 +610,11 @@ def beam_search(
     if best_feasible is None:
         best = best_open
         raise SearchBoundError(
-            f"the chunker reached {stop_reason} after {rounds} rounds and"
+            f"the chunker reached {stop_reason} after {rounds} rounds, {ctx.cuts_made} cuts and"
             f" {time.monotonic() - start:.1f} s without a feasible tree; best tree found: {best.describe()}"
-            f"; the largest UAV carries {max(capacities) / 1e-3:.4g} L"
-            + (f", chunks may hold at most {max_chunk / 1e-3:.4g} L" if max_chunk is not None else "")
+            f"; the largest UAV carries {max(ctx.capacities) / 1e-3:.4g} L"
+            + (f", chunks may hold at most {ctx.max_chunk / 1e-3:.4g} L" if ctx.max_chunk is not None else "")
         )
     tree, assign = best_feasible
-    return SearchResult(
-        tree, assign, rounds, time.monotonic() - start, normals, phi_max, k_target, ctx.cuts_made, len(ctx.cache)
-    )
+    return SearchResult(tree, assign, rounds, time.monotonic() - start, ctx.normals, phi_max, k_target,
+                        ctx.cuts_made, len(ctx.cache))
