@@ -30,7 +30,7 @@ class SearchConfig:
     w_inner: int = bounded(2, lo=1, hi=1000, doc="best extensions kept per tree")
     w_outer: int = bounded(3, lo=1, hi=1000, doc="best trees kept per round")
     max_rounds: int = bounded(500, lo=1, hi=100000, doc="each round adds one cut to every open tree")
-    max_evaluations: int = bounded(50000, lo=1, hi=10**9,
+    max_evaluations: int = bounded(20000, lo=1, hi=10**9,
                                    doc="work bound: cuts made with manifold3d (each evaluates one candidate"
                                        " tree exactly) per chunk count tried; the search fails past it")
     time_limit_s: float = bounded(0.0, lo=0.0,

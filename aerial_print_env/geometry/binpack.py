@@ -8,7 +8,10 @@ small (tens of items, up to 64 bins), so we answer it exactly:
   UAV, largest first, with room for it);
 * :func:`pack` tries it, then runs an exact depth-first branch and bound (items largest first,
   symmetric bins tried once, failed states memoised, a capacity bound pruning), and, should that
-  run out of its time budget, a MILP through scipy's HiGHS with the time that is left.
+  run out of its time budget, a MILP through scipy's HiGHS with the time that is left. With
+  ``node_limit`` the branch and bound is bounded by a count of search nodes instead and no MILP
+  follows, so whether an instance is decided never depends on the machine's speed (the chunker's
+  search uses this).
 
 Both return the UAV index of every item (in the caller's item order), or ``None`` when no
 assignment exists. An item fits when its size is at most the remaining capacity plus ``tol``
@@ -29,7 +32,7 @@ _REL_TOL = 1e-9
 
 
 class BinPackingTimeout(ValueError):
-    """Neither the exact search nor the MILP decided the instance within the time limit."""
+    """Neither the exact search nor the MILP decided the instance within the time (or node) limit."""
 
 
 def _check(sizes: Sequence[float], capacities: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -79,10 +82,13 @@ def pack(
     *,
     time_limit_s: float = 5.0,
     tol: float | None = None,
+    node_limit: int | None = None,
 ) -> tuple[int, ...] | None:
     """Exact: the UAV index of every item so that no UAV exceeds its capacity, or None if impossible.
 
-    Raises :class:`BinPackingTimeout` if the instance is still undecided after ``time_limit_s``.
+    Raises :class:`BinPackingTimeout` if the instance is still undecided after ``time_limit_s``, or,
+    when ``node_limit`` is given, after that many branch-and-bound nodes (no time limit, no MILP:
+    a deterministic answer).
     """
     s, c = _check(sizes, capacities)
     eps = _REL_TOL * float(c.max()) if tol is None else tol
@@ -93,6 +99,15 @@ def pack(
     ffd = first_fit_decreasing(s, c, tol=eps)
     if ffd is not None:
         return ffd
+    if node_limit is not None:
+        if node_limit < 1:
+            raise ValueError(f"bin packing: node_limit must be >= 1, got {node_limit!r}")
+        result = _branch_and_bound(s, c, eps, float("inf"), node_limit)
+        if result is _TIMEOUT:
+            raise BinPackingTimeout(
+                f"bin packing of {s.size} chunks into {c.size} UAVs undecided after {node_limit} search nodes"
+            )
+        return result  # type: ignore[return-value]
     deadline = time.monotonic() + time_limit_s
     result = _branch_and_bound(s, c, eps, deadline)
     if result is not _TIMEOUT:
@@ -109,7 +124,8 @@ def pack(
 _TIMEOUT = object()
 
 
-def _branch_and_bound(s: np.ndarray, c: np.ndarray, eps: float, deadline: float) -> object:
+def _branch_and_bound(s: np.ndarray, c: np.ndarray, eps: float, deadline: float,
+                      node_limit: int | None = None) -> object:
     order = sorted(range(s.size), key=lambda i: (-s[i], i))
     items = [float(s[i]) for i in order]
     suffix = np.concatenate([np.cumsum(items[::-1])[::-1], [0.0]])
@@ -126,6 +142,8 @@ def _branch_and_bound(s: np.ndarray, c: np.ndarray, eps: float, deadline: float)
         if k == len(items):
             return True
         counter[0] += 1
+        if node_limit is not None and counter[0] > node_limit:
+            return None
         if counter[0] % 256 == 0 and time.monotonic() > deadline:
             return None
         usable = sum(r for r in room if r + eps >= items[-1])

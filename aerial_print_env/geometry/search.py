@@ -45,7 +45,7 @@ import manifold3d
 import numpy as np
 
 from ..config import FleetConfig, SearchConfig
-from .binpack import pack
+from .binpack import BinPackingTimeout, pack
 from .concurrency import ConcurrencyModel
 from .cost import CostModel, coefficient_of_variation, fewest_equal_chunks, leaf_counts
 from .cut import Piece, cut_solid
@@ -168,7 +168,7 @@ class _Context:
         return self.cache[key]
 
 
-_PACK_TIME_LIMIT_S = 10.0  # an undecided packing raises BinPackingTimeout: it never changes a result silently
+_PACK_NODE_LIMIT = 200_000  # branch-and-bound nodes per feasibility check: a count, not seconds
 _PAIRS_PER_BATCH = 2_000_000  # (triangle, normal) pairs per sweep batch: bounds memory on big meshes
 
 
@@ -272,7 +272,10 @@ def _feasible(ctx: _Context, tree: Tree) -> tuple[int, ...] | None:
         return None
     if ctx.max_chunk is not None and material.max() > ctx.max_chunk * (1 + 1e-9):
         return None
-    return pack(material, ctx.capacities, time_limit_s=_PACK_TIME_LIMIT_S)
+    try:
+        return pack(material, ctx.capacities, node_limit=_PACK_NODE_LIMIT)
+    except BinPackingTimeout:
+        return None  # not provably packable within the node bound: not feasible (deterministically)
 
 
 def _split_leaves(ctx: _Context, tree: Tree) -> list[int]:

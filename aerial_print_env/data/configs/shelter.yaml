@@ -54,7 +54,7 @@ fleet:
 search:
   max_rounds: 300
   max_chunk_volume_l: 3.0
-  time_limit_s: 600.0
+  max_evaluations: 20000    # bounded by work, not seconds: the plan does not depend on the machine's speed
   weight_concurrency: 1.0
   concurrency_scope: ground
 schedule:
