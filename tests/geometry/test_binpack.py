@@ -67,3 +67,15 @@ def test_pack_matches_brute_force(sizes, caps):
     f = first_fit_decreasing(sizes, caps)
     if f is not None:
         assert _fits(sizes, caps, f) and a is not None
+
+
+def test_node_limit_is_a_count_not_seconds():
+    """With node_limit the answer never depends on the machine's speed: decided, or undecided, the same way."""
+    sizes, caps = [4, 3, 3, 2, 2, 2], [8, 8]
+    a = pack(sizes, caps, node_limit=10_000)
+    assert a is not None and _fits(sizes, caps, a)
+    assert pack([5, 5, 5], [8, 8], node_limit=10_000) is None
+    with pytest.raises(binpack.BinPackingTimeout, match="after 1 search nodes"):
+        pack(sizes, caps, node_limit=1)  # first fit decreasing fails here, so the exact search must run
+    with pytest.raises(ValueError, match="node_limit must be >= 1"):
+        pack(sizes, caps, node_limit=0)

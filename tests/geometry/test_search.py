@@ -134,3 +134,78 @@ def test_chunk_size_bound_is_validated():
         load_config(overrides={"search": {"max_chunk_volume_l": -1.0}})
     assert SearchConfig().max_chunk_material_m3 is None
     assert SearchConfig(max_chunk_volume_l=2.5).max_chunk_material_m3 == pytest.approx(2.5e-3)
+
+
+def test_evaluation_bound_names_best_tree(dome):
+    """The default bound is a count of cuts, so the same search fails the same way on any machine."""
+    cfg = Config(fleet=FleetConfig.uniform(8, 4.0), search=SearchConfig(max_evaluations=3))
+    with pytest.raises(SearchBoundError, match=r"max_evaluations=3.*best tree found"):
+        chunk_mesh(dome, cfg)
+
+
+def test_no_time_bound_by_default():
+    assert SearchConfig().time_limit_s == 0.0
+    assert SearchConfig().max_evaluations > 0
+
+
+@pytest.mark.parametrize(
+    "override, pattern",
+    [
+        ({"max_evaluations": 0}, r"search\.max_evaluations' must be >= 1, got 0"),
+        ({"time_limit_s": -1.0}, r"search\.time_limit_s' must be >= 0\.0, got -1\.0"),
+        ({"extra_chunk_counts": -1}, r"search\.extra_chunk_counts' must be >= 0, got -1"),
+        ({"count_cv_goal": -0.1}, r"search\.count_cv_goal' must be >= 0\.0"),
+        ({"cost": "papers"}, r"search\.cost' must be one of \['lookahead', 'cv', 'paper'\]"),
+        ({"max_evaluations": 1.5}, r"search\.max_evaluations' must be an integer"),
+    ],
+)
+def test_search_keys_are_validated(override, pattern):
+    from aerial_print_env.config import ConfigError, load_config
+
+    with pytest.raises(ConfigError, match=pattern):
+        load_config(overrides={"search": override})
+
+
+def test_search_config_is_validated_on_construction():
+    from aerial_print_env.config import ConfigError
+
+    with pytest.raises(ConfigError, match=r"search\.n_normals' must be >= 1, got 0"):
+        SearchConfig(n_normals=0)
+
+
+def test_every_search_key_is_documented():
+    import dataclasses
+
+    missing = [f.name for f in dataclasses.fields(SearchConfig) if not f.metadata.get("doc")]
+    assert not missing, f"undocumented search keys: {missing}"
+
+
+def test_chunk_counts_are_those_the_tanks_allow():
+    from aerial_print_env.geometry.search import chunk_counts
+
+    # 64 L in 9 x 8 L: 8 and 9 equal chunks fit one to a tank, 10 to 15 do not fit, 16 fit two to a tank
+    assert chunk_counts(64e-3, (8e-3,) * 9, 8, 2) == (8, 9, 16)
+    assert chunk_counts(64e-3, (8e-3,) * 12, 8, 2) == (8, 9, 10)
+    assert chunk_counts(64e-3, (8e-3,) * 12, 8, 0) == (8,)
+    assert chunk_counts(64e-3, (8e-3,) * 9, 13, 2, max_chunk=5e-3) == (13, 16, 17)  # 14, 15: over 4 L, one a tank
+
+
+def test_a_later_chunk_count_wins_when_k_leaves_unequal_chunks():
+    """64 L room with a door and windows in 12 x 8 L tanks: aiming at 8 chunks leaves 9 unequal ones
+    (CV 0.18); the search moves on to 9 equal chunks."""
+    from aerial_print_env.geometry.procedural import procedural_mesh
+
+    mesh = procedural_mesh("room", 64e-3)
+    plan = chunk_mesh(mesh, Config(fleet=FleetConfig.uniform(12, 8.0)))
+    _check_plan(plan, mesh)
+    assert len(plan.chunks) == 9 and plan.cv <= 1e-3
+    only_k = chunk_mesh(mesh, Config(fleet=FleetConfig.uniform(12, 8.0), search=SearchConfig(extra_chunk_counts=0)))
+    assert only_k.cv > 0.1  # the old behaviour, for contrast
+
+
+def test_paper_search_runs_as_written():
+    """search.cost: paper on the box: a valid plan, scored by plain CV."""
+    box = builtin_mesh("box")
+    plan = chunk_mesh(box, Config(fleet=FleetConfig.uniform(4, 7.0), search=SearchConfig(cost="paper")))
+    _check_plan(plan, box)
+    assert plan.cost == pytest.approx(plan.cv, abs=1e-12)
