@@ -2,8 +2,12 @@
 
 Run: python benchmarks/bench_chunker.py [--repeat N] [--only NAME ...]
 The dome with 8 UAVs of 4 L is the paper's case; it is run with the default look-ahead cost and,
-for comparison, with the paper's plain CV cost. Times are wall-clock (best of --repeat) and
-process CPU time on this machine; other load on the machine inflates them.
+for comparison, with the plain CV cost (``cv``: this search's candidates and pruning) and with the
+paper's search as written (``paper``: plain CV, every vertex projection an offset, no thinning or
+pruning, the paper's stopping rule). ``room 12x8`` is a procedural 64 L room with a door and
+windows for 12 tanks of 8 L: the mesh fills the fewest tanks (8) exactly, so the search moves on to
+9 chunks. Times are wall-clock (best of --repeat) and process CPU time on this machine; other load
+on the machine inflates them. The search itself is bounded by rounds and evaluations, not time.
 """
 
 from __future__ import annotations
@@ -15,11 +19,13 @@ from dataclasses import replace
 from aerial_print_env.config import Config, FleetConfig, SearchConfig
 from aerial_print_env.geometry import SearchBoundError, builtin_mesh, chunk_mesh
 from aerial_print_env.geometry.cost import fewest_equal_chunks
+from aerial_print_env.geometry.procedural import procedural_mesh
 
 CASES = [
     # name, mesh, UAVs, litres each, cost
     ("dome", "dome", 8, 4.0, "lookahead"),
-    ("dome (paper CV)", "dome", 8, 4.0, "cv"),
+    ("dome (CV)", "dome", 8, 4.0, "cv"),
+    ("dome (paper)", "dome", 8, 4.0, "paper"),
     ("dome 7x4", "dome", 7, 4.0, "lookahead"),
     ("dome 7x4 (CV)", "dome", 7, 4.0, "cv"),
     ("box", "box", 4, 7.0, "lookahead"),
@@ -27,12 +33,21 @@ CASES = [
     ("arch", "arch", 6, 6.0, "lookahead"),
     ("shelter", "shelter", 12, 80.0, "lookahead"),
     ("shelter 64x8", "shelter", 64, 8.0, "lookahead"),
+    ("room 12x8", "room:64", 12, 8.0, "lookahead"),
 ]
+
+
+def _mesh(name: str):
+    """A built-in mesh by name, or ``shape:litres`` for a procedural one (geometry/procedural.py)."""
+    if ":" in name:
+        shape, litres = name.split(":")
+        return procedural_mesh(shape, float(litres) * 1e-3)
+    return builtin_mesh(name)
 
 
 def run_case(mesh_name: str, count: int, litres: float, cost: str, repeat: int) -> dict:
     """Chunk one case ``repeat`` times; the best wall time and the plan's figures."""
-    mesh = builtin_mesh(mesh_name)
+    mesh = _mesh(mesh_name)
     cfg = Config(fleet=FleetConfig.uniform(count, litres), search=replace(SearchConfig(), cost=cost))
     k = fewest_equal_chunks(mesh.volume, cfg.fleet.capacities_m3)
     best_wall, best_cpu, plan, error = float("inf"), float("inf"), None, ""
