@@ -43,11 +43,12 @@ class SearchConfig:
                            " of the beam is feasible)")
     extra_chunk_counts: int = bounded(2, lo=0, hi=64,
                                       doc="lookahead: besides the fewest chunk count K, also aim at up to this"
-                                          " many larger counts the fleet's tanks allow, while no finished"
-                                          " tree has CV <= count_cv_goal; the best finished tree is kept")
+                                          " many larger counts the fleet's tanks allow, while the best"
+                                          " finished tree has more chunks than aimed at and CV >"
+                                          " count_cv_goal; the best finished tree is kept; 0: K only")
     count_cv_goal: float = bounded(1e-3, lo=0.0,
                                    doc="a finished tree with CV at most this ends the trial of further"
-                                       " chunk counts; 0: try them all")
+                                       " chunk counts")
     weight_chunks: float = bounded(0.0, lo=0.0, doc="weight of the number of chunks in the cost")
     weight_cut_area: float = bounded(0.0, lo=0.0, doc="weight of the total cut area (m^2) in the cost")
     weight_concurrency: float = bounded(0.0, lo=0.0,

@@ -13,12 +13,14 @@ bound first (or the wall-clock bound, when that is explicitly turned on).
 
 Chunk counts: the look-ahead cost aims at a chunk count k (target volume V / k). It starts at K,
 the fewest equal chunks the fleet can carry; when the mesh nearly fills K tanks, a cut that leaves
-a side in several pieces can force a (K + 1)-th, unequal chunk. So, while no finished tree has
-``count_cv_goal`` or better, the search is rerun aiming at the next larger counts the fleet's tanks
-allow (at most ``extra_chunk_counts`` more), and the best finished tree of all is kept: the lowest
-plain CV plus the configured chunk-count, cut-area and concurrency terms (the one cost that is
-comparable across counts; on a finished tree of k chunks aimed at k it equals the look-ahead cost),
-the fewer chunks winning a tie within ``tie_tolerance``.
+a side in several pieces can force a (K + 1)-th, unequal chunk. So, while the best finished tree
+has more chunks than it aimed at and a CV above ``count_cv_goal`` (or no search succeeded), the
+search is rerun aiming at the next larger counts the fleet's tanks allow (at most
+``extra_chunk_counts`` more), and the best finished tree of all is kept: the lowest plain CV plus
+the configured chunk-count, cut-area and concurrency terms (the one cost that is comparable across
+counts; on a finished tree of k chunks aimed at k it equals the look-ahead cost), the fewer chunks
+winning a tie within ``tie_tolerance``. A tree of K chunks is never replaced, so configurations
+whose weighted terms trade CV for fewer cuts or more concurrency keep their plan.
 
 ``cost: paper`` runs the paper's search as written: plain CV, every vertex projection as an offset
 (no thinning, no aimed offsets), every leaf a candidate, no cap on the cuts per tree and no
@@ -537,8 +539,11 @@ def beam_search(
         score = _final_score(ctx, result.tree)
         if best is None or score < best[0] - max(config.tie_tolerance, 1e-15):
             best = (score, result)
-        if coefficient_of_variation(best[1].tree.volumes) <= config.count_cv_goal or time.monotonic() > deadline:
-            break
+        chosen = best[1]
+        if (len(chosen.tree.leaves) <= chosen.target_chunks
+                or coefficient_of_variation(chosen.tree.volumes) <= config.count_cv_goal
+                or time.monotonic() > deadline):
+            break  # no extra, unequal chunk to get rid of
     if best is None:
         assert failure is not None
         if len(tried) > 1:
