@@ -1,4 +1,8 @@
-"""``aerial-print fly``: fly one chunk of a plan with one UAV in MuJoCo and score the nozzle."""
+"""``aerial-print fly``: fly one chunk of a plan with one UAV in MuJoCo and score the nozzle.
+
+With ``--arm actuated`` (or ``fleet.arm.mode: actuated``) the arm's joint and the UAV's yaw follow
+the tool axis of the chunk's G-code (``;TOOL_AXIS:`` of base-parallel and auto layers); the
+scores include the tool-axis error."""
 
 from __future__ import annotations
 
@@ -87,13 +91,14 @@ def handler(args: argparse.Namespace) -> int:
     out = args.out or args.plan_dir / f"fly_{args.chunk}"
     out.mkdir(parents=True, exist_ok=True)
     res = fly_toolpath(toolpath, fleet, config.flight, speed=args.speed, pad=pad, inversion=args.inversion,
-                       travel_speed=config.slicer.travel_speed, progress=not args.quiet)
+                       travel_speed=config.slicer.travel_speed, progress=not args.quiet, chunk=args.chunk)
     summary = {"chunk": args.chunk, "uav": uav, "layers": int(toolpath.n_layers), **res.summary()}
     (out / "track.json").write_text(json.dumps(summary, indent=1))
     plot_track(res, out / "track.png")
     plot_error(res, out / "error.png")
     print(f"chunk {args.chunk} ({toolpath.n_layers} layers, {res.arm_mode} arm): nozzle error while extruding "
-          f"RMS {res.rms_mm:.2f} mm, p95 {res.p95_mm:.2f} mm, max {res.max_mm:.2f} mm; "
+          f"RMS {res.rms_mm:.2f} mm, p95 {res.p95_mm:.2f} mm, max {res.max_mm:.2f} mm; tool axis "
+          f"RMS {res.axis_rms_deg:.2f} deg, max {res.axis_max_deg:.2f} deg; "
           f"{res.sim_seconds:.1f} s simulated in {res.wall_seconds:.1f} s ({res.realtime_factor:.0f}x real time)")
     if res.failure:
         print(f"warning: {res.failure}")

@@ -26,7 +26,14 @@ class ExtruderConfig:
 
 @dataclass(frozen=True)
 class ArmConfig:
-    """The arm below the body: a link of length l_ex to a joint, then l_g from the joint to the nozzle."""
+    """The arm below the body: a link of length l_ex to a joint, then l_g from the joint to the nozzle.
+
+    With ``mode: actuated`` the joint follows the G-code's tool axis (see
+    :mod:`aerial_print_env.flight.arm`): ``joint_range`` bounds the joint angle a tool axis may ask
+    for (a tool axis further from the vertical is refused), ``max_rate`` and ``max_acceleration``
+    bound the planned joint transitions between moves. ``tilt`` is the angle held by the rigid and
+    passive arms and the actuated arm's rest angle (on the pad and in transit).
+    """
 
     length_to_joint: float = bounded(0.25, lo=0.0, doc="l_ex, body origin to joint along -z_body, m")
     length_to_nozzle: float = bounded(0.20, lo=0.0, lo_open=True, doc="l_g, joint to nozzle tip, m")
@@ -36,6 +43,11 @@ class ArmConfig:
     damping: float = bounded(0.05, lo=0.0, doc="passive joint damper, N m s/rad")
     servo_kp: float = bounded(50.0, lo=0.0, doc="actuated joint position gain, N m/rad")
     mass: float = bounded(0.3, lo=0.0, doc="arm and extruder mass (at the nozzle end), kg")
+    joint_range: float = bounded(math.radians(75.0), lo=0.0, hi=math.pi / 2,
+                                 doc="largest |theta| a tool axis may ask of the actuated joint, rad")
+    max_rate: float = bounded(0.5, lo=0.0, lo_open=True, doc="joint rate limit of planned transitions, rad/s")
+    max_acceleration: float = bounded(0.5, lo=0.0, lo_open=True,
+                                      doc="joint acceleration limit of planned transitions, rad/s^2")
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,10 @@ class FlightConfig:
                                     doc="total width of the cascaded moving averages that smooth the reference, s")
     approach_height: float = bounded(0.3, lo=0.0, doc="clearance above the part for approach and waiting, m")
     yaw: float = bounded(0.0, lo=-3.15, hi=3.15, doc="heading held while printing, rad")
+    max_yaw_rate: float = bounded(0.5, lo=0.0, lo_open=True,
+                                  doc="yaw rate limit of the planned turns of an actuated arm's plane, rad/s")
+    max_yaw_acceleration: float = bounded(0.5, lo=0.0, lo_open=True,
+                                          doc="yaw acceleration limit of those turns, rad/s^2")
     kx: float = bounded(16.0, lo=0.0, lo_open=True, doc="position gain per kg, 1/s^2")
     kv: float = bounded(8.0, lo=0.0, lo_open=True, doc="velocity gain per kg, 1/s")
     kR: float = bounded(300.0, lo=0.0, lo_open=True, doc="attitude gain per unit inertia, 1/s^2")

@@ -5,7 +5,8 @@ Built once per environment and cached by content hash, in memory (per process) a
 chunker, the scheduler, the slicer and the reference generation never run on ``reset``. The
 key covers the plan's content (chunk meshes, ids, bases) or, without a plan, the mesh and the
 search settings, plus every config section the products depend on (fleet, search, slicer,
-flight, schedule); scenario and env settings are not part of it.
+flight, schedule) and the scenario's effective arm mode (an actuated arm's tracks follow the
+tool axis); the other scenario and env settings are not part of it.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from ..sim.references import Track, print_track
 from ..sim.world import rates
 from ..slicing.toolpath import Toolpath
 
-CACHE_VERSION = 3  # 3: reference rows gained PATH_S
+CACHE_VERSION = 4  # 3: reference rows gained PATH_S; 4: ARM_ANGLE, ARM_SERVO, TOOL_AXIS
 CACHE_KEEP = 4  # newest asset files kept on disk (a dome's assets are ~90 MB)
 _MEMORY: dict[str, "WorldAssets"] = {}
 
@@ -91,6 +92,8 @@ def assets_key(config: Config, plan: ChunkPlan | None) -> str:
         "flight": to_mapping(config.flight),
         "schedule": to_mapping(config.schedule),
         "controller_dt": dt,
+        # an actuated arm's tracks follow the tool axis
+        "arm_mode": config.scenario.effective_arm_mode(config.fleet.arm.mode),
     }
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:24]
 
@@ -171,7 +174,7 @@ def build_assets(config: Config, plan: ChunkPlan | None = None, toolpaths: dict[
     if graph is None:
         graph = build_task_graph(plan, config, toolpaths)
     dt, _, _ = rates(config)
-    tracks = {cid: print_track(toolpaths[cid], config, dt) for cid in sorted(toolpaths)}
+    tracks = {cid: print_track(toolpaths[cid], config, dt, chunk=cid) for cid in sorted(toolpaths)}
     assets = WorldAssets(plan, dict(toolpaths), graph, tracks, key)
     if use_cache:
         _MEMORY[key] = assets

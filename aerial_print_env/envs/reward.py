@@ -108,6 +108,14 @@ class RewardTracker:
         return reward, mean_dev, terms
 
 
+def tool_axis_metrics(sim: FleetSim) -> dict:
+    """RMS and largest angle (degrees) between the flown and the planned tool axis over the
+    extruding samples of the episode (once per policy step; :meth:`FleetSim._score_axis`)."""
+    n = int(sim.axis_count.sum())
+    return {"tool_axis_rms_deg": float(np.sqrt(sim.axis_sq.sum() / n)) if n else 0.0,
+            "tool_axis_max_deg": float(sim.axis_max.max()) if n else 0.0}
+
+
 def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[int] | None = None
                     ) -> tuple[dict, dict]:
     """Whole-print metrics (with crashes and chunk counts) and per-chunk metrics of the episode."""
@@ -134,6 +142,7 @@ def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[
         "chunks_total": len(states),
         "sim_time_s": float(sim.time),
         "nan_reason": sim.nan_reason,
+        **tool_axis_metrics(sim),
     }
     per_chunk = {}
     for cid, m in per.items():

@@ -213,6 +213,12 @@ class SE3Controller:
         """Update the masses (and inertias) as material is used."""
         self.set_params(self.params.with_mass(mass, inertia))
 
+    def set_arm_moment(self, mgc: np.ndarray) -> None:
+        """Set the centre-of-mass moment term m g c (N, 3), body frame, of every UAV: an actuated
+        arm moves its mass with the joint (:func:`aerial_print_env.flight.arm.arm_gravity_moment`).
+        Holds until the next :meth:`set_params`/:meth:`set_mass`, which restore the configured tilt's."""
+        self._packed[:, K.P_MGC] = mgc
+
     def kernel_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The packed parameters, the gains and the (mutable) integral and saturation state, as
         :func:`aerial_print_env.flight.kernel.lee_fleet` takes them: for compiled callers that fuse

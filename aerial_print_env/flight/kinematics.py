@@ -154,3 +154,81 @@ def body_reference(nozzle_position: np.ndarray, yaw: np.ndarray, dt: float, thet
         resid = offset - hover
         resid[:, :2] += l_eff / GRAVITY * acc[:, :2]
     return p_b, acc, rot
+
+
+def _stable_inverse_varying(u: np.ndarray, omega2: np.ndarray, dt: float) -> np.ndarray:
+    """:func:`_stable_inverse` with a time-varying omega^2 (K,): row i reads
+    p_i - (p_{i-1} - 2 p_i + p_{i+1}) / (omega2_i dt^2) = u_i."""
+    n = len(u)
+    k = 1.0 / (np.asarray(omega2, float) * dt * dt)
+    ab = np.zeros((3, n))
+    ab[0, 2:] = -k[1:-1]
+    ab[1, :] = 1.0 + 2.0 * k
+    ab[2, :-2] = -k[1:-1]
+    ab[1, 0] = ab[1, -1] = 1.0
+    ab[0, 1] = 0.0
+    ab[2, -2] = 0.0
+    return solve_banded((1, 1), ab, u)
+
+
+def body_reference_following(nozzle_position: np.ndarray, tool_axis: np.ndarray, yaw: np.ndarray,
+                             theta: np.ndarray, dt: float, l_ex: float, l_g: float, inversion: str = "stable",
+                             iterations: int = 8
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`body_reference` for an arm whose joint follows the tool axis (K, 3): body position
+    and acceleration (K, 3), attitude (K, 3, 3), and the compensated yaw and joint angle (K,) that
+    put the nozzle on ``nozzle_position`` with its axis on ``tool_axis``, from the nominal
+    (level-body) ``yaw`` and ``theta`` (K,) of :mod:`aerial_print_env.flight.arm`.
+
+    The same bounded inversion with omega^2 = g / l(t), l(t) = l_ex + l_g cos(theta(t)), and the
+    yaw and joint angle recomputed from the attitude at every iteration
+    (:func:`aerial_print_env.flight.arm.compensate`); the body's vertical acceleration adds the
+    joint's own (l_g cos theta)'' of the nominal angle to the nozzle's (the compensated angle's
+    would close a loop through the attitude, amplified by the second difference).
+    ``"quasi-static"``: the attitude from the nozzle's acceleration."""
+    from .arm import compensate
+
+    p_n = np.asarray(nozzle_position, float)
+    axis = np.asarray(tool_axis, float)
+    yaw_n, theta_n = np.asarray(yaw, float), np.asarray(theta, float)
+    if inversion not in ("stable", "quasi-static"):
+        raise ValueError(f"inversion must be 'stable' or 'quasi-static', got {inversion!r}")
+    if inversion == "quasi-static":
+        acc = _second_difference(p_n, dt)
+        b3 = flat_attitude(acc, yaw_n)[:, :, 2]
+        yaw_c, theta_c = compensate(axis, b3, yaw_n, theta_n)
+        rot = flat_attitude(acc, yaw_c)
+        p_b = p_n - np.einsum("kij,kj->ki", rot, arm_vector(theta_c, l_ex, l_g))
+        return p_b, _second_difference(p_b, dt), rot, yaw_c, theta_c
+    yaw_c, theta_c = yaw_n, theta_n
+    # the joint's own vertical motion, from the nominal (smooth, planned) angle: fixed across the iterations
+    acc_z_n = (_second_difference(p_n[:, 2], dt)
+               - _second_difference(arm_vector(theta_n, l_ex, l_g)[:, 2], dt))
+    resid = np.zeros_like(p_n)
+    p_b = acc = rot = None
+    for _ in range(max(1, iterations)):
+        r = arm_vector(theta_c, l_ex, l_g)
+        l_eff = -r[:, 2]
+        if np.any(l_eff <= 0):
+            raise ValueError("the nozzle must hang below the body (l_ex + l_g cos theta > 0)")
+        omega2 = GRAVITY / l_eff
+        cy, sy = np.cos(yaw_c), np.sin(yaw_c)
+        hover = np.stack((cy * r[:, 0] - sy * r[:, 1], sy * r[:, 0] + cy * r[:, 1], r[:, 2]), -1)
+        u = p_n - hover - resid
+        p_b = np.empty_like(p_n)
+        p_b[:, :2] = _stable_inverse_varying(u[:, :2], omega2, dt)
+        p_b[:, 2] = u[:, 2]
+        acc = np.empty_like(p_n)
+        acc[:, :2] = omega2[:, None] * (p_b[:, :2] - u[:, :2])
+        acc[:, 2] = acc_z_n
+        b3 = flat_attitude(acc, yaw_c)[:, :, 2]
+        yaw_c, theta_c = compensate(axis, b3, yaw_n, theta_n)
+        rot = flat_attitude(acc, yaw_c)
+        r_new = arm_vector(theta_c, l_ex, l_g)
+        offset = np.einsum("kij,kj->ki", rot, r_new)
+        cy, sy = np.cos(yaw_c), np.sin(yaw_c)
+        hover_new = np.stack((cy * r_new[:, 0] - sy * r_new[:, 1], sy * r_new[:, 0] + cy * r_new[:, 1],
+                              r_new[:, 2]), -1)
+        resid = offset - hover_new
+        resid[:, :2] += (-r_new[:, 2] / GRAVITY)[:, None] * acc[:, :2]
+    return p_b, acc, rot, yaw_c, theta_c

@@ -24,9 +24,14 @@ How the reference is built (all vectorised except two short passes over the segm
    move's material per metre times the smoothed speed.
 
 The largest distance of the extruding reference from the extrusion polyline is measured, not
-assumed, and reported as ``Reference.max_deviation``. Yaw is held at ``flight.yaw`` and the arm at
-its configured tilt: a per-move tool axis other than +z (base-parallel G-code) is not yet
-followed by the reference.
+assumed, and reported as ``Reference.max_deviation``. With a rigid or passive arm the yaw is held
+at ``flight.yaw`` and the arm at its configured tilt. With ``fleet.arm.mode: actuated`` the arm
+follows the toolpath's per-move tool axis (:mod:`aerial_print_env.flight.arm`): the nozzle
+reference carries the nominal yaw and joint angle of every sample (``yaw``, ``arm_angle``, with
+rates and accelerations, smooth transitions between moves, the rest pose ``flight.yaw``/``arm.tilt``
+at both ends, the hold at each end lengthened to fit its transition) and the planned
+``tool_axis``; the body reference compensates both for the body's lean
+(:func:`aerial_print_env.flight.kinematics.body_reference_following`).
 
 API: ``nozzle_reference(toolpath, fleet, flight, pad, speed=None) -> Reference`` and
 ``body_reference_from(nozzle_ref, fleet, flight) -> Reference`` (with ``omega_d``/``domega_d``
@@ -42,10 +47,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
-from ..config.fleet import FleetConfig
+from ..config.fleet import ArmConfig, FleetConfig
 from ..config.flight import FlightConfig
 from ..slicing.toolpath import Toolpath
-from .kinematics import body_reference, derivatives
+from .kinematics import body_reference, body_reference_following, derivatives
 from .state import FlatReference
 
 SMOOTHING_SPLIT = (0.4, 0.3, 0.2, 0.1)
@@ -59,7 +64,9 @@ class Reference:
     ``yaw``, ``yaw_rate``, ``yaw_acceleration`` (K,), ``flow`` (K,) m^3/s, ``extruding`` (K,)
     bool, ``segment`` (K,) index of the toolpath move (-1: approach/departure), and for a body
     reference the attitude feed-forward ``omega_d``/``domega_d`` (K, 3). ``max_deviation`` is the
-    largest distance of the extruding samples from the extrusion polyline, m."""
+    largest distance of the extruding samples from the extrusion polyline, m. An actuated arm's
+    reference adds the planned ``tool_axis`` (K, 3) and the joint's ``arm_angle``, ``arm_rate``,
+    ``arm_acceleration`` (K,) rad, rad/s, rad/s^2 (None otherwise)."""
 
     t: np.ndarray
     position: np.ndarray
@@ -76,6 +83,15 @@ class Reference:
     omega_d: np.ndarray | None = None
     domega_d: np.ndarray | None = None
     max_deviation: float = 0.0
+    tool_axis: np.ndarray | None = None
+    arm_angle: np.ndarray | None = None
+    arm_rate: np.ndarray | None = None
+    arm_acceleration: np.ndarray | None = None
+
+    @property
+    def follows_axis(self) -> bool:
+        """Whether the arm's joint follows the tool axis (an actuated arm's reference)."""
+        return self.arm_angle is not None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -239,16 +255,96 @@ def _polyline_deviation(p: np.ndarray, k: np.ndarray, mv: _Moves, window: int = 
     return best
 
 
+def _arm_targets(toolpath: Toolpath, mv: _Moves, fleet: FleetConfig, flight: FlightConfig,
+                 chunk: int | None) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Nominal yaw and joint angle per kept move (approach and departure: the first and last
+    toolpath move's), and the start and end transitions' durations from and to the rest pose."""
+    from .arm import move_targets, transition_time
+
+    arm = fleet.arm
+    yaw_tp, th_tp = move_targets(toolpath.tool_axis, flight.yaw, arm.tilt, arm, flight, chunk)
+    seg = mv.segment
+    first = int(np.argmax(seg >= 0)) if np.any(seg >= 0) else len(seg)
+    idx = np.where(seg >= 0, seg, np.where(np.arange(len(seg)) < first, 0, len(toolpath) - 1))
+    yaw, th = yaw_tp[idx], th_tp[idx]
+    t_in = transition_time(yaw[0] - flight.yaw, th[0] - arm.tilt, arm, flight)
+    end_yaw = flight.yaw + float(np.round((yaw[-1] - flight.yaw) / (2 * np.pi))) * 2 * np.pi
+    t_out = transition_time(end_yaw - yaw[-1], arm.tilt - th[-1], arm, flight)
+    return yaw, th, t_in, t_out
+
+
+def _insert_dwells(p_raw: np.ndarray, k: np.ndarray, mv: _Moves, yaw_m: np.ndarray, th_m: np.ndarray,
+                   fleet: FleetConfig, flight: FlightConfig, dt: float, ts: float
+                   ) -> tuple[np.ndarray, np.ndarray, list[tuple[int, float, float, float]]]:
+    """Where the nominal pair changes between two moves: a dwell at rest (extrusion off) for the
+    transition where the extrusion switches there (the path is at rest at that junction), else a
+    transition centred on the junction. Returns the raw positions and move indices with the dwells
+    inserted, and the interior transitions as (sample index, offset s, d_yaw, d_theta): each
+    starts ``offset`` seconds after that (unpadded) sample."""
+    from .arm import transition_time
+
+    change = np.flatnonzero((yaw_m[1:] != yaw_m[:-1]) | (th_m[1:] != th_m[:-1]))
+    steps: list[tuple[int, float, float, float]] = []
+    if not len(change):
+        return p_raw, k, steps
+    arm = fleet.arm
+    first_at = np.searchsorted(k, np.arange(len(yaw_m)))  # first grid sample of each move
+    pieces_p, pieces_k, at, shift = [], [], 0, 0
+    for j in change:
+        dy, dth = float(yaw_m[j + 1] - yaw_m[j]), float(th_m[j + 1] - th_m[j])
+        d = transition_time(dy, dth, arm, flight)
+        b = int(first_at[j + 1])
+        if mv.extruding[j] != mv.extruding[j + 1]:  # at rest here: dwell, the extruder off
+            n = int(math.ceil((d + ts) / dt)) + 1
+            pieces_p += [p_raw[at:b], np.repeat(mv.start[j + 1][None], n, 0)]
+            pieces_k += [k[at:b], np.full(n, j if not mv.extruding[j] else j + 1)]
+            steps.append((b + shift, 0.5 * ts, dy, dth))
+            at, shift = b, shift + n
+        else:  # between two extruding (or two travel) moves: centred on the junction
+            steps.append((b + shift, -0.5 * d, dy, dth))
+    pieces_p.append(p_raw[at:])
+    pieces_k.append(k[at:])
+    return np.concatenate(pieces_p), np.concatenate(pieces_k), steps
+
+
+def _arm_profile(t: np.ndarray, yaw_m: np.ndarray, th_m: np.ndarray, interior: list[tuple[int, float, float, float]],
+                 fleet: FleetConfig, flight: FlightConfig, pad_n: int, path_end: float, ts: float
+                 ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """Yaw and joint angle with their rates and accelerations on the grid: the rest pose, smooth
+    steps to the first move's nominal pair and at each change (``interior``, from
+    :func:`_insert_dwells`), back to the rest pose (step 2 of :mod:`aerial_print_env.flight.arm`)."""
+    from .arm import transition_profile, transition_time
+
+    arm = fleet.arm
+    dt = float(t[1] - t[0])
+    path_start = pad_n * dt
+    dur = transition_time(yaw_m[0] - flight.yaw, th_m[0] - arm.tilt, arm, flight)
+    t0 = path_start - ts - dur  # at rest before the smoothed path starts to move
+    steps_y, steps_t = [(t0, dur, float(yaw_m[0] - flight.yaw))], [(t0, dur, float(th_m[0] - arm.tilt))]
+    for b, offset, dy, dth in interior:
+        d = transition_time(dy, dth, arm, flight)
+        start = (pad_n + b) * dt + offset
+        steps_y.append((start, d, dy))
+        steps_t.append((start, d, dth))
+    end_yaw = flight.yaw + float(np.round((yaw_m[-1] - flight.yaw) / (2 * np.pi))) * 2 * np.pi
+    dur = transition_time(end_yaw - yaw_m[-1], arm.tilt - th_m[-1], arm, flight)
+    steps_y.append((path_end + ts, dur, float(end_yaw - yaw_m[-1])))
+    steps_t.append((path_end + ts, dur, float(arm.tilt - th_m[-1])))
+    return transition_profile(t, flight.yaw, steps_y), transition_profile(t, arm.tilt, steps_t)
+
+
 def nozzle_reference(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfig,
                      pad: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0),
-                     speed: float | None = None, travel_speed: float = 0.3, hold: float = 1.0
-                     ) -> Reference:
+                     speed: float | None = None, travel_speed: float = 0.3, hold: float = 1.0,
+                     chunk: int | None = None) -> Reference:
     """The timed nozzle reference for flying ``toolpath`` from and back to ``pad``.
 
     ``speed`` overrides the toolpath's print feed (m/s); travel moves keep their own feed and the
     approach and departure fly at ``travel_speed``; all capped at ``flight.max_velocity``.
     ``hold`` seconds of hover are added at both ends so the controller starts and ends in
-    equilibrium. ``fleet`` is unused (the nozzle reference does not depend on the airframe)."""
+    equilibrium. ``fleet`` matters only with an actuated arm (``fleet.arm.mode``), whose yaw and
+    joint angle follow the toolpath's tool axis; ``chunk`` names the chunk in the error raised
+    for a tool axis beyond the joint's range."""
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise ValueError(f"print speed must be a positive number of m/s, got {speed!r}")
     dt = 1.0 / flight.reference_rate_hz
@@ -257,20 +353,46 @@ def nozzle_reference(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfi
     dv_max = 8.0 * flight.junction_deviation / ts if ts > 0 else 0.0
     vj = _junction_speeds(mv, dv_max, SMOOTHING_SPLIT[0] * ts)
     t, p_raw, k, _ = _sample_trapezoids(mv, vj, dt)
-    pad_n = int(math.ceil((hold + ts) / dt))
-    p_raw = np.concatenate([np.repeat(p_raw[:1], pad_n, 0), p_raw, np.repeat(p_raw[-1:], pad_n, 0)])
-    k = np.concatenate([np.full(pad_n, k[0]), k, np.full(pad_n, k[-1])])
+    follow = fleet.arm.mode == "actuated"
+    pad_n = pad_e = int(math.ceil((hold + ts) / dt))
+    if follow:
+        yaw_m, th_m, t_in, t_out = _arm_targets(toolpath, mv, fleet, flight, chunk)
+        p_raw, k, interior = _insert_dwells(p_raw, k, mv, yaw_m, th_m, fleet, flight, dt, ts)
+        pad_n = int(math.ceil((hold + ts + t_in) / dt))
+        pad_e = int(math.ceil((hold + ts + t_out) / dt))
+    n_path = len(p_raw)
+    p_raw = np.concatenate([np.repeat(p_raw[:1], pad_n, 0), p_raw, np.repeat(p_raw[-1:], pad_e, 0)])
+    k = np.concatenate([np.full(pad_n, k[0]), k, np.full(pad_e, k[-1])])
     t = np.arange(len(p_raw)) * dt
     pos = _smooth(p_raw, dt, ts)
     vel, acc, jerk, snap = derivatives(pos, dt, 4)
     ext = mv.extruding[k].copy()
-    ext[:pad_n] = ext[-pad_n:] = False
+    ext[:pad_n] = ext[-pad_e:] = False
     seg_len = np.linalg.norm(mv.end - mv.start, axis=1)
     flow = np.where(ext, mv.volume[k] / seg_len[k] * np.linalg.norm(vel, axis=1), 0.0)
     dev = _polyline_deviation(pos[ext], k[ext], mv) if np.any(ext) else np.zeros(0)
     zeros = np.zeros(len(t))
-    return Reference(t, pos, vel, acc, jerk, snap, np.full(len(t), flight.yaw), zeros, zeros.copy(),
-                     flow, ext, mv.segment[k], max_deviation=float(dev.max()) if len(dev) else 0.0)
+    ref = Reference(t, pos, vel, acc, jerk, snap, np.full(len(t), flight.yaw), zeros, zeros.copy(),
+                    flow, ext, mv.segment[k], max_deviation=float(dev.max()) if len(dev) else 0.0)
+    if not follow:
+        return ref
+    from .arm import level_axis
+
+    (yaw, yaw_r, yaw_a), (th, th_r, th_a) = _arm_profile(t, yaw_m, th_m, interior, fleet, flight, pad_n,
+                                                         (pad_n + n_path - 1) * dt, ts)
+    return replace(ref, yaw=yaw, yaw_rate=yaw_r, yaw_acceleration=yaw_a, tool_axis=level_axis(yaw, th),
+                   arm_angle=th, arm_rate=th_r, arm_acceleration=th_a)
+
+
+def _check_joint_range(theta: np.ndarray, nozzle: Reference, arm: ArmConfig) -> None:
+    """Refuse a compensated joint angle beyond the hinge's range (the nominal one was checked per move)."""
+    limit = min(arm.joint_range + math.radians(5.0), 0.5 * math.pi - 0.02)
+    bad = np.flatnonzero(np.abs(theta) > limit)
+    if len(bad):
+        i = int(bad[0])
+        raise ValueError(f"toolpath move {int(nozzle.segment[i])}: the joint angle compensating the body's lean"
+                         f" reaches {math.degrees(theta[i]):.1f} deg at t = {nozzle.t[i]:.2f} s, beyond the hinge's"
+                         f" {math.degrees(limit):.1f} deg")
 
 
 def body_reference_from(nozzle: Reference, fleet: FleetConfig, flight: FlightConfig,
@@ -278,17 +400,31 @@ def body_reference_from(nozzle: Reference, fleet: FleetConfig, flight: FlightCon
     """The body-origin reference that holds the nozzle on ``nozzle`` (arm at its configured
     tilt), with the flatness feed-forward Omega_d, dOmega_d precomputed. ``"stable"``: the
     bounded inversion of :func:`aerial_print_env.flight.kinematics.body_reference`, derivatives
-    of the body path; ``"quasi-static"``: p_b = p_n - R(a_n) r with the nozzle's derivatives."""
+    of the body path; ``"quasi-static"``: p_b = p_n - R(a_n) r with the nozzle's derivatives.
+    A nozzle reference whose arm follows the tool axis (``nozzle.follows_axis``) is inverted with
+    the moving joint (:func:`aerial_print_env.flight.kinematics.body_reference_following`): the
+    result carries the compensated yaw and joint angle with their derivatives."""
     from .controller import flat_feedforward
 
     arm = fleet.arm
-    p_b, _, _ = body_reference(nozzle.position, nozzle.yaw, nozzle.dt, arm.tilt, arm.length_to_joint,
-                               arm.length_to_nozzle, inversion=inversion)
+    extra = {}
+    if nozzle.follows_axis:
+        p_b, _, _, yaw, theta = body_reference_following(
+            nozzle.position, nozzle.tool_axis, nozzle.yaw, nozzle.arm_angle, nozzle.dt, arm.length_to_joint,
+            arm.length_to_nozzle, inversion=inversion)
+        _check_joint_range(theta, nozzle, arm)
+        yaw_r, yaw_a = derivatives(yaw, nozzle.dt, 2)
+        th_r, th_a = derivatives(theta, nozzle.dt, 2)
+        extra = dict(yaw=yaw, yaw_rate=yaw_r, yaw_acceleration=yaw_a, arm_angle=theta, arm_rate=th_r,
+                     arm_acceleration=th_a)
+    else:
+        p_b, _, _ = body_reference(nozzle.position, nozzle.yaw, nozzle.dt, arm.tilt, arm.length_to_joint,
+                                   arm.length_to_nozzle, inversion=inversion)
     if inversion == "quasi-static":  # first approximation: the body moves like the nozzle
         vel, acc, jerk, snap = nozzle.velocity, nozzle.acceleration, nozzle.jerk, nozzle.snap
     else:
         vel, acc, jerk, snap = derivatives(p_b, nozzle.dt, 4)
-    body = replace(nozzle, position=p_b, velocity=vel, acceleration=acc, jerk=jerk, snap=snap)
+    body = replace(nozzle, position=p_b, velocity=vel, acceleration=acc, jerk=jerk, snap=snap, **extra)
     omega_d, domega_d = np.empty_like(p_b), np.empty_like(p_b)
     for a in range(0, len(p_b), FEEDFORWARD_BLOCK):  # in blocks: bounded temporary memory
         rows = slice(a, a + FEEDFORWARD_BLOCK)

@@ -25,7 +25,9 @@ One model holds every UAV. Names, for UAV ``i``:
 - body ``uav_{i}_arm`` at (0, 0, -l_ex): the arm link and extruder, a point-like mass at the
   nozzle end (0, 0, -l_g); site ``uav_{i}_nozzle`` at the tip. Its hinge joint ``uav_{i}_arm``
   about the body y axis exists in ``passive`` mode (spring to the tilt, damper: it swings) and
-  ``actuated`` mode (plus a position servo ``uav_{i}_arm_servo`` holding ``ctrl`` = the tilt);
+  ``actuated`` mode (plus a position servo ``uav_{i}_arm_servo`` driven to ``ctrl``: the tilt in
+  the keyframe; the simulators write the reference's joint command there, see
+  :func:`aerial_print_env.flight.arm.servo_command`);
   in ``rigid`` mode there is no joint and the link is fixed at the tilt.
 - world: ``ground`` plane (the only thing UAVs collide with, unless ``collide_uavs``), visual
   ``pad_{i}`` discs, a light; ``extra_geoms`` (XML) is inserted into the worldbody.
@@ -52,6 +54,7 @@ from numba import njit
 
 from ..config.fleet import FleetConfig
 from ..flight.allocation import ROTOR_SPIN, rotor_positions
+from ..flight.arm import servo_gains
 from ..flight.kinematics import arm_vector
 from ..flight.params import GRAVITY, VehicleParams, tank_dimensions, tank_inertia
 from ..flight.trajectory import TAKEOFF_CLEARANCE
@@ -140,8 +143,7 @@ def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3
         else:
             acts.append(f'<motor name="{name}_rotor_{k}" site="{name}_rotor_{k}" gear="{gear}" {rng}/>')
     if mode == "actuated":
-        i_joint = arm_mass * l_g ** 2 + i_pt  # about the hinge
-        kv = 2.0 * 0.7 * math.sqrt(arm.servo_kp * i_joint)  # damping ratio 0.7
+        _, kv = servo_gains(arm)  # damping ratio 0.7 about the hinge
         acts.append(f'<position name="{name}_arm_servo" joint="{name}_arm" kp="{_f(arm.servo_kp)}"'
                     f' kv="{_f(kv)}" ctrlrange="-1.5708 1.5708"/>')
     return "\n".join(lines), "\n".join(acts)

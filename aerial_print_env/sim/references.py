@@ -7,9 +7,12 @@ reference of the whole fleet is then one gather, whatever each UAV is doing.
 
 A chunk's print track comes from the flight stack (``nozzle_reference`` then
 ``body_reference_from``): it starts at rest above the chunk's first point, at approach height,
-goes down, prints, and climbs back to rest at approach height. Its flow is scaled so that the
-material of the track equals the toolpath's exactly. Transit legs are septic rest-to-rest moves
-(:mod:`aerial_print_env.sim.legs`) with the nozzle hanging straight below the body.
+goes down, prints, and climbs back to rest at approach height. With an actuated arm (the
+scenario's effective arm mode) the track's yaw and joint angle follow the chunk's tool axis,
+turning from and back to the rest pose (``flight.yaw``, ``arm.tilt``) while it hovers at both ends.
+Its flow is scaled so that the material of the track equals the toolpath's exactly. Transit legs
+are septic rest-to-rest moves (:mod:`aerial_print_env.sim.legs`) with the nozzle hanging straight
+below the body (the arm at its tilt).
 """
 
 from __future__ import annotations
@@ -34,7 +37,10 @@ FLOW = 27  #: material flow of the reference, m^3/s
 EXTRUDING = 28  #: 1 while the reference extrudes
 SEGMENT = 29  #: index of the toolpath move the reference is on (-1: approach, departure, transit)
 PATH_S = 30  #: where the reference is along the chunk's extrusion path (arc length over extruding moves), m
-WIDTH = 31
+ARM_ANGLE = 31  #: the arm joint's reference angle, rad (the tilt unless an actuated arm follows the tool axis)
+ARM_SERVO = 32  #: the actuated arm servo's command, the joint angle with its feed-forward (flight.arm.servo_command)
+TOOL_AXIS = slice(33, 36)  #: the planned tool axis (unit, world; +z rotated by the tilt at the yaw when not following)
+WIDTH = 36
 DTYPE = np.float32
 _WIDTH, _YAW, _FLOW, _EXT, _SEG = WIDTH, REF_YAW, FLOW, EXTRUDING, SEGMENT
 
@@ -100,19 +106,34 @@ def _rows(n: int) -> np.ndarray:
     return np.zeros((n, _WIDTH))
 
 
-def print_track(toolpath: Toolpath, config: Config, dt: float) -> Track:
-    """The print of one chunk as a track on the controller grid of step ``dt``."""
+def _fixed_axis(tilt: float, yaw: np.ndarray) -> np.ndarray:
+    """Tool axis (K, 3) of an arm held at ``tilt`` below a level body at ``yaw`` (K,)."""
+    from ..flight.arm import level_axis
+
+    return level_axis(yaw, np.full(len(yaw), tilt))
+
+
+def print_track(toolpath: Toolpath, config: Config, dt: float, chunk: int | None = None) -> Track:
+    """The print of one chunk as a track on the controller grid of step ``dt`` (``chunk`` names
+    it in errors)."""
+    from dataclasses import replace
+
+    from ..flight.arm import servo_command
+    from ..flight.params import GRAVITY
     from ..flight.trajectory import TAKEOFF_CLEARANCE, body_reference_from, nozzle_reference
 
     if not toolpath.extruding.any():
         raise ValueError("a chunk's toolpath must extrude; this one only travels")
     fleet, flight = config.fleet, config.flight
+    mode = config.scenario.effective_arm_mode(fleet.arm.mode)
+    if mode != fleet.arm.mode:
+        fleet = replace(fleet, arm=replace(fleet.arm, mode=mode))
     first = toolpath.start[0]
     safe_z = max(float(toolpath.start[:, 2].max()), float(toolpath.end[:, 2].max())) + flight.approach_height
     # a "pad" right below the start point at approach height: the reference starts and ends at rest there
     pad = (float(first[0]), float(first[1]), safe_z - TAKEOFF_CLEARANCE)
     nozzle = nozzle_reference(toolpath, fleet, flight, pad=pad, speed=None,
-                              travel_speed=config.slicer.travel_speed)
+                              travel_speed=config.slicer.travel_speed, chunk=chunk)
     body = body_reference_from(nozzle, fleet, flight)
     t = np.arange(0.0, body.duration + 0.5 * dt, dt)
     t = t[t <= body.duration + 1e-9]
@@ -131,6 +152,14 @@ def print_track(toolpath: Toolpath, config: Config, dt: float) -> Track:
     rows[:, _EXT] = nz.extruding
     rows[:, _SEG] = nz.segment
     rows[:, PATH_S] = path_position(toolpath, nz.position, nz.segment)
+    if b.follows_axis:
+        rows[:, ARM_ANGLE] = b.arm_angle
+        g_spec = np.linalg.norm(b.acceleration + np.array([0.0, 0.0, GRAVITY]), axis=1)
+        rows[:, ARM_SERVO] = servo_command(b.arm_angle, b.arm_rate, b.arm_acceleration, g_spec, fleet.arm)
+        rows[:, TOOL_AXIS] = nz.tool_axis
+    else:
+        rows[:, ARM_ANGLE] = rows[:, ARM_SERVO] = fleet.arm.tilt
+        rows[:, TOOL_AXIS] = _fixed_axis(fleet.arm.tilt, b.yaw)
     return Track(rows.astype(DTYPE))
 
 
@@ -155,6 +184,8 @@ def leg_track(a: np.ndarray, b: np.ndarray, config: Config, dt: float, yaw: floa
     rows[:, NOZZLE] = pos + rz @ r
     rows[:, _SEG] = -1
     rows[:, PATH_S] = -1.0  # a transit leg lies on no extrusion path
+    rows[:, ARM_ANGLE] = rows[:, ARM_SERVO] = arm.tilt
+    rows[:, TOOL_AXIS] = _fixed_axis(arm.tilt, rows[:, _YAW])
     return Track(rows.astype(DTYPE))
 
 

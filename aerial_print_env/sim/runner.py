@@ -16,7 +16,15 @@ wall seconds; ``cpu_seconds`` (process time) gives ``realtime_factor_cpu``, less
 other work shares the cores.
 
 Errors are the distance between the measured and the desired nozzle position, scored over the
-samples where the reference extrudes: RMS, 95th percentile, largest (mm).
+samples where the reference extrudes: RMS, 95th percentile, largest (mm); and the tool-axis
+error, the angle between the flown tool axis (body attitude and true joint angle) and the planned
+one (the G-code move's, else the reference's), RMS and largest (degrees).
+
+With an actuated arm whose reference follows the tool axis (``body_ref.follows_axis``) the
+servo's command is the reference's joint angle with its feed-forward
+(:func:`aerial_print_env.flight.arm.servo_command`), written into ``ctrl`` every controller tick,
+and the controller's centre-of-mass moment follows the reference's joint angle; the arm starts
+on the reference's angle. Otherwise the servo holds the configured tilt, as before.
 """
 
 from __future__ import annotations
@@ -32,8 +40,9 @@ from ..config.fleet import FleetConfig
 from ..config.flight import FlightConfig
 from ..slicing.toolpath import Toolpath
 from ..flight.controller import ControlInputError, SE3Controller
+from ..flight.arm import axis_angle_deg
 from ..flight.kinematics import arm_vector, forward
-from ..flight.params import VehicleParams
+from ..flight.params import GRAVITY, VehicleParams
 from ..flight.state import FleetState
 from ..flight.trajectory import Reference, body_reference_from, nozzle_reference
 
@@ -41,7 +50,8 @@ from ..flight.trajectory import Reference, body_reference_from, nozzle_reference
 @dataclass(frozen=True, eq=False)
 class TrackResult:
     """Recorded flight: times ``t`` (K,), ``desired``/``measured`` nozzle (K, 3), ``extruding``
-    (K,), ``error`` (K,) m, ``body`` (K, 3), and the scores."""
+    (K,), ``error`` (K,) m, ``body`` (K, 3), ``axis_error`` (K,) degrees between the flown and the
+    planned tool axis, and the scores."""
 
     t: np.ndarray
     desired: np.ndarray
@@ -66,6 +76,9 @@ class TrackResult:
     failure: str = ""
     arm_angle: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
+    axis_error: np.ndarray | None = None
+    axis_rms_deg: float = 0.0
+    axis_max_deg: float = 0.0
 
     @property
     def realtime_factor(self) -> float:
@@ -81,6 +94,7 @@ class TrackResult:
             "saturated_fraction": self.saturated_fraction,
             "material_used_m3": self.material_used_m3, "tank_mass_start_kg": self.tank_mass_start,
             "tank_mass_end_kg": self.tank_mass_end, "arm_mode": self.arm_mode, "speed": self.speed,
+            "axis_rms_deg": self.axis_rms_deg, "axis_max_deg": self.axis_max_deg,
             "failure": self.failure, **self.extra,
         }
 
@@ -96,11 +110,15 @@ def nozzle_errors(error: np.ndarray, extruding: np.ndarray) -> tuple[float, floa
 def fly_toolpath(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfig | None = None, *,
                  arm_mode: str | None = None, speed: float | None = None,
                  pad: tuple[float, float, float] = (0.0, 0.0, 0.0), inversion: str = "stable",
-                 travel_speed: float = 0.3, progress: bool = False) -> TrackResult:
-    """Fly ``toolpath`` from ``pad`` and back with one UAV; see the module docstring."""
+                 travel_speed: float = 0.3, progress: bool = False, chunk: int | None = None) -> TrackResult:
+    """Fly ``toolpath`` from ``pad`` and back with one UAV; see the module docstring (``chunk``
+    names the chunk in errors)."""
     flight = flight or FlightConfig()
     t_setup = time.perf_counter()
-    nozzle = nozzle_reference(toolpath, fleet, flight, pad=pad, speed=speed, travel_speed=travel_speed)
+    if arm_mode is not None and arm_mode != fleet.arm.mode:  # the reference follows the tool axis when actuated
+        fleet = replace(fleet, arm=replace(fleet.arm, mode=arm_mode))
+    nozzle = nozzle_reference(toolpath, fleet, flight, pad=pad, speed=speed, travel_speed=travel_speed,
+                              chunk=chunk)
     body_ref = body_reference_from(nozzle, fleet, flight, inversion=inversion)
     setup = time.perf_counter() - t_setup
     res = simulate(body_ref, fleet, flight, arm_mode=arm_mode, pad=pad, nozzle_ref=nozzle, toolpath=toolpath,
@@ -164,6 +182,17 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
     rot9 = np.zeros(9)
     state = FleetState(pos, vel, rot9.reshape(1, 3, 3), omg)
     ctrl_idx = idx.ctrl[0]
+    follow = body_ref.follows_axis and mode == "actuated" and int(idx.arm_ctrl[0]) >= 0
+    if follow:  # the servo tracks the reference's joint angle; the controller's CoM moment follows it
+        from ..flight.arm import arm_gravity_moment, servo_command
+
+        g_spec = np.linalg.norm(bs.acceleration + np.array([0.0, 0.0, GRAVITY]), axis=1)
+        servo = servo_command(bs.arm_angle, bs.arm_rate, bs.arm_acceleration, g_spec, arm)
+        mgc = arm_gravity_moment(bs.arm_angle, arm)[:, None, :]
+        arm_ctrl = int(idx.arm_ctrl[0])
+        data.qpos[arm_adr] = bs.arm_angle[0]
+        data.ctrl[arm_ctrl] = servo[0]
+        mujoco.mj_forward(model, data)
     rec_q = np.zeros((steps + 1, 7))
     rec_arm = np.full(steps + 1, arm.tilt)
     rec_q[0] = data.qpos[q0:q0 + 7]
@@ -184,6 +213,9 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
             if k % tick == 0 and k:
                 bar.update(1)
             mujoco.mju_quat2Mat(rot9, quat)
+            if follow:
+                ctrl.set_arm_moment(mgc[k])
+                data.ctrl[arm_ctrl] = servo[k]
             thrusts, info = ctrl.compute(state, bs.flat(slice(k, k + 1)))
             saturated += int(info.saturated[0])
             data.ctrl[ctrl_idx] = thrusts[0]
@@ -208,16 +240,23 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
     rmat = np.zeros((n_done + 1, 9))
     for i in range(n_done + 1):  # post-processing, outside the timed loop
         mujoco.mju_quat2Mat(rmat[i], rec_q[i, 3:7])
-    meas, _ = forward(rec_q[: n_done + 1, :3], rmat.reshape(-1, 3, 3), rec_arm[: n_done + 1],
-                      arm.length_to_joint, arm.length_to_nozzle)
+    meas, axis = forward(rec_q[: n_done + 1, :3], rmat.reshape(-1, 3, 3), rec_arm[: n_done + 1],
+                         arm.length_to_joint, arm.length_to_nozzle)
     des = des_all[: n_done + 1]
     ext = ns.extruding[: n_done + 1]
+    seg = ns.segment[: n_done + 1]
+    planned = np.tile([0.0, 0.0, 1.0], (n_done + 1, 1)) if ns.tool_axis is None else ns.tool_axis[: n_done + 1]
+    if toolpath is not None and len(toolpath):
+        planned = np.where((seg >= 0)[:, None], toolpath.tool_axis[np.clip(seg, 0, len(toolpath) - 1)], planned)
+    axis_err = axis_angle_deg(axis, planned / np.linalg.norm(planned, axis=1, keepdims=True))
+    ax_e = axis_err[ext & np.isfinite(axis_err)]
+    axis_rms = float(np.sqrt(np.mean(ax_e ** 2))) if len(ax_e) else 0.0
+    axis_max = float(ax_e.max()) if len(ax_e) else 0.0
     err = np.linalg.norm(meas - des, axis=1)
     if not np.all(np.isfinite(err)):
         failure = failure or "the simulation produced a non-finite state"
         err = np.where(np.isfinite(err), err, np.inf)
     rms, p95, mx = nozzle_errors(err, ext)
-    seg = ns.segment[: n_done + 1]
     if toolpath is not None and len(toolpath):
         layer = np.where(seg >= 0, toolpath.layer[np.clip(seg, 0, len(toolpath) - 1)], -1)
     else:
@@ -232,4 +271,5 @@ def simulate(body_ref: Reference, fleet: FleetConfig, flight: FlightConfig | Non
         tank_mass_end=float(model.body_mass[idx.tank_body[0]]), arm_mode=mode, speed=None,
         failure=failure, arm_angle=rec_arm[: n_done + 1].copy(),
         extra={"controller_rate_hz": 1.0 / dt_c, "physics_rate_hz": 1.0 / model.opt.timestep,
-               "cpu_seconds": cpu, "realtime_factor_cpu": float(n_done * dt_c) / cpu if cpu > 0 else math.inf})
+               "cpu_seconds": cpu, "realtime_factor_cpu": float(n_done * dt_c) / cpu if cpu > 0 else math.inf},
+        axis_error=axis_err, axis_rms_deg=axis_rms, axis_max_deg=axis_max)

@@ -17,22 +17,26 @@ from numba import njit
 from ..flight.kernel import lee_fleet
 from .disturbances import quadratic_drag
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START
-from .references import BODY, BODY_ACC, BODY_VEL, DOMEGA_D, FLOW, OMEGA_D, REF_YAW
+from ..flight.kernel import P_MGC, G_GRAVITY
+from .references import ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, DOMEGA_D, FLOW, OMEGA_D, REF_YAW
 
 #: rows of the mask block (MASKS, N) that :func:`step_masks` writes
 MASK_ALIVE, MASK_HELD, MASK_PINNED, MASK_PRINTING = 0, 1, 2, 3
 MASKS = 4
-#: columns of the actuator block (N, ACT_WIDTH): the UAV's MuJoCo body, then its 4 rotor actuators
-ACT_BODY, ACT_ROTOR = 0, 1
-ACT_WIDTH = 5
-#: the tick's scalars (float64): arm tilt (rad), controller period (s), drag 0.5 rho C_d A (kg/m; 0: no drag)
-SC_TILT, SC_DT, SC_K_DRAG = 0, 1, 2
-SC_WIDTH = 3
+#: columns of the actuator block (N, ACT_WIDTH): the UAV's MuJoCo body, its 4 rotor actuators, then its
+#: arm servo (-1: none, or an arm that does not follow the tool axis)
+ACT_BODY, ACT_ROTOR, ACT_ARM = 0, 1, 5
+ACT_WIDTH = 6
+#: the tick's scalars (float64): arm tilt (rad), controller period (s), drag 0.5 rho C_d A (kg/m; 0: no drag),
+#: the arm's mass (kg) and lengths l_ex, l_g (m) for the centre-of-mass moment of a moving joint
+SC_TILT, SC_DT, SC_K_DRAG, SC_ARM_MASS, SC_L_EX, SC_L_G = 0, 1, 2, 3, 4, 5
+SC_WIDTH = 6
 
 # pool-row columns as compile-time constants (their layout: sim.references)
 _POS, _VEL, _ACC, _OM, _DOM = BODY.start, BODY_VEL.start, BODY_ACC.start, OMEGA_D.start, DOMEGA_D.start
 _YAW, _FLOW = REF_YAW, FLOW
 _OFF, _START, _LEN = TRACK_OFFSET, TRACK_START, TRACK_LENGTH
+_ARM, _SERVO, _MGC = ARM_ANGLE, ARM_SERVO, P_MGC.start
 
 
 @njit("void(float32[:, :], int64[:, :], int64, float64[:, :])", cache=True, nogil=True)
@@ -73,10 +77,13 @@ def control_tick(pool, track, tick, residual, measured, law, out, rows, masks, a
       ``residual`` (N, 6: acceleration, then position setpoint) added;
     - the SE(3) law (:func:`aerial_print_env.flight.kernel.lee_fleet` with ``law`` = its packed
       parameters, gains, integral and saturation state; its output into ``out``) on the
-      ``measured`` state (position, velocity, rotation, body rates);
+      ``measured`` state (position, velocity, rotation, body rates); for a UAV whose arm follows
+      the tool axis (an ``ACT_ARM`` servo) the parameters' centre-of-mass moment m g c first
+      becomes the arm's at the row's ``ARM_ANGLE`` (:func:`aerial_print_env.flight.arm.arm_gravity_moment`);
     - the rotor thrusts into MuJoCo's ``ctrl`` (``mj`` = ctrl, xfrc_applied, qpos, qvel; the
-      ``actuators`` block names each UAV's body and rotors): zero for UAVs not alive, while a
-      docked, pinned UAV keeps its last command so that MuJoCo can let it sleep;
+      ``actuators`` block names each UAV's body and rotors), and the row's ``ARM_SERVO`` command
+      into its arm servo's: zero thrust for UAVs not alive, while a docked, pinned UAV keeps its
+      last commands so that MuJoCo can let it sleep;
     - with ``scalars[SC_K_DRAG]`` > 0, the quadratic air drag on the true velocity in the ``wind``
       into ``xfrc`` (zero for pinned UAVs);
     - the pinned UAVs held: ``pins`` = (qpos addresses, qvel addresses, arm qpos, arm qvel):
@@ -100,6 +107,11 @@ def control_tick(pool, track, tick, residual, measured, law, out, rows, masks, a
         for j in range(3):
             rows[i, _POS + j] = rows[i, _POS + j] + residual[i, 3 + j]
             rows[i, _ACC + j] = rows[i, _ACC + j] + residual[i, j]
+        if actuators[i, ACT_ARM] >= 0:
+            th, mg = rows[i, _ARM], scalars[SC_ARM_MASS] * gains[G_GRAVITY]
+            P[i, _MGC] = -mg * scalars[SC_L_G] * math.sin(th)
+            P[i, _MGC + 1] = 0.0
+            P[i, _MGC + 2] = -mg * (scalars[SC_L_EX] + scalars[SC_L_G] * math.cos(th))
     bad = lee_fleet(pos, vel, rot, omega, rows[:, _POS:_POS + 3], rows[:, _VEL:_VEL + 3], rows[:, _ACC:_ACC + 3],
                     rows[:, _YAW], rows[:, _OM:_OM + 3], rows[:, _DOM:_DOM + 3], P, gains, integral, saturated, out)
     for i in range(n):
@@ -107,6 +119,8 @@ def control_tick(pool, track, tick, residual, measured, law, out, rows, masks, a
             continue  # a docked UAV keeps its last command: a changing ctrl would wake it in MuJoCo
         for r in range(4):
             ctrl[actuators[i, ACT_ROTOR + r]] = out[i, r] if alive[i] else 0.0
+        if actuators[i, ACT_ARM] >= 0 and alive[i]:
+            ctrl[actuators[i, ACT_ARM]] = rows[i, _SERVO]
     if k_drag > 0:
         f = np.empty((n, 3))
         quadratic_drag(wind, true_vel, k_drag, f)

@@ -37,6 +37,7 @@ import numpy as np
 import trimesh
 
 from ..config import Config, ConfigError
+from ..flight.arm import axis_angle_deg
 from ..flight.controller import SE3Controller
 from ..flight.kernel import OUT_WIDTH
 from ..flight.params import VehicleParams
@@ -47,13 +48,13 @@ from ..slicing.toolpath import Toolpath
 from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
-from .tick import (ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, SC_DT, SC_K_DRAG, SC_TILT, SC_WIDTH, all_finite,
-                   control_tick, gather_columns_ahead, gather_rows, step_masks)
+from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, SC_ARM_MASS, SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G,
+                   SC_TILT, SC_WIDTH, all_finite, control_tick, gather_columns_ahead, gather_rows, step_masks)
 from .mission import ChunkState, Mission, Phase
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
-from .references import (BODY, BODY_ACC, BODY_VEL, NOZZLE, OMEGA_D, PATH_S, REF_YAW, Track, TrackPool,
-                         flat_from_rows, nozzle_from_rows, segment_from_rows)
+from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDING, NOZZLE, OMEGA_D, PATH_S,
+                         REF_YAW, TOOL_AXIS, Track, TrackPool, flat_from_rows, nozzle_from_rows, segment_from_rows)
 from .support import SupportMap
 
 _DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
@@ -174,6 +175,13 @@ class FleetSim:
         self._actuators = np.empty((self.n, ACT_WIDTH), dtype=np.int64)  # the tick's actuator block
         self._actuators[:, ACT_BODY] = self.index.body
         self._actuators[:, ACT_ROTOR:ACT_ROTOR + 4] = self.index.ctrl
+        # an actuated arm's servo follows the tracks' ARM_SERVO column (they follow the tool axis)
+        self._follow = arm.mode == "actuated"
+        self._actuators[:, ACT_ARM] = self.index.arm_ctrl if self._follow else -1
+        self._arm_scalars = (arm.mass, arm.length_to_joint, arm.length_to_nozzle)
+        self.axis_sq = np.zeros(self.n)  # tool-axis error of each UAV's extruding samples: sum of squares, deg^2
+        self.axis_count = np.zeros(self.n, dtype=np.int64)
+        self.axis_max = np.zeros(self.n)  # deg
         self._zero_residual = np.zeros((self.n, 6))
         self._k_drag = 0.5 * config.scenario.wind.air_density * config.scenario.wind.drag_area
         self._qadr = np.ascontiguousarray(self.index.qpos[:, 0], dtype=np.int64)
@@ -232,6 +240,7 @@ class FleetSim:
         self.failure_chunk = np.full(self.n, -1, dtype=np.int64)
         self.nan_reason = ""
         self.extruded = np.zeros(self.n)
+        self.axis_sq[:], self.axis_count[:], self.axis_max[:] = 0.0, 0, 0.0
         self._bad = self._bad_count()
         self._steps = 0
         for u, (cid, row) in (print_start or {}).items():
@@ -280,8 +289,10 @@ class FleetSim:
         d.qpos[idx.qpos[u]] = np.r_[row[BODY], quat]
         d.qvel[idx.qvel[u]] = np.r_[row[BODY_VEL], row[OMEGA_D]]
         if self._has_arm[u]:
-            d.qpos[idx.arm_qpos[u]] = self.config.fleet.arm.tilt
+            d.qpos[idx.arm_qpos[u]] = float(row[ARM_ANGLE]) if self._follow else self.config.fleet.arm.tilt
             d.qvel[idx.arm_qvel[u]] = 0.0
+            if self._follow and idx.arm_ctrl[u] >= 0:
+                d.ctrl[idx.arm_ctrl[u]] = float(row[ARM_SERVO])
 
     # -- state -----------------------------------------------------------------------------
     def _read_state(self) -> None:
@@ -346,6 +357,7 @@ class FleetSim:
         scalars = np.empty(SC_WIDTH)
         scalars[SC_TILT], scalars[SC_DT] = float(self._tilt), self.dt
         scalars[SC_K_DRAG] = self._k_drag if self._drag else 0.0
+        scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = self._arm_scalars
         gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
         for k in range(k_ticks):
@@ -368,7 +380,25 @@ class FleetSim:
             self._read_state()
             nozzles[k + 1] = self.nozzle
             self.measured = self._measure()
+        if any_printing:
+            self._score_axis(printing)
         return self._after_step(nozzles, vol, chunk, t0, any_printing, ref_s)
+
+    def _score_axis(self, printing: np.ndarray) -> None:
+        """Tool-axis error (flown: attitude and true joint angle; planned: the row's TOOL_AXIS) of
+        the UAVs extruding now, sampled once per policy step into the per-UAV sums."""
+        rows = self.last_rows
+        on = printing & (rows[:, EXTRUDING] > 0.5)
+        if not on.any():
+            return
+        th = self.arm_angle[on]
+        rot = self.rot[on]
+        flown = rot[:, :, 0] * np.sin(th)[:, None] + rot[:, :, 2] * np.cos(th)[:, None]
+        planned = rows[on][:, TOOL_AXIS]
+        err = axis_angle_deg(flown, planned / np.linalg.norm(planned, axis=1, keepdims=True))
+        self.axis_sq[on] += err ** 2
+        self.axis_count[on] += 1
+        self.axis_max[on] = np.maximum(self.axis_max[on], err)
 
     def _allow_sleep(self, pinned: np.ndarray) -> None:
         """Let MuJoCo put the pinned UAVs (docked or failed, held still every tick) to sleep, so

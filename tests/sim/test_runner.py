@@ -58,11 +58,28 @@ def test_nan_in_the_reference_is_reported_not_flown():
     assert r.sim_seconds < nozzle.duration
 
 
-def test_actuated_arm_holds_its_tilt_and_the_nozzle_stays_on_track():
+def test_actuated_arm_follows_the_tool_axis_and_the_nozzle_stays_on_track():
+    """Planar G-code (+z): the arm turns from its rest tilt to the vertical axis, prints, turns back."""
     from aerial_print_env.config import ArmConfig
 
     fleet = FleetConfig(count=1, arm=ArmConfig(mode="actuated", tilt=0.3))
     r = fly_toolpath(square(0.15, 0.05, (0.5, 0.0)), fleet, FlightConfig(), speed=0.1)
     assert r.failure == "" and r.arm_mode == "actuated"
-    assert np.abs(r.arm_angle - 0.3).max() < 0.02
-    assert r.rms_mm < 3.0
+    assert abs(r.arm_angle[0] - 0.3) < 1e-9 and abs(r.arm_angle[-1] - 0.3) < 0.02
+    assert np.abs(r.arm_angle[r.extruding]).max() < 0.05  # the lean's compensation only
+    assert r.rms_mm < 3.0 and r.axis_rms_deg < 1.0
+
+
+def test_actuated_arm_flies_a_tilted_tool_axis():
+    from aerial_print_env.config import ArmConfig
+
+    tp = square(0.15, 0.05, (0.5, 0.0))
+    axis = np.array([-1.0, 0.0, 1.0]) / np.sqrt(2.0)
+    tp = replace(tp, tool_axis=np.tile(axis, (len(tp), 1)))
+    r = fly_toolpath(tp, FleetConfig(count=1, arm=ArmConfig(mode="rigid")), FlightConfig(), arm_mode="actuated",
+                     speed=0.1)
+    assert r.failure == "" and r.arm_mode == "actuated"
+    assert r.rms_mm < 3.0 and r.axis_rms_deg < 1.0 and r.axis_max_deg < 3.0
+    assert abs(np.median(np.abs(r.arm_angle[r.extruding])) - np.pi / 4) < 0.05
+    rigid = fly_toolpath(tp, FLEET, FlightConfig(), arm_mode="rigid", speed=0.1)
+    assert rigid.axis_rms_deg > 40.0  # a rigid arm cannot follow it

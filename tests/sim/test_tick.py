@@ -62,6 +62,7 @@ def test_control_tick_equals_the_public_controller_path(plan, tmp_path) -> None:
     masks[K.MASK_ALIVE], masks[K.MASK_PINNED], masks[K.MASK_PRINTING] = alive, pinned, printing
     actuators = np.empty((n, K.ACT_WIDTH), dtype=np.int64)
     actuators[:, K.ACT_BODY], actuators[:, K.ACT_ROTOR:K.ACT_ROTOR + 4] = sim.index.body, sim.index.ctrl
+    actuators[:, K.ACT_ARM] = -1  # no arm servo follows the tool axis here
     scalars = np.empty(K.SC_WIDTH)
     scalars[K.SC_TILT], scalars[K.SC_DT], scalars[K.SC_K_DRAG] = 0.0, sim.dt, 0.5 * 1.225 * 0.08
     bad = K.control_tick(sim.pool.data, ms.track, sim.tick, np.hstack([res_acc, res_pos]),
