@@ -51,3 +51,19 @@ def test_bad_arguments(plan_dir, tmp_path, capsys) -> None:
     assert "no plan.json" in capsys.readouterr().err
     assert main(["simulate", str(root), "--scenario", "stormy"]) == 2
     assert "unknown scenario" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("mode", ["base-parallel", "auto"])
+def test_simulate_flies_base_parallel_and_auto_plans_with_the_actuated_arm(plan_dir, tmp_path, mode) -> None:
+    root, _ = plan_dir
+    cfg = tmp_path / "actuated.yaml"
+    over = {**SMALL_OVERRIDES, "env": {"cache_dir": str(tmp_path / "cache")}}
+    over["fleet"] = {**over.get("fleet", {}), "arm": {"mode": "actuated"}}
+    over["slicer"] = {**over.get("slicer", {}), "mode": mode}
+    cfg.write_text(yaml.safe_dump(over))
+    out = tmp_path / "out"
+    assert main(["simulate", str(root), "--config", str(cfg), "--out", str(out), "--quiet",
+                 "--max-seconds", "25"]) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["crashes"] == [] and doc["whole"]["beads"] > 0
+    assert 0 <= doc["whole"]["tool_axis_rms_deg"] < 2.0

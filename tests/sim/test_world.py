@@ -175,3 +175,32 @@ def test_docked_uavs_sleep_and_wake_to_print(plan, tmp_path) -> None:
     assert sim.data.tree_asleep[tree] < 0  # released: awake from its first step on
     run_until(sim, lambda: sim.mission.log[cid].state == ChunkState.DONE)
     assert sim.mission.log[cid].state == ChunkState.DONE and not sim.failure.any()
+
+
+def test_actuated_arm_follows_a_tilted_tool_axis(plan, tmp_path) -> None:
+    """The servo tracks the tracks' joint reference: the flown tool axis is the G-code's."""
+    import math
+    from dataclasses import replace
+
+    from aerial_print_env.envs.reward import tool_axis_metrics
+    from aerial_print_env.slicing import slice_chunk
+    from aerial_print_env.sim.references import ARM_ANGLE, TOOL_AXIS
+
+    cfg = small_config(env={"cache_dir": str(tmp_path)}, scenario={"arm_mode": "actuated"})
+    axis = np.array([math.sin(0.5), 0.0, math.cos(0.5)])
+    tps = {c.id: slice_chunk(c, cfg.slicer) for c in plan.chunks}
+    tps = {cid: replace(tp, tool_axis=np.tile(axis, (len(tp), 1))) for cid, tp in tps.items()}
+    a = build_assets(cfg, plan, toolpaths=tps)
+    rows = a.tracks[0].rows
+    ext = rows[:, 28] > 0.5
+    np.testing.assert_allclose(rows[ext][:, TOOL_AXIS], np.tile(axis, (int(ext.sum()), 1)), atol=1e-6)
+    assert abs(np.median(np.abs(rows[ext, ARM_ANGLE])) - 0.5) < 0.02
+    sim = FleetSim(cfg, a.graph, a.tracks, {c.id: c.mesh for c in plan.chunks})
+    assert np.all(sim.index.arm_ctrl >= 0)
+    angles = []
+    run_until(sim, lambda: sim.mission.log[0].state == ChunkState.DONE or (angles.append(abs(sim.arm_angle[0]))
+                                                                           and False))
+    assert sim.mission.log[0].state == ChunkState.DONE and not sim.failure.any()
+    assert max(angles) > 0.45  # the joint turned onto the axis
+    m = tool_axis_metrics(sim)
+    assert 0 < m["tool_axis_rms_deg"] < 1.5 and m["tool_axis_max_deg"] < 5.0
