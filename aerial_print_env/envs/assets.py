@@ -93,7 +93,7 @@ def assets_key(config: Config, plan: ChunkPlan | None) -> str:
         "schedule": to_mapping(config.schedule),
         "controller_dt": dt,
         # an actuated arm's tracks follow the tool axis
-        "arm_mode": config.scenario.effective_arm_mode(config.fleet.arm.mode),
+        "arm_follows_tool_axis": config.scenario.effective_arm_mode(config.fleet.arm.mode) == "actuated",
     }
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:24]
 

@@ -35,6 +35,7 @@ def test_key_follows_content(tmp_path) -> None:
     plan = stacked_plan()
     base = A.assets_key(cfg(tmp_path), plan)
     assert A.assets_key(cfg(tmp_path, scenario={"arm_mode": "passive"}), plan) == base
+    assert A.assets_key(cfg(tmp_path, scenario={"arm_mode": "actuated"}), plan) != base  # the arm follows the axis
     assert A.assets_key(cfg(tmp_path, env={"reward_progress": 2.0}), plan) == base
     assert A.assets_key(cfg(tmp_path, slicer={"bead_width": 0.012}), plan) != base
     assert A.assets_key(cfg(tmp_path), stacked_plan((0.1, 0.08, 0.018))) != base
