@@ -12,8 +12,9 @@ import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "aerial_print_env"
 #: the pipeline, first stage first; a module may import its own stage and earlier ones
-ORDER = ("data", "config", "figures", "geometry", "planning", "slicing", "flight", "sim", "envs", "evaluation",
-         "training", "report", "cli")
+#: (viewer sits on sim, which it reads, and under envs, whose render_mode="human" uses it)
+ORDER = ("data", "config", "figures", "geometry", "planning", "slicing", "flight", "sim", "viewer", "envs",
+         "evaluation", "training", "report", "cli")
 #: the known exceptions, each with its reason (the schedule takes its print times from the G-code)
 ALLOWED = {
     ("planning", "slicing"): "print durations from the chunk's toolpath (planning.durations, planning.build)",

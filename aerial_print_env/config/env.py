@@ -61,5 +61,10 @@ class EnvConfig:
     chunk: int = bounded(-1, lo=-1, doc="single-UAV env: chunk to print (-1: drawn per reset)")
     cache_dir: str = bounded("", doc="planning/slicing cache; '' means $AERIAL_PRINT_CACHE or"
                                       " ~/.cache/aerial_print_env")
+    record_hz: float = bounded(10.0, lo=0.0, hi=1000.0,
+                               doc="fleet prints: UAV poses and arms recorded for the viewer (poses.npz) this many"
+                                   " times per simulated second (0: not recorded)")
+    viewer_port: int = bounded(8080, lo=0, hi=65535, doc="render_mode='human': the live view's port on 127.0.0.1"
+                                                         " (0: any free one)")
     render_width: int = bounded(640, lo=16, hi=4096)
     render_height: int = bounded(480, lo=16, hi=4096)

@@ -235,18 +235,14 @@ class AerialPrintParallelEnv(ParallelEnv):
         return self._render_human()
 
     def _render_human(self) -> None:
-        import mujoco.viewer
+        """The live 3D view in the browser (:class:`~aerial_print_env.viewer.live.LiveView`, on
+        ``env.viewer_port``; the address is printed once), brought up to date."""
+        from ..viewer.live import LiveView
 
         if self._viewer is None:
-            self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
-        from ..sim.render import add_beads
-
-        with self._viewer.lock():
-            scn = self._viewer.user_scn
-            scn.ngeom = 0
-            dep = self.sim.deposition
-            add_beads(scn, dep.centre, dep.chunk, 0.5 * self.sim.bead_width, scn.maxgeom)
-        self._viewer.sync()
+            self._viewer = LiveView(self.sim, {c.id: c.mesh for c in self.assets.plan.chunks},
+                                    port=self.config.env.viewer_port)
+        self._viewer.update()
         return None
 
     def state(self) -> np.ndarray:

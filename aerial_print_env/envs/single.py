@@ -60,7 +60,7 @@ def single_chunk_graph(graph: TaskGraph, cid: int) -> tuple[TaskGraph, int]:
 class AerialPrintEnv(gym.Env):
     """One UAV printing one chunk; the agent's action is a residual on its SE(3) controller."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
 
     def __init__(self, **kwargs: Any) -> None:
         kwargs = dict(kwargs)
@@ -69,8 +69,10 @@ class AerialPrintEnv(gym.Env):
             kwargs["overrides"] = merge({"env": {"control_mode": "residual"}}, kwargs["overrides"] or {})
         cfg, extra = common.resolve_config(kwargs, _EXTRA)
         self.render_mode = extra.get("render_mode")
-        if self.render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got {self.render_mode!r}")
+        if self.render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None,"
+                             f" got {self.render_mode!r}")
+        self._viewer = None
         self.config = cfg
         self.assets = make_assets(cfg, extra)
         self.chunk_ids = [t.id for t in self.assets.graph.tasks]
@@ -178,6 +180,8 @@ class AerialPrintEnv(gym.Env):
             info["failure"], info["nan_reason"] = "nan_state", sim.nan_reason
         if terminated or truncated:
             info["metrics"] = self.metrics()
+        if self.render_mode == "human":
+            self.render()
         return self._obs(), float(reward[0]), terminated, truncated, info
 
     def metrics(self) -> dict:
@@ -215,8 +219,20 @@ class AerialPrintEnv(gym.Env):
         if self.render_mode is None or self.sim is None:
             return None
         env = self.config.env
+        if self.render_mode == "human":  # the live 3D view in the browser, as the fleet env's
+            from ..viewer.live import LiveView
+
+            if self._viewer is None:
+                self._viewer = LiveView(self.sim, {c.id: c.mesh for c in self.assets.plan.chunks},
+                                        port=env.viewer_port)
+            self._viewer.attach(self.sim)
+            self._viewer.update()
+            return None
         return self.sim.render(env.render_width, env.render_height)
 
     def close(self) -> None:
         for sim, _, _ in self._sims.values():
             sim.close()
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

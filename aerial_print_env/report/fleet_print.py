@@ -7,7 +7,8 @@ the zero residual (exactly the classical controller) while they take off, wait, 
 The observation's memory fields (``env.error_filter_s``, ``env.observe_previous_action``) are the
 environment's own, cleared while a UAV is not printing, so each print starts from a clear memory
 as in training. ``aerial-print simulate`` runs this same loop; the files (metrics.json,
-beads.ply, final.png) come from one writer (:mod:`aerial_print_env.report.print_files`); the
+beads.ply, final.png, and poses.npz: the UAVs' poses every ``1 / env.record_hz`` s for the
+viewer) come from one writer (:mod:`aerial_print_env.report.print_files`); the
 bead deviations against time feed the tracking plot.
 """
 
@@ -64,8 +65,9 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     ~30 s on a CPU); ``video`` also writes ``print.mp4`` (``print.gif`` without imageio-ffmpeg)
     of ``video_frames`` frames. Ctrl-C stops the print, writes the files for what was printed
     and raises KeyboardInterrupt again."""
-    from .print_files import part_camera, write_results
+    from .print_files import bead_deviation_mm, part_camera, write_results
     from ..envs.parallel import AerialPrintParallelEnv
+    from ..viewer.recording import PoseRecorder
 
     mode = "classical" if policy is None else "residual"
     cfg = from_mapping(Config, merge(to_mapping(config), {"env": {"control_mode": mode}}))
@@ -77,6 +79,9 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     obs, infos = env.reset(seed=seed)
     sim = env.sim
     zero = np.zeros(env.action_space(env.possible_agents[0]).shape, dtype=np.float32)
+    recorder = PoseRecorder(sim.n, cfg.env.record_hz) if cfg.env.record_hz > 0 else None
+    if recorder is not None:
+        recorder.record(sim)
     writer, frame_every = None, 0
     if video:
         from ..sim.video import VideoWriter
@@ -99,6 +104,8 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
             obs, _, _, _, infos = env.step(actions)
             info = infos
             steps += 1
+            if recorder is not None and sim.time + 1e-9 >= recorder.next_time:
+                recorder.record(sim)
             if steps % 100 == 0:
                 bar.n = min(round(sim.time), bar.total)
                 bar.set_postfix(beads=sim.deposition.count, refresh=False)
@@ -111,16 +118,12 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
         bar.close()
         wall = time.perf_counter() - t0
         metrics = write_results(env, out, next(iter(info.values()), {}) if info else {}, interrupted, wall,
-                                setup_s, steps, render=render)
+                                setup_s, steps, render=render, recorder=recorder)
         if writer is not None:
             print(f"wrote {writer.close()} ({writer.frames} frames)")
     dep = sim.deposition
     n = dep.count
-    dev = np.full(n, np.nan)
-    for cid, path in env.paths.items():
-        sel = dep.chunk[:n] == cid
-        if sel.any():
-            dev[sel] = path.corresponding(dep.centre[:n][sel], dep.ref[:n][sel])
+    dev = bead_deviation_mm(env) / 1000.0
     result = FleetPrint(controller=controller, out_dir=out, metrics=metrics, bead_time=dep.time[:n].copy(),
                         bead_deviation=dev, bead_chunk=dep.chunk[:n].copy(), bead_centre=dep.centre[:n].copy(),
                         bead_unsupported=dep.unsupported[:n].copy(), sim_seconds=float(sim.time),

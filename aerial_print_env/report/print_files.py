@@ -1,4 +1,4 @@
-"""What a fleet print leaves on disk: ``metrics.json``, ``beads.ply`` and ``final.png``.
+"""What a fleet print leaves on disk: ``metrics.json``, ``beads.ply``, ``final.png`` and ``poses.npz``.
 
 Written by ``aerial-print simulate`` and by the demo's fleet prints alike (one writer, so both
 produce the same files).
@@ -9,6 +9,14 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ..viewer.recording import POSE_FILE
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..viewer.recording import PoseRecorder
 
 
 def part_camera(sim) -> dict:  # noqa: ANN001
@@ -22,10 +30,24 @@ def part_camera(sim) -> dict:  # noqa: ANN001
     return {"lookat": centre, "distance": 2.2 * size + 0.3, "azimuth": 135.0, "elevation": -28.0}
 
 
+def bead_deviation_mm(env) -> "np.ndarray":  # noqa: ANN001
+    """Each bead's distance to the planned move it was meant to be (mm; NaN: no path for its chunk)."""
+    import numpy as np
+
+    dep = env.sim.deposition
+    n = dep.count
+    dev = np.full(n, np.nan)
+    for cid, path in env.paths.items():
+        sel = dep.chunk[:n] == cid
+        if sel.any():
+            dev[sel] = path.corresponding(dep.centre[:n][sel], dep.ref[:n][sel])
+    return dev * 1000.0
+
+
 def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
-                  steps: int, render: bool = True) -> dict:
-    """metrics.json, beads.ply and (unless ``render`` is False) final.png for the episode so far;
-    returns what metrics.json holds (non-finite figures as None)."""
+                  steps: int, render: bool = True, recorder: "PoseRecorder | None" = None) -> dict:
+    """metrics.json, beads.ply, (unless ``render`` is False) final.png and (with a ``recorder``)
+    poses.npz for the episode so far; returns what metrics.json holds (non-finite figures as None)."""
     from ..envs.reward import episode_metrics
 
     sim = env.sim
@@ -47,9 +69,12 @@ def write_results(env, out: Path, info: dict, interrupted: bool, wall: float, se
     text = json.dumps(doc, indent=2, allow_nan=False, default=_plain)
     (out / "metrics.json").write_text(text + "\n")
     sim.deposition.save_ply(out / "beads.ply")
+    if recorder is not None:
+        recorder.save(out / POSE_FILE, sim, bead_deviation_mm(env))
     if render:
         final_png(sim, out / "final.png")
-    print(f"wrote {out / 'metrics.json'}, {out / 'beads.ply'}" + (f", {out / 'final.png'}" if render else "") +
+    print(f"wrote {out / 'metrics.json'}, {out / 'beads.ply'}" + (f", {out / 'final.png'}" if render else "")
+          + (f", {out / POSE_FILE}" if recorder is not None else "") +
           f" ({whole['beads']} beads, coverage {whole['coverage']:.3f}, RMS {whole['rms_mm']:.2f} mm,"
           f" within 1 mm {whole['within_1mm']:.3f}, unsupported {whole['unsupported']:.3f},"
           f" {whole['crashes']} crashes{', interrupted' if interrupted else ''})")
