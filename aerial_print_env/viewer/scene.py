@@ -232,8 +232,8 @@ class PrintView:
             self.slider.on_update(lambda _: self.set_time(self.slider.value))
             self.status = gui.add_markdown("")
         self.set_time(float(np.ceil(end)) if self.slider else 0.0)
-        dist = 1.6 * part + 0.4
-        server.initial_camera.position = tuple(centre + np.array([dist, -dist, 0.8 * dist]))
+        dist = 2.2 * part + 0.5
+        server.initial_camera.position = tuple(centre + np.array([dist, -dist, 1.3 * dist]))
         server.initial_camera.look_at = tuple(centre)
 
     def _set_visible(self, prefix: str, value: bool) -> None:

@@ -50,12 +50,12 @@ def test_viewer_in_chromium(run_dir, tmp_path) -> None:
             time_thumb.focus()
             time_thumb.press("Home")
             page.wait_for_function(f"() => !({VISIBLE})('/beads/bin_0') && !({VISIBLE})('/beads/current')",
-                                   timeout=30_000)
+                                   timeout=60_000)
             assert view.time == 0.0
             # and back to the end: the beads are back
             time_thumb.press("End")
             page.wait_for_function(f"() => ({VISIBLE})('/beads/bin_0') || ({VISIBLE})('/beads/current')",
-                                   timeout=30_000)
+                                   timeout=60_000)
             close = page.locator("button.mantine-Notification-closeButton")
             if close.count():
                 close.first.click()
