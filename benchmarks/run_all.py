@@ -32,6 +32,8 @@ BENCHMARKS: dict[str, list[str]] = {
     "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
     "training": ["bench_training.py"],
+    "multidof_overhang": ["bench_multidof_overhang.py", "--slice"],
+    "recording": ["bench_recording.py", "--seconds", "40", "--repeat", "5"],
 }
 
 

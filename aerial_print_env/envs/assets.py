@@ -163,11 +163,11 @@ def build_assets(config: Config, plan: ChunkPlan | None = None, toolpaths: dict[
         except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
             pass  # a stale or broken cache file is rebuilt below
     from ..planning import build_task_graph
-    from ..slicing import slice_chunk
+    from ..slicing.plan_slicer import slice_chunks
 
     plan = _make_plan(config, use_cache) if plan is None else plan
     if toolpaths is None:
-        toolpaths = {c.id: slice_chunk(c, config.slicer) for c in plan.chunks}
+        toolpaths = slice_chunks(plan, config.slicer)  # as `aerial-print slice` does, auto mode included
     missing = sorted({c.id for c in plan.chunks} - set(toolpaths))
     if missing:
         raise ValueError(f"no toolpath for chunks {missing} of the plan")

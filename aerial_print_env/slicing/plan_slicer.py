@@ -96,6 +96,19 @@ def gcode_header(chunk: Chunk, cfg: SlicerConfig, tp: Toolpath, build: BuildChoi
     }
 
 
+def build_direction(build: BuildChoice, cfg: SlicerConfig) -> np.ndarray | None:
+    """The direction to slice a chunk along: its chosen build direction in mode auto, else None
+    (the fixed modes' own rule in :func:`~aerial_print_env.slicing.slicer.slice_chunk`)."""
+    return np.asarray(build.chosen.direction) if cfg.mode == "auto" else None
+
+
+def slice_chunks(plan: ChunkPlan, cfg: SlicerConfig) -> dict[int, Toolpath]:
+    """Every chunk's toolpath, each sliced along the build direction it gets as part of ``plan`` (in
+    mode auto chosen with the support of the chunks printed before it, as :func:`slice_plan` does)."""
+    builds = plan_builds(plan, cfg)
+    return {c.id: slice_chunk(c, cfg, direction=build_direction(builds[c.id], cfg)) for c in plan.chunks}
+
+
 def slice_plan(plan: ChunkPlan, cfg: SlicerConfig, plan_dir: str | Path, *, preview: bool = True,
                progress: bool = True) -> dict[int, Path]:
     """Slice every chunk of ``plan``; write ``plan_dir/gcode/chunk_<id>.gcode`` and ``plan_dir/layers_<id>.png``.
@@ -111,7 +124,7 @@ def slice_plan(plan: ChunkPlan, cfg: SlicerConfig, plan_dir: str | Path, *, prev
     builds = plan_builds(plan, cfg)
     for chunk in tqdm(plan.chunks, desc="slicing", unit="chunk", disable=not progress, leave=False):
         build = builds[chunk.id]
-        tp = slice_chunk(chunk, cfg, direction=np.asarray(build.chosen.direction) if cfg.mode == "auto" else None)
+        tp = slice_chunk(chunk, cfg, direction=build_direction(build, cfg))
         out[chunk.id] = write_gcode(tp, root / "gcode" / f"chunk_{chunk.id}.gcode",
                                     header=gcode_header(chunk, cfg, tp, build))
         if preview:
