@@ -54,6 +54,11 @@ class SearchConfig:
     weight_concurrency: float = bounded(0.0, lo=0.0,
                                         doc="weight of the schedule-aware term: 1 - (leaves printable at once"
                                             " given the separation) / (expected chunks); 0: off")
+    weight_overhang: float = bounded(0.0, lo=0.0,
+                                     doc="weight of the multi-DoF overhang term: the leaves' least unsupported"
+                                         " overhang area over the slicer's auto-mode build directions (vertical,"
+                                         " base normal, cones up to the tilt limit), cut and ground faces counted"
+                                         " as supported, as a share of the mesh's surface area; 0: off")
     concurrency_scope: str = choice("all", ("all", "ground"),
                                     doc="which leaves the concurrency term counts: all, or those on the ground")
     separation_m: float = bounded(0.0, lo=0.0,

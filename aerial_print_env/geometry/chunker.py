@@ -33,7 +33,7 @@ def chunk_mesh(
         search = replace(search, seed=int(seed))
     mesh = validate_mesh(mesh)
     result = beam_search(to_manifold(mesh), config.fleet, search, on_round=on_round,
-                         separation=_separation(config, search))
+                         separation=_separation(config, search), slicer=config.slicer)
     return plan_from_search(result, float(mesh.volume), float(mesh.bounds[0][2]), search.seed,
                             config.fleet.capacities_m3)
 

@@ -58,6 +58,7 @@ __all__ = [
     "base_normal",
     "candidate_directions",
     "choose_build",
+    "cone_directions_of",
     "default_max_tilt",
     "exposed_mask",
     "frame_basis",
@@ -215,7 +216,16 @@ def candidate_directions(chunk: Chunk, max_tilt_rad: float, cone_directions: int
     Ring k (1..cone_rings) tilts k / cone_rings x ``max_tilt_rad`` from vertical, with
     ``cone_directions`` azimuths evenly spaced from +x.
     """
-    out = [("planar", np.array(VERTICAL)), ("base-parallel", base_normal(chunk))]
+    return [("planar", np.array(VERTICAL)), ("base-parallel", base_normal(chunk)),
+            *cone_directions_of(max_tilt_rad, cone_directions, cone_rings)]
+
+
+def cone_directions_of(max_tilt_rad: float, cone_directions: int = 8,
+                       cone_rings: int = 2) -> list[tuple[str, np.ndarray]]:
+    """The named cone directions of :func:`candidate_directions` (the part that does not depend on the
+    chunk, shared with the chunker's overhang term): ring k of ``cone_rings`` at tilt k / cone_rings x
+    ``max_tilt_rad``, ``cone_directions`` azimuths from +x; none when either count or the tilt is 0."""
+    out = []
     if cone_directions > 0 and max_tilt_rad > 0:
         for k in range(1, cone_rings + 1):
             tilt = max_tilt_rad * k / cone_rings

@@ -30,6 +30,12 @@ candidates are still ranked by the exact sweep and cut best-first (a cut whose s
 re-ranked by its true cost), which finds the paper's W_inner best unless a cut that leaves a side in
 several pieces scores better than the sweep predicts for it.
 
+Multi-DoF overhang: with ``search.weight_overhang`` > 0 every tree's cost also holds the weighted
+share of the mesh's surface its leaves would print unsupported in their best build direction (see
+:mod:`aerial_print_env.geometry.overhang_term`); candidates are ranked by the overhang each side is
+predicted to have, from the leaf's triangles, before any cut is made. With the weight 0 (the
+default) nothing of it is computed and the search is unchanged.
+
 Trees are persistent: extending one rebuilds only the path from the root to the cut leaf and
 shares every other subtree (and each leaf's solid and cached candidates) with its parent tree.
 """
@@ -47,11 +53,13 @@ import manifold3d
 import numpy as np
 
 from ..config import FleetConfig, SearchConfig
+from ..config.slicer import SlicerConfig
 from .binpack import BinPackingTimeout, pack
 from .concurrency import ConcurrencyModel
 from .cost import CostModel, coefficient_of_variation, fewest_equal_chunks, leaf_counts
 from .cut import Piece, cut_solid
 from .normals import plane_offsets, sample_normals
+from .overhang_term import OverhangModel
 from .plan import Plane
 from .sweep import Sweep
 
@@ -101,6 +109,7 @@ class Tree:
     cost: float
     cuts: int = 0
     concurrent: int = 0  # leaves printable at once (the concurrency term's count; 0 when it is off)
+    overhang: float = 0.0  # the leaves' least unsupported overhang, m^2 (the overhang term's; 0 when it is off)
 
     @property
     def volumes(self) -> np.ndarray:
@@ -149,6 +158,7 @@ class _Context:
     cuts_made: int = 0
     max_chunk: float | None = None  # largest chunk's material (search.max_chunk_volume_l), m^3; None: the tanks
     deadline: float = math.inf  # time.monotonic() past which the opt-in time bound stops the search
+    overhang: OverhangModel | None = None  # the multi-DoF overhang term's model; None when its weight is 0
 
     @property
     def paper(self) -> bool:
@@ -162,6 +172,16 @@ class _Context:
     def schedule_term(self, concurrent: int) -> float:
         """The schedule-aware cost term of a tree with ``concurrent`` leaves printable at once."""
         return 0.0 if self.concurrency is None else self.concurrency.term(concurrent)
+
+    def overhang_term(self, overhang_m2: float) -> float:
+        """The overhang cost term of a tree whose leaves have ``overhang_m2`` of unsupported overhang."""
+        return 0.0 if self.overhang is None else float(self.overhang.term(overhang_m2))
+
+    def overhang_signature(self, overhang_m2: float) -> tuple:
+        """What the overhang adds to a tree's identity when symmetric copies are merged (nothing when off)."""
+        if self.overhang is None:
+            return ()
+        return (round(overhang_m2 / (1e-7 * self.overhang.surface)),)
 
     def candidates(self, piece: Piece, levels: np.ndarray) -> _Candidates:
         key = (piece, tuple(np.round(levels, 15)))
@@ -301,6 +321,7 @@ class _Proposal:
     cost: float
     cut_area: float
     below: float
+    overhang: float = 0.0  # the extended tree's predicted least unsupported overhang, m^2 (0: term off)
 
 
 def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
@@ -327,7 +348,12 @@ def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
         area = tree.cut_area + cand.area[ok]
         # one cut raises the leaves printable at once by at most one (its two sides touch)
         score = ctx.cost.score_split(others, below[ok], above[ok], area) + ctx.schedule_term(tree.concurrent + 1)
-        rows.append((li, np.nonzero(ok)[0], score, below[ok], area, cand))
+        over = np.zeros(score.shape)
+        if ctx.overhang is not None:
+            side_below, side_above = ctx.overhang.split(piece, cand.normal, cand.offset)
+            over = tree.overhang - ctx.overhang.value(piece) + side_below[ok] + side_above[ok]
+            score = score + ctx.overhang.term(over)
+        rows.append((li, np.nonzero(ok)[0], score, below[ok], area, cand, over))
     if not rows:
         return
     leaf = np.concatenate([np.full(r[1].size, r[0]) for r in rows])
@@ -336,6 +362,7 @@ def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
     score = np.concatenate([r[2] for r in rows])
     below = np.concatenate([r[3] for r in rows])
     area = np.concatenate([r[4] for r in rows])
+    over = np.concatenate([r[6] for r in rows])
     order = np.lexsort((cidx, leaf, area, np.floor(score / max(cfg.tie_tolerance, 1e-15))))
     seen: set = set()
     vscale = 1e-7 * float(vols.sum())
@@ -346,11 +373,12 @@ def _propose(ctx: _Context, tree: Tree) -> Iterator[_Proposal]:
             key = (int(leaf[o]), round(float(below[o]) / vscale), round(float(area[o]) / 1e-6))
             if spatial:
                 key += (int(cand.normal[cidx[o]]),)
+            key += ctx.overhang_signature(float(over[o]))
             if key in seen:
                 continue
             seen.add(key)
         yield _Proposal(tree, int(leaf[o]), ctx.normals[cand.normal[cidx[o]]], float(cand.offset[cidx[o]]),
-                        float(score[o]), float(area[o]), float(below[o]))
+                        float(score[o]), float(area[o]), float(below[o]), float(over[o]))
         if not ctx.paper and len(seen) >= cfg.cuts_per_extension:
             return
 
@@ -380,7 +408,17 @@ def _materialise(ctx: _Context, prop: _Proposal) -> Tree | None:
     cut_area = tree.cut_area + res.cut_area
     concurrent = ctx.concurrency.concurrent([p for _, p in new_leaves]) if ctx.concurrency is not None else 0
     cost = ctx.cost.score([p.volume for _, p in new_leaves], cut_area) + ctx.schedule_term(concurrent)
-    return Tree(tree.root.replaced(path, node), new_leaves, cut_area, cost, tree.cuts + 1, concurrent)
+    overhang = 0.0
+    if ctx.overhang is not None:
+        bounds = ctx.overhang.bounds(piece)
+        unit = tuple(map(float, n / np.linalg.norm(n)))
+        offset = float(prop.offset / np.linalg.norm(n))
+        for side, pieces in ((-1, res.negative), (1, res.positive)):
+            for p in pieces:
+                ctx.overhang.register(p, bounds + ((unit, offset, side),))
+        overhang = ctx.overhang.total([p for _, p in new_leaves])
+        cost += ctx.overhang_term(overhang)
+    return Tree(tree.root.replaced(path, node), new_leaves, cut_area, cost, tree.cuts + 1, concurrent, overhang)
 
 
 def _next_beam(ctx: _Context, beam: list[Tree]) -> list[Tree]:
@@ -420,7 +458,8 @@ def _next_beam(ctx: _Context, beam: list[Tree]) -> list[Tree]:
             vols = np.delete(item.tree.volumes, item.leaf)
             predicted = np.concatenate([vols, [item.below, item.tree.leaves[item.leaf][1].volume - item.below]])
             if (ctx.concurrency is None and not ctx.paper
-                    and tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist())) in seen):
+                    and tuple(sorted(np.round(predicted / scale).astype(np.int64).tolist()))
+                    + ctx.overhang_signature(item.overhang) in seen):
                 continue  # the same volumes as a tree already kept (a symmetric copy): not worth a cut
             if ctx.exhausted():
                 break  # the evaluation bound: no more cuts this search
@@ -434,7 +473,8 @@ def _next_beam(ctx: _Context, beam: list[Tree]) -> list[Tree]:
         if per_parent.get(id(parent), 0) >= cfg.w_inner:
             continue
         if not ctx.paper:  # the paper keeps the W_outer best, copies included
-            sig = _signature(new, scale) + ((new.concurrent,) if ctx.concurrency is not None else ())
+            sig = (_signature(new, scale) + ((new.concurrent,) if ctx.concurrency is not None else ())
+                   + ctx.overhang_signature(new.overhang))
             if sig in seen:
                 continue
             seen.add(sig)
@@ -483,7 +523,8 @@ def _final_score(ctx: _Context, tree: Tree) -> float:
     """How finished trees of different chunk counts compare: plain CV plus the weighted terms."""
     cfg = ctx.config
     return (coefficient_of_variation(tree.volumes) + cfg.weight_chunks * len(tree.leaves)
-            + cfg.weight_cut_area * tree.cut_area + ctx.schedule_term(tree.concurrent))
+            + cfg.weight_cut_area * tree.cut_area + ctx.schedule_term(tree.concurrent)
+            + ctx.overhang_term(tree.overhang))
 
 
 def beam_search(
@@ -493,13 +534,16 @@ def beam_search(
     *,
     on_round: Callable[[int, Tree], None] | None = None,
     separation: float | None = None,
+    slicer: SlicerConfig | None = None,
 ) -> SearchResult:
     """Algorithm 1: the best feasible BSP tree of ``solid`` for ``fleet``, or :class:`SearchBoundError`.
 
     With the look-ahead cost the search aims at K chunks, then (while no finished tree reaches
     ``config.count_cv_goal``) at the next counts the tanks allow, and keeps the best finished tree
     (see the module docstring). ``separation`` (m) is the distance D the schedule-aware term uses when
-    ``config.weight_concurrency`` is positive (``config.separation_m`` when that is set).
+    ``config.weight_concurrency`` is positive (``config.separation_m`` when that is set). ``slicer``
+    gives the overhang term (``config.weight_overhang`` > 0) its overhang limit and auto-mode cones
+    (default: :class:`SlicerConfig`'s).
     """
     start = time.monotonic()
     volume = float(solid.volume())
@@ -520,13 +564,14 @@ def beam_search(
     counts = chunk_counts(material, capacities, k_fewest, extra, max_chunk)
     deadline = start + config.time_limit_s if config.time_limit_s > 0 else math.inf
     cache: dict = {}
+    overhang = _overhang_model(solid, config, normals, phi_max, slicer)
     best: tuple[float, SearchResult] | None = None
     failure: SearchBoundError | None = None
     tried: list[int] = []
     cuts = 0
     for k in counts:
         tried.append(k)
-        ctx = _context(solid, config, normals, capacities, k, max_chunk, separation, cache, deadline)
+        ctx = _context(solid, config, normals, capacities, k, max_chunk, separation, cache, deadline, overhang)
         try:
             result = _search_count(ctx, solid, k, start, phi_max, on_round)
         except SearchBoundError as exc:
@@ -555,7 +600,7 @@ def beam_search(
 
 def _context(solid: manifold3d.Manifold, config: SearchConfig, normals: np.ndarray, capacities: tuple[float, ...],
              k_target: int, max_chunk: float | None, separation: float | None, cache: dict,
-             deadline: float) -> _Context:
+             deadline: float, overhang: OverhangModel | None = None) -> _Context:
     """The search state's shared part for one chunk count: the cost aimed at ``k_target`` chunks."""
     volume = float(solid.volume())
     max_piece = min(max(capacities), max_chunk or math.inf) / config.material_factor
@@ -563,7 +608,18 @@ def _context(solid: manifold3d.Manifold, config: SearchConfig, normals: np.ndarr
     cost = CostModel(kind, volume, volume / k_target, max_piece, config.weight_chunks, config.weight_cut_area)
     concurrency = _concurrency_model(solid, config, k_target, separation)
     return _Context(config, normals, cost, capacities, config.material_factor, concurrency, cache,
-                    max_chunk=max_chunk, deadline=deadline)
+                    max_chunk=max_chunk, deadline=deadline, overhang=overhang)
+
+
+def _overhang_model(solid: manifold3d.Manifold, config: SearchConfig, normals: np.ndarray, phi_max: float,
+                    slicer: SlicerConfig | None) -> OverhangModel | None:
+    """The overhang term's model with the slicer's auto-mode candidates, or None when its weight is 0."""
+    if config.weight_overhang <= 0.0:
+        return None
+    slicer = slicer if slicer is not None else SlicerConfig()
+    tilt = math.radians(slicer.auto_max_tilt_deg) if slicer.auto_max_tilt_deg > 0 else phi_max
+    return OverhangModel.of(solid, config.weight_overhang, normals, slicer.overhang_limit_deg, tilt,
+                            slicer.auto_cone_directions, slicer.auto_cone_rings)
 
 
 def _search_count(ctx: _Context, solid: manifold3d.Manifold, k_target: int, start: float, phi_max: float,
@@ -573,8 +629,13 @@ def _search_count(ctx: _Context, solid: manifold3d.Manifold, k_target: int, star
     volume = cost.total_volume
     root_piece = Piece.of(solid)
     root_count = concurrency.concurrent([root_piece]) if concurrency is not None else 0
+    root_over = 0.0
+    if ctx.overhang is not None:
+        ctx.overhang.register(root_piece, ())
+        root_over = ctx.overhang.value(root_piece)
     root = Tree(TreeNode(piece=root_piece), (((), root_piece),), 0.0,
-                cost.score([volume], 0.0) + ctx.schedule_term(root_count), 0, root_count)
+                cost.score([volume], 0.0) + ctx.schedule_term(root_count) + ctx.overhang_term(root_over), 0,
+                root_count, root_over)
     assign = _feasible(ctx, root)
     if assign is not None:
         return SearchResult(root, assign, 0, time.monotonic() - start, ctx.normals, phi_max, k_target, 0, 0)
