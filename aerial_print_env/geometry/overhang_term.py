@@ -26,7 +26,8 @@ one per cent of the surface printed unsupported. Here
 
 The search ranks candidate cuts before making them, so :meth:`OverhangModel.split` predicts both
 sides' U for every candidate plane of a leaf from the leaf's own triangles (the exact area of each
-overhanging triangle's part below the plane, a piecewise quadratic in the offset): exact when both
+overhanging triangle's part below the plane, a piecewise quadratic in the offset; a face in the
+plane rests on it, as after the cut): exact when both
 sides stay connected, except that the side below is given the leaf's base normal (it keeps it
 unless the cut removes every face it had on that plane); a side that falls apart into pieces
 scores at most the prediction (each piece picks its own direction) and gets its true term once
@@ -205,8 +206,11 @@ class OverhangModel:
             heights, up = np.einsum("tvc,c->tv", tri, n), np.einsum("tc,c->t", normals, n) > 0
             for s in range(0, cols.size, per_batch):
                 part = cols[s:s + per_batch]
-                below = np.einsum("tc,td->cd", fraction_below(heights, off[part], up), w)
-                above = np.clip(totals[use][None, :] - below, 0.0, None)
+                t = off[part]
+                on = (np.abs(heights[:, :, None] - t[None, None, :]) < _PLANE_TOL).all(axis=1)  # (T, C)
+                below = np.einsum("tc,td->cd", np.where(on, 0.0, fraction_below(heights, t, up)), w)
+                # faces in the cut plane rest on the other side (or are its base): on neither side's count
+                above = np.clip(totals[use][None, :] - below - np.einsum("tc,td->cd", on.astype(float), w), 0.0, None)
                 side_below[part] = below[:, : k + 1].min(axis=1)  # vertical, cones, the leaf's base normal
                 side_above[part] = np.minimum(above[:, :k].min(axis=1), above[:, k + 1])  # ... the cut's normal
         return side_below, side_above

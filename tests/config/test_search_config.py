@@ -31,6 +31,9 @@ def test_unknown_search_key_is_named(tmp_path):
         ({"search": {"cost": "entropy"}}, r"search\.cost' must be one of"),
         ({"search": {"phi_conn_deg": 90.0}}, r"search\.phi_conn_deg' must be < 90"),
         ({"search": {"material_factor": 0.0}}, r"search\.material_factor' must be > 0"),
+        ({"search": {"weight_overhang": -0.1}}, r"search\.weight_overhang' must be >= 0"),
+        ({"search": {"weight_overhang": float("nan")}}, r"search\.weight_overhang' must be finite"),
+        ({"search": {"weight_overhang": "much"}}, r"search\.weight_overhang"),
         ({"fleet": {"count": 0}}, r"fleet\.count' must be >= 1, got 0"),
     ],
 )
