@@ -1,0 +1,119 @@
+"""RLlib multi-agent training (baselines/train_rllib.py): the env wrapper, the command line, a smoke run.
+
+The smoke run starts a local Ray with one remote env runner and trains PPO for two iterations on the
+small world; it asserts that the shared policy's weights moved and that episode metrics were logged.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+try:
+    import ray.rllib  # noqa: F401
+
+    RAY = True
+except ImportError:
+    RAY = False
+
+needs_ray = pytest.mark.skipif(not RAY, reason='ray[rllib] is not installed (pip install -e ".[rllib]")')
+
+
+class MixedEnd(ParallelEnv):
+    """uav_0 terminates after 2 steps; on step 4 uav_1 terminates and uav_2 is truncated together."""
+
+    metadata = {"name": "mixed_end_v0"}
+    render_mode = None
+
+    def __init__(self):
+        self.possible_agents = ["uav_0", "uav_1", "uav_2"]
+        self.agents = []
+
+    def observation_space(self, agent):
+        return spaces.Box(-10, 10, (1,), np.float32)
+
+    def action_space(self, agent):
+        return spaces.Box(-1, 1, (1,), np.float32)
+
+    def reset(self, seed=None, options=None):
+        self.agents = list(self.possible_agents)
+        self.t = 0
+        return {a: np.zeros(1, np.float32) for a in self.agents}, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        assert set(actions) == set(self.agents), (sorted(actions), self.agents)
+        self.t += 1
+        obs = {a: np.full(1, self.t, np.float32) for a in self.agents}
+        term = {a: (a == "uav_0" and self.t == 2) or (a == "uav_1" and self.t == 4) for a in self.agents}
+        trunc = {a: a == "uav_2" and self.t == 4 for a in self.agents}
+        self.agents = [a for a in self.agents if not (term[a] or trunc[a])]
+        return obs, {a: 1.0 for a in obs}, term, trunc, {a: {} for a in obs}
+
+
+@needs_ray
+def test_wrapper_ends_the_episode_when_the_last_agents_leave_mixed():
+    from aerial_print_env.training.rllib_env import FleetMultiAgentEnv
+
+    env = FleetMultiAgentEnv(env=MixedEnd())
+    obs, _ = env.reset()
+    alls = []
+    while True:
+        obs, rew, term, trunc, _ = env.step({a: np.zeros(1, np.float32) for a in env.agents})
+        alls.append((term["__all__"], trunc["__all__"]))
+        if term["__all__"] or trunc["__all__"]:
+            break
+        assert set(obs) >= set(env.agents)  # every live agent gets an observation, so RLlib gives it an action
+    # RLlib's ParallelPettingZooEnv would say (False, False) on the mixed last step and never reset
+    assert alls == [(False, False)] * 3 + [(False, True)]
+    assert env.agents == []
+
+
+@needs_ray
+def test_wrapper_on_the_small_world_agents_leave_at_different_times(tmp_path):
+    from aerial_print_env.training.rllib_env import FleetMultiAgentEnv
+
+    env = FleetMultiAgentEnv({"small_world": True,
+                              "overrides": {"env": {"policy_rate_hz": 10.0, "cache_dir": str(tmp_path)}}})
+    assert env.possible_agents == ["uav_0", "uav_1"]
+    env.reset(seed=0)
+    left, steps = {}, 0
+    while env.agents:
+        acts = {a: np.zeros(6, np.float32) for a in env.agents}
+        _, _, term, trunc, infos = env.step(acts)
+        steps += 1
+        for a in infos:
+            if term[a] or trunc[a]:
+                left[a] = steps
+        assert term["__all__"] == (not env.agents)
+    assert left["uav_0"] < left["uav_1"]  # uav_0 prints the bottom chunk and lands first
+    assert not trunc["__all__"]
+
+
+def test_cli_refuses_an_unknown_scenario(capsys):
+    from aerial_print_env.training.rllib import main
+
+    assert main(["--scenario", "no_such_world", "--iterations", "1"]) == 2
+    assert "unknown scenario" in capsys.readouterr().err
+
+
+@needs_ray
+@pytest.mark.slow
+def test_smoke_training_changes_the_shared_policy(tmp_path):
+    from aerial_print_env.training.rllib import RLlibSettings, train_rllib
+
+    env = {"policy_rate_hz": 10.0, "max_episode_s": 65.0, "cache_dir": str(tmp_path / "cache")}
+    s = RLlibSettings(iterations=2, num_env_runners=1, train_batch_size=700, minibatch_size=128, num_epochs=2,
+                      hidden=(32, 32), seed=0, env_config={"small_world": True, "overrides": {"env": env}})
+    result = train_rllib(s, tmp_path / "run")
+    before, after = result.initial_weights, result.final_weights
+    changed = [k for k in after if not np.array_equal(after[k], before[k])]
+    assert changed, "no weight of the shared module changed"
+    assert any(r["episode_return_mean"] is not None for r in result.iterations)
+    assert all(r["num_episodes"] >= 1 for r in result.iterations)  # episodes end within a 700-step sample
+    saved = json.loads(result.metrics_path.read_text())
+    assert [r["iteration"] for r in saved["iterations"]] == [1, 2]
+    assert saved["iterations"][-1]["env_steps_sampled_lifetime"] >= 1400
+    assert saved["weights_change_l2"] > 0
+    assert (result.checkpoint / "learner_group" / "learner" / "rl_module" / "shared").is_dir()
