@@ -32,6 +32,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
     "training": ["bench_training.py"],
+    "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }
 
 

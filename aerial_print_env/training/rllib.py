@@ -50,8 +50,9 @@ class RLlibSettings:
     lambda_: float = 0.95
     clip_param: float = 0.2
     entropy_coeff: float = 0.0
-    hidden: tuple[int, ...] = (64, 64)
+    hidden: tuple[int, ...] = (64, 64)  # the policy's and, separately, the value function's hidden layers
     activation: str = "tanh"
+    log_std_init: float | None = -1.0  # initial log std of the Gaussian residual, as SB3's (None: RLlib's, 0)
     normalize_obs: bool = True  # running mean/std of the observations (RLlib's MeanStdFilter), as VecNormalize
     env_config: dict[str, Any] = field(default_factory=dict)
 
@@ -134,7 +135,8 @@ def build_config(s: RLlibSettings) -> Any:
                   num_epochs=s.num_epochs, lr=s.lr, gamma=s.gamma, lambda_=s.lambda_, clip_param=s.clip_param,
                   entropy_coeff=s.entropy_coeff)
         .callbacks(on_episode_end=on_episode_end)
-        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=list(s.hidden), fcnet_activation=s.activation))
+        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=list(s.hidden), fcnet_activation=s.activation,
+                                                   vf_share_layers=False))
         .debugging(seed=s.seed)
     )
 
@@ -159,6 +161,30 @@ def _ray_init(address: str | None) -> bool:
     path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
     ray.init(include_dashboard=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
     return True
+
+
+def set_initial_log_std(algo: Any, value: float) -> None:
+    """Start the shared policy's Gaussian at log std ``value`` for every observation, then send it to the env runners.
+
+    RLlib's default head outputs mean and log std from the last hidden layer and starts near log
+    std 0: std 1 on [-1, 1] actions, the full residual as noise, which crashes UAVs. Zeroing the log
+    std half of the head's last layer and setting its bias starts a state-independent std (as
+    SB3's ``log_std_init``) that PPO may then make state-dependent.
+    """
+    import numpy as np
+
+    weights = algo.learner_group.get_weights(module_ids=[MODULE_ID])
+    state = {k: np.array(v, copy=True) for k, v in weights[MODULE_ID].items()}
+    layers = sorted((k for k in state if k.startswith("pi.net.mlp.") and k.endswith(".bias")),
+                    key=lambda k: int(k.split(".")[3]))
+    if not layers:
+        raise RuntimeError(f"no policy head in the shared module's weights: {sorted(state)}")
+    bias = layers[-1]
+    half = state[bias].shape[0] // 2
+    state[bias][half:] = value
+    state[bias.removesuffix("bias") + "weight"][half:] = 0.0
+    algo.learner_group.set_weights({MODULE_ID: state})
+    algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
 
 
 def _weights(algo: Any) -> dict[str, Any]:
@@ -217,7 +243,8 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
     ``out/checkpoint`` is RLlib's Algorithm checkpoint (``Algorithm.from_checkpoint`` resumes it;
     the policy alone is ``out/checkpoint/learner_group/learner/rl_module/shared``);
     ``out/metrics.json`` holds the settings and one record per iteration (episode return mean,
-    env steps, times, losses). Raises ImportError naming the extra when ray is missing.
+    env steps, times, losses), the setup times and how far the weights moved. Raises ImportError
+    naming the extra when ray is missing.
     """
     try:
         import ray
@@ -230,9 +257,13 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     started = _ray_init(s.address)
+    t_ray = time.perf_counter()
     algo = None
     try:
         algo = build_config(s).build_algo()
+        t_build = time.perf_counter()
+        if s.log_std_init is not None:
+            set_initial_log_std(algo, s.log_std_init)
         initial = _weights(algo)
         records: list[dict[str, Any]] = []
         for _ in range(s.iterations):
@@ -252,7 +283,10 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
             "cluster_resources": {k: float(v) for k, v in ray.cluster_resources().items() if "node:" not in k},
             "iterations": records,
             "weights_change_l2": change,
-            "checkpoint": str(checkpoint),
+            "checkpoint": str(checkpoint.relative_to(out.resolve()) if checkpoint.is_relative_to(out.resolve())
+                              else checkpoint),
+            "ray_init_s": t_ray - t0,  # start (or join) Ray
+            "build_s": t_build - t_ray,  # the algorithm: env runner actors, their envs, the learner
             "wall_time_s": wall,
         }
         metrics_path = out / "metrics.json"
@@ -297,6 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="any env config key, e.g. --set env.lookahead_points=3 --set fleet.count=4 (repeatable)")
     p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="policy/value hidden layers (default 64 64)")
     p.add_argument("--activation", choices=("tanh", "relu"), default="tanh")
+    p.add_argument("--log-std-init", type=float, default=-1.0,
+                   help="initial log std of the Gaussian residual (default -1, as train_residual.py)")
     p.add_argument("--train-batch-size", type=int, default=4000, help="env steps per iteration (default 4000)")
     p.add_argument("--minibatch-size", type=int, default=256)
     p.add_argument("--num-epochs", type=int, default=10)
@@ -323,7 +359,7 @@ def settings_from_args(args: argparse.Namespace) -> RLlibSettings:
         iterations=args.iterations, seed=args.seed, address=args.address, num_env_runners=args.num_env_runners,
         num_envs_per_env_runner=args.envs_per_runner, train_batch_size=args.train_batch_size,
         minibatch_size=args.minibatch_size, num_epochs=args.num_epochs, lr=args.lr, hidden=tuple(args.hidden),
-        activation=args.activation, normalize_obs=not args.no_normalize_obs,
+        activation=args.activation, log_std_init=args.log_std_init, normalize_obs=not args.no_normalize_obs,
         env_config={"scenario": scenario, "small_world": bool(args.small_world), "overrides": overrides})
 
 

@@ -110,6 +110,8 @@ def test_smoke_training_changes_the_shared_policy(tmp_path):
     before, after = result.initial_weights, result.final_weights
     changed = [k for k in after if not np.array_equal(after[k], before[k])]
     assert changed, "no weight of the shared module changed"
+    head = before["pi.net.mlp.0.bias"]  # mean (6) then log std (6) of the Gaussian residual
+    assert np.allclose(head[6:], -1.0) and not np.any(before["pi.net.mlp.0.weight"][6:])  # log_std_init
     assert any(r["episode_return_mean"] is not None for r in result.iterations)
     assert all(r["num_episodes"] >= 1 for r in result.iterations)  # episodes end within a 700-step sample
     saved = json.loads(result.metrics_path.read_text())
