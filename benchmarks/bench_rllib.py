@@ -3,7 +3,8 @@
     python benchmarks/bench_rllib.py --out benchmarks/results/rllib_smoke.json
     python benchmarks/bench_rllib.py --num-env-runners 1 --iterations 3 --out /tmp/rllib.json
 
-A local Ray, the two-UAV slab (envs.small_world) at a 10 Hz policy, episodes of at most 65 s
+A local Ray, the two-UAV slab (envs.small_world) at a 10 Hz policy with the residual scales of
+baselines/configs/ppo.yaml (training.rllib.FINE_RESIDUAL), episodes of at most 65 s
 (650 steps; both UAVs normally finish by about 631, the first at about 321), a 32x32 network. It writes
 the run's metrics JSON (the figures of baselines/train_rllib.py's metrics.json, the checkpoint left in a
 temporary folder) and prints one line per iteration. Figures are wall-clock on this machine; other
@@ -28,11 +29,11 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=None, help="the metrics JSON (default: print only)")
     args = ap.parse_args()
 
-    from aerial_print_env.training.rllib import RLlibSettings, train_rllib
+    from aerial_print_env.training.rllib import FINE_RESIDUAL, RLlibSettings, train_rllib
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        env = {"policy_rate_hz": 10.0, "max_episode_s": 65.0, "cache_dir": str(Path(tmp) / "cache")}
+        env = {"policy_rate_hz": 10.0, "max_episode_s": 65.0, **FINE_RESIDUAL, "cache_dir": str(Path(tmp) / "cache")}
         s = RLlibSettings(iterations=args.iterations, seed=args.seed, num_env_runners=args.num_env_runners,
                           train_batch_size=args.train_batch_size, minibatch_size=128, num_epochs=4, hidden=(32, 32),
                           env_config={"small_world": True, "overrides": {"env": env}})

@@ -24,6 +24,9 @@ from pathlib import Path
 from typing import Any, Sequence
 
 MODULE_ID = "shared"
+#: the residual scales of baselines/configs/ppo.yaml (8 mm, 0.1 m/s^2 at |a| = 1): with the env's defaults
+#: (2 cm, 2 m/s^2) exploration noise alone drives a nozzle printing a first layer into the ground
+FINE_RESIDUAL = {"residual_position": 0.008, "residual_acceleration": 0.1}
 EPISODE_WINDOW = 100  # episodes averaged into an iteration's episode figures (RLlib's default smoothing)
 RAY_MISSING = 'RLlib training needs ray[rllib]: pip install -e ".[rllib]"'
 
@@ -184,7 +187,19 @@ def set_initial_log_std(algo: Any, value: float) -> None:
     state[bias][half:] = value
     state[bias.removesuffix("bias") + "weight"][half:] = 0.0
     algo.learner_group.set_weights({MODULE_ID: state})
-    algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
+    # straight into every env runner's module: sync_weights would send the learner's weights seq no,
+    # which remote runners already hold, and they would keep their old weights
+    algo.env_runner_group.foreach_env_runner(_ModuleLoader(state), local_env_runner=True)
+
+
+class _ModuleLoader:
+    """Load a state dict into an env runner's shared module (picklable, for remote runners)."""
+
+    def __init__(self, state: dict[str, Any]) -> None:
+        self.state = state
+
+    def __call__(self, env_runner: Any) -> None:
+        env_runner.module[MODULE_ID].set_state(self.state)
 
 
 def _weights(algo: Any) -> dict[str, Any]:
@@ -328,7 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy-rate-hz", type=float, default=10.0, help="policy rate (env.policy_rate_hz; default 10)")
     p.add_argument("--max-episode-s", type=float, default=None, help="truncate episodes here (env.max_episode_s)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="any env config key, e.g. --set env.lookahead_points=3 --set fleet.count=4 (repeatable)")
+                   help="any env config key, e.g. --set env.residual_position=0.02 --set fleet.count=4 (repeatable;"
+                        " env.residual_position 0.008 and env.residual_acceleration 0.1 by default, as ppo.yaml)")
     p.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="policy/value hidden layers (default 64 64)")
     p.add_argument("--activation", choices=("tanh", "relu"), default="tanh")
     p.add_argument("--log-std-init", type=float, default=-1.0,
@@ -345,7 +361,7 @@ def settings_from_args(args: argparse.Namespace) -> RLlibSettings:
     """RLlibSettings from parsed arguments (the env config as plain data, for remote env runners)."""
     from ..config.schema import merge, parse_override
 
-    overrides: dict[str, Any] = {"env": {"policy_rate_hz": args.policy_rate_hz}}
+    overrides: dict[str, Any] = {"env": {"policy_rate_hz": args.policy_rate_hz, **FINE_RESIDUAL}}
     if args.max_episode_s is not None:
         overrides["env"]["max_episode_s"] = args.max_episode_s
     for text in args.overrides:

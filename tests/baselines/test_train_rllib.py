@@ -101,9 +101,9 @@ def test_cli_refuses_an_unknown_scenario(capsys):
 @needs_ray
 @pytest.mark.slow
 def test_smoke_training_changes_the_shared_policy(tmp_path):
-    from aerial_print_env.training.rllib import RLlibSettings, train_rllib
+    from aerial_print_env.training.rllib import FINE_RESIDUAL, RLlibSettings, train_rllib
 
-    env = {"policy_rate_hz": 10.0, "max_episode_s": 65.0, "cache_dir": str(tmp_path / "cache")}
+    env = {"policy_rate_hz": 10.0, "max_episode_s": 65.0, **FINE_RESIDUAL, "cache_dir": str(tmp_path / "cache")}
     s = RLlibSettings(iterations=2, num_env_runners=1, train_batch_size=700, minibatch_size=128, num_epochs=2,
                       hidden=(32, 32), seed=0, env_config={"small_world": True, "overrides": {"env": env}})
     result = train_rllib(s, tmp_path / "run")
