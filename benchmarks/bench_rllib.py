@@ -7,8 +7,10 @@ A local Ray, the two-UAV slab (envs.small_world) at a 10 Hz policy with the resi
 baselines/configs/ppo.yaml (training.rllib.FINE_RESIDUAL), episodes of at most 65 s
 (650 steps; both UAVs normally finish by about 631, the first at about 321), a 32x32 network. It writes
 the run's metrics JSON (the figures of baselines/train_rllib.py's metrics.json, the checkpoint left in a
-temporary folder) and prints one line per iteration. Figures are wall-clock on this machine; other
-processes on the same cores inflate them.
+temporary folder) and prints one line per iteration: the mean return of the episodes that ended in it
+(summed over the UAVs), RLlib's own (smoothed) mean, the episodes, the UAVs failed per episode, the
+steps sampled so far, the iteration's time.
+Figures are wall-clock on this machine; other processes on the same cores inflate them.
 """
 
 from __future__ import annotations
@@ -46,11 +48,12 @@ def main() -> int:
     cpus = metrics["cluster_resources"].get("CPU")
     print(f"ray {metrics['ray_version']}, {s.num_env_runners} env runners, CPUs {cpus};"
           f" ray init {metrics['ray_init_s']:.1f} s, build {metrics['build_s']:.1f} s")
-    print("iteration  return_mean  episodes  uav_failures  env_steps  agent_steps  iter_s")
+    print("iteration  return_mean  rllib_mean     episodes  uav_failures  env_steps  agent_steps  iter_s")
     for r in metrics["iterations"]:
-        ret = "-" if r["episode_return_mean"] is None else f"{r['episode_return_mean']:.2f}"
-        fails = "-" if r["uav_failures_mean"] is None else f"{r['uav_failures_mean']:.2f}"
-        print(f"{r['iteration']:9d}  {ret:>11}  {r['num_episodes']:8d}  {fails:>12}"
+        ret, last = (("-" if v is None else f"{v:.2f}") for v in (r["iter_episode_return_mean"],
+                                                                  r["episode_return_mean"]))
+        fails = "-" if r["iter_uav_failures_mean"] is None else f"{r['iter_uav_failures_mean']:.2f}"
+        print(f"{r['iteration']:9d}  {ret:>11}  {last:>13}  {r['iter_episodes']:8d}  {fails:>12}"
               f"  {r['env_steps_sampled_lifetime']:9d}  {r['agent_steps_sampled_lifetime']:11d}"
               f"  {r['time_this_iter_s']:6.1f}")
     print(f"weights moved {metrics['weights_change_l2']:.3g} (L2); whole run {metrics['process_wall_s']:.0f} s")

@@ -27,7 +27,6 @@ MODULE_ID = "shared"
 #: the residual scales of baselines/configs/ppo.yaml (8 mm, 0.1 m/s^2 at |a| = 1): with the env's defaults
 #: (2 cm, 2 m/s^2) exploration noise alone drives a nozzle printing a first layer into the ground
 FINE_RESIDUAL = {"residual_position": 0.008, "residual_acceleration": 0.1}
-EPISODE_WINDOW = 100  # episodes averaged into an iteration's episode figures (RLlib's default smoothing)
 RAY_MISSING = 'RLlib training needs ray[rllib]: pip install -e ".[rllib]"'
 
 
@@ -87,10 +86,12 @@ def _shared_policy(agent_id: Any, episode: Any = None, **kwargs: Any) -> str:
 
 
 def on_episode_end(episode: Any, metrics_logger: Any = None, **kwargs: Any) -> None:
-    """Log what each finished fleet episode did: UAVs failed and finished, and the print's RMS and coverage.
+    """Log what each finished fleet episode did: its return, UAVs failed and finished, the print's RMS and coverage.
 
     Each agent's last info says how it left (``failure``, ``finished``); the last step's infos hold
-    the whole print's ``metrics``. They land in the iteration's ``env_runners`` results.
+    the whole print's ``metrics``. Logged as sums, which RLlib resets every iteration, so
+    :func:`iteration_record` can give means over this iteration's episodes alone, whatever RLlib's
+    smoothing window (``metrics_num_episodes_for_smoothing``) does to its own ``episode_return_mean``.
     """
     if metrics_logger is None:
         return
@@ -101,14 +102,14 @@ def on_episode_end(episode: Any, metrics_logger: Any = None, **kwargs: Any) -> N
         failed += bool(info.get("failure"))
         finished += bool(info.get("finished"))
         print_metrics = info.get("metrics", print_metrics)
-    values = {"uav_failures": failed, "uav_finished": finished}
+    values = {"fleet_episodes": 1, "fleet_return": float(episode.get_return()), "uav_failures": failed,
+              "uav_finished": finished}
     if isinstance(print_metrics, dict):
-        for key in ("rms_mm", "coverage"):
-            v = _number(print_metrics.get(key))
-            if v is not None:
-                values[f"print_{key}"] = v
+        rms, coverage = _number(print_metrics.get("rms_mm")), _number(print_metrics.get("coverage"))
+        if rms is not None and coverage is not None:
+            values.update(print_episodes=1, print_rms_mm=rms, print_coverage=coverage)
     for key, v in values.items():
-        metrics_logger.log_value(key, v, reduce="mean", window=EPISODE_WINDOW)
+        metrics_logger.log_value(key, v, reduce="sum")
 
 
 def _mean_std_filter(env: Any = None, spaces: Any = None, device: Any = None) -> Any:
@@ -219,6 +220,12 @@ def _number(x: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def _ratio(total: Any, count: Any) -> float | None:
+    """total / count, or None without a count."""
+    t, c = _number(total), _number(count)
+    return None if t is None or not c else t / c
+
+
 def iteration_record(result: dict[str, Any]) -> dict[str, Any]:
     """The figures of one ``algo.train()`` result that the metrics JSON keeps."""
     runners = result.get("env_runners", {})
@@ -228,16 +235,20 @@ def iteration_record(result: dict[str, Any]) -> dict[str, Any]:
     lifetime_agent_steps = runners.get("num_agent_steps_sampled_lifetime", 0)
     if isinstance(lifetime_agent_steps, dict):
         lifetime_agent_steps = sum(lifetime_agent_steps.values())
+    n = _number(runners.get("fleet_episodes"))
     return {
         "iteration": int(result.get("training_iteration", 0)),
-        "episode_return_mean": _number(runners.get("episode_return_mean")),
+        "episode_return_mean": _number(runners.get("episode_return_mean")),  # RLlib's, smoothed by its window
         "episode_len_mean": _number(runners.get("episode_len_mean")),
         "agent_episode_return_mean": {k: _number(v) for k, v in sorted(agent_returns.items())},
         "agent_episode_len_mean": {k: _number(v) for k, v in sorted(agent_steps.items())},
-        "uav_failures_mean": _number(runners.get("uav_failures")),
-        "uav_finished_mean": _number(runners.get("uav_finished")),
-        "print_rms_mm_mean": _number(runners.get("print_rms_mm")),
-        "print_coverage_mean": _number(runners.get("print_coverage")),
+        # means over the episodes that ended in this iteration (on_episode_end's sums)
+        "iter_episodes": int(n or 0),
+        "iter_episode_return_mean": _ratio(runners.get("fleet_return"), n),
+        "iter_uav_failures_mean": _ratio(runners.get("uav_failures"), n),
+        "iter_uav_finished_mean": _ratio(runners.get("uav_finished"), n),
+        "iter_print_rms_mm_mean": _ratio(runners.get("print_rms_mm"), runners.get("print_episodes")),
+        "iter_print_coverage_mean": _ratio(runners.get("print_coverage"), runners.get("print_episodes")),
         "num_episodes": int(runners.get("num_episodes", 0) or 0),
         "num_episodes_lifetime": int(runners.get("num_episodes_lifetime", 0) or 0),
         "env_steps_sampled": int(runners.get("num_env_steps_sampled", 0) or 0),
@@ -284,7 +295,7 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
         for _ in range(s.iterations):
             rec = iteration_record(algo.train())
             records.append(rec)
-            ret = rec["episode_return_mean"]
+            ret = rec["iter_episode_return_mean"]
             log(f"iteration {rec['iteration']}: episode return mean "
                 f"{'-' if ret is None else f'{ret:.4g}'}, {rec['env_steps_sampled_lifetime']} env steps, "
                 f"{rec['time_this_iter_s'] or 0:.1f} s")

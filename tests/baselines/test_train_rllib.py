@@ -113,7 +113,9 @@ def test_smoke_training_changes_the_shared_policy(tmp_path):
     head = before["pi.net.mlp.0.bias"]  # mean (6) then log std (6) of the Gaussian residual
     assert np.allclose(head[6:], -1.0) and not np.any(before["pi.net.mlp.0.weight"][6:])  # log_std_init
     assert any(r["episode_return_mean"] is not None for r in result.iterations)
-    assert all(r["num_episodes"] >= 1 for r in result.iterations)  # episodes end within a 700-step sample
+    assert all(r["iter_episodes"] >= 1 for r in result.iterations)  # episodes end within a 700-step sample
+    assert all(r["iter_episode_return_mean"] is not None for r in result.iterations)
+    assert all(r["iter_uav_finished_mean"] is not None for r in result.iterations)
     saved = json.loads(result.metrics_path.read_text())
     assert [r["iteration"] for r in saved["iterations"]] == [1, 2]
     assert saved["iterations"][-1]["env_steps_sampled_lifetime"] >= 1400
