@@ -34,6 +34,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "training": ["bench_training.py"],
     "multidof_overhang": ["bench_multidof_overhang.py", "--slice"],
     "recording": ["bench_recording.py", "--seconds", "40", "--repeat", "5"],
+    "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }
 
 
