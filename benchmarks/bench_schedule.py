@@ -1,10 +1,15 @@
 """Fleet schedule figures: parallel vs the paper's sequential makespan, and the lower bound.
 
     python benchmarks/bench_schedule.py            # dome (8 UAVs x 4 L) and shelter (configs/shelter.yaml)
+    python benchmarks/run_all.py --only schedule   # the same, its output into benchmarks/results/schedule.txt
     python benchmarks/bench_schedule.py --only shelter
     python benchmarks/bench_schedule.py --only plain    # the shelter chunked without the schedule-aware term
     python benchmarks/bench_schedule.py --only tank     # the shelter in one chunk per tank (8 L), as before
 
+Each case runs exactly what ``aerial-print plan --config <its config> --slice`` runs
+(:func:`aerial_print_env.cli.plan.run_plan`: chunk, write and read back ``plan.json``, slice, schedule
+with G-code print times), so the "as configured" rows are the CLI's figures; its files go to
+``runs/bench_schedule/<case>`` and the shelter's Gantt chart to ``docs/img/shelter_gantt.png``.
 Each case is chunked once (``plain``: the shelter chunked with search.weight_concurrency = 0;
 ``tank``: the shelter chunked without search.max_chunk_volume_l, one 8 L chunk per UAV, with the
 concurrency weight of that setting, 0.3, whose sequential makespan is the paper's baseline without
@@ -26,31 +31,35 @@ import argparse
 import time
 from pathlib import Path
 
+from aerial_print_env.cli.common import mesh_from_args
+from aerial_print_env.cli.plan import run_plan
 from aerial_print_env.config import Config, load_config
 from aerial_print_env.config.schema import merge, to_mapping
-from aerial_print_env.geometry import builtin_mesh, chunk_mesh
 from aerial_print_env.planning import TaskGraph, build_task_graph, violations
 
 ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "runs" / "bench_schedule"
+GANTT = ROOT / "docs" / "img" / "shelter_gantt.png"
 SMALL_AIRFRAME = {"fleet": {"uav": to_mapping(load_config().fleet.uav)}}
 NO_SEPARATION = {"schedule": {"ignore_separation": True}}
 
 
-def cases() -> dict[str, tuple[str, Config, list[tuple[str, dict]]]]:
-    dome = load_config(ROOT / "configs" / "dome.yaml")  # the paper's case: 8 UAVs x 4 L
-    shelter = load_config(ROOT / "configs" / "shelter.yaml")
-    plain = load_config(ROOT / "configs" / "shelter.yaml", overrides={"search": {"weight_concurrency": 0.0}})
-    tank = load_config(ROOT / "configs" / "shelter.yaml",
-                       overrides={"search": {"max_chunk_volume_l": 0.0, "weight_concurrency": 0.3}})
+def cases() -> dict[str, tuple[Path, Config, list[tuple[str, dict]]]]:
+    """Per case: its config file, the config (file plus overrides, as the CLI loads it) and its variants."""
+    dome_yaml, shelter_yaml = ROOT / "configs" / "dome.yaml", ROOT / "configs" / "shelter.yaml"
+    dome = load_config(dome_yaml)  # the paper's case: 8 UAVs x 4 L
+    shelter = load_config(shelter_yaml)
+    plain = load_config(shelter_yaml, overrides={"search": {"weight_concurrency": 0.0}})
+    tank = load_config(shelter_yaml, overrides={"search": {"max_chunk_volume_l": 0.0, "weight_concurrency": 0.3}})
     return {
-        "dome": ("dome", dome, [("as configured", {}), ("no separation (DAG only)", NO_SEPARATION)]),
-        "shelter": ("shelter", shelter, [
+        "dome": (dome_yaml, dome, [("as configured", {}), ("no separation (DAG only)", NO_SEPARATION)]),
+        "shelter": (shelter_yaml, shelter, [
             ("as configured", {}),
             ("default airframe (lifts 4 L, not 8)", SMALL_AIRFRAME),
             ("no separation (DAG only)", NO_SEPARATION),
         ]),
-        "plain": ("shelter", plain, [("chunker without schedule term", {})]),
-        "tank": ("shelter", tank, [("one chunk per tank (8 L)", {})]),
+        "plain": (shelter_yaml, plain, [("chunker without schedule term", {})]),
+        "tank": (shelter_yaml, tank, [("one chunk per tank (8 L)", {})]),
     }
 
 
@@ -91,19 +100,29 @@ def row(case: str, label: str, n_chunks: int, tg: TaskGraph, plan_s: float) -> d
     }
 
 
-def run(case: str, mesh_name: str, cfg: Config, variants: list[tuple[str, dict]]) -> list[dict]:
-    mesh = builtin_mesh(mesh_name)
+def run(case: str, config_path: Path, cfg: Config, variants: list[tuple[str, dict]],
+        out: Path = OUT, gantt: Path | None = None) -> list[dict]:
+    """Plan ``case`` as ``aerial-print plan --config config_path --slice`` does (into ``out / case``), then
+    schedule the same plan and G-code under each what-if variant; one row per variant."""
+    mesh = mesh_from_args(argparse.Namespace(config=config_path), cfg)
     t0 = time.perf_counter()
-    plan = chunk_mesh(mesh, cfg)
-    chunk_s = time.perf_counter() - t0
+    planned = run_plan(cfg, out / case, mesh=mesh, slice_gcode=True, pictures=False)
+    plan_s = time.perf_counter() - t0
+    plan = planned.plan
     print(f"{case}: {mesh.volume * 1e3:.1f} L, fleet {cfg.fleet.count} x {cfg.fleet.capacity_l[0]:g} L,"
-          f" {len(plan.chunks)} chunks in {chunk_s:.1f} s", flush=True)
+          f" {len(plan.chunks)} chunks, chunked, sliced and scheduled in {plan_s:.1f} s", flush=True)
+    if gantt is not None:
+        from aerial_print_env.planning.render import render_gantt
+
+        render_gantt(planned.taskgraph, gantt)
     rows = []
     base = to_mapping(cfg)
     for label, override in variants:
-        vcfg = load_config(overrides=merge(base, override)) if override else cfg
+        if not override:
+            rows.append(row(case, label, len(plan.chunks), planned.taskgraph, plan_s))
+            continue
         t1 = time.perf_counter()
-        tg = build_task_graph(plan, vcfg)
+        tg = build_task_graph(plan, load_config(overrides=merge(base, override)), planned.toolpaths)
         rows.append(row(case, label, len(plan.chunks), tg, time.perf_counter() - t1))
     return rows
 
@@ -111,8 +130,11 @@ def run(case: str, mesh_name: str, cfg: Config, variants: list[tuple[str, dict]]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=sorted(cases()), action="append")
+    ap.add_argument("--out", type=Path, default=OUT, help="folder of each case's plan, G-code and schedule")
+    ap.add_argument("--gantt", type=Path, default=GANTT, help="where the shelter's Gantt chart goes")
     args = ap.parse_args()
-    rows = [r for n, c in cases().items() if not args.only or n in args.only for r in run(n, *c)]
+    rows = [r for n, c in cases().items() if not args.only or n in args.only
+            for r in run(n, *c, out=args.out, gantt=args.gantt if n == "shelter" else None)]
     print(f"\n{'case':8} {'variant':36} {'chunks':>6} {'edges':>5} {'conflicts':>9} {'D m':>5} {'par h':>6} "
           f"{'seq h':>6} {'seq/par':>7} {'LB h':>6} {'CP h':>6} {'work h':>6} {'1-mach h':>8} {'alpha h':>7} "
           f"{'frac h':>6} "
@@ -129,8 +151,9 @@ def main() -> None:
           " conflicting chunks, alpha: sets of which at most alpha chunks print at once, frac: the fractional"
           " colouring of such sets, conflicts and ancestry counted); gap = parallel / LB - 1;"
           " seq/LB caps the ratio any schedule can reach;"
-          " most: chunks printing at once at most; shared: print time spent alongside another print."
-          " Times inflated by other load on the machine.")
+          " most: chunks printing at once at most; shared: print time spent alongside another print;"
+          " print times from the G-code; plan s: chunk + slice + schedule for the configured row, schedule"
+          " alone for the others (wall times, inflated by other load on the machine).")
     tank = next((r for r in rows if r["case"] == "tank"), None)
     for r in rows:
         if r["label"] not in ("as configured", "chunker without schedule term", "one chunk per tank (8 L)"):

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
 from aerial_print_env.cli.main import main
+from aerial_print_env.config import load_config
 from aerial_print_env.geometry import save_plan
 from aerial_print_env.planning import TaskGraph, violations
 
@@ -68,3 +71,46 @@ def test_plan_with_slice_uses_gcode_times(tmp_path) -> None:
     assert sorted(p.name for p in (out / "gcode").glob("chunk_*.gcode")) == [f"chunk_{i}.gcode" for i in range(4)]
     estimate = 2e-3 / (0.010 * 0.006 * 0.1)  # 2 L at the default bead section and speed
     assert all(c["print_s"] > 0.9 * estimate for c in doc["chunks"])  # walls, infill and travel at G-code feeds
+
+
+SMALL_CONFIG = """\
+mesh: box
+fleet:
+  count: 4
+  capacity_l: [7]
+search:
+  max_rounds: 20
+schedule:
+  search_evaluations: 20
+  priority_passes: 5
+  order_evaluations: 20
+  order_restarts: 2
+"""
+
+
+def _bench_schedule() -> ModuleType:
+    """benchmarks/bench_schedule.py as a module (the benchmarks folder is not a package)."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_schedule.py"
+    spec = importlib.util.spec_from_file_location("bench_schedule", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_benchmark_reports_the_cli_figures(tmp_path, capsys) -> None:
+    """The schedule benchmark runs ``aerial-print plan --config FILE --slice``'s own code path: on the
+    same config it reports the makespans and bound the CLI writes, from the same schedule."""
+    config = tmp_path / "small.yaml"
+    config.write_text(SMALL_CONFIG)
+    out = tmp_path / "cli"
+    assert main(["plan", "--config", str(config), "--slice", "--out", str(out), "--quiet", "--no-pictures"]) == 0
+    doc = json.loads((out / "schedule.json").read_text())
+    assert doc["durations"] == "toolpath"
+    bench = _bench_schedule()
+    [row] = bench.run("small", config, load_config(config), [("as configured", {})], out=tmp_path / "bench")
+    assert row["par_h"] * 3600 == pytest.approx(doc["makespan_s"], rel=1e-12)
+    assert row["seq_h"] * 3600 == pytest.approx(doc["sequential_makespan_s"], rel=1e-12)
+    assert row["lb_h"] * 3600 == pytest.approx(doc["lower_bound_s"], rel=1e-12)
+    bench_doc = json.loads((tmp_path / "bench" / "small" / "schedule.json").read_text())
+    assert [(c["id"], c["uav"], c["start_s"]) for c in bench_doc["chunks"]] == \
+        [(c["id"], c["uav"], c["start_s"]) for c in doc["chunks"]]

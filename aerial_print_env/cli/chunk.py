@@ -5,6 +5,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    import trimesh
+
+    from ..config import Config
     from ..geometry.plan import ChunkPlan
 
 import argparse
@@ -40,18 +43,20 @@ def format_table(plan: "ChunkPlan") -> str:
     return "\n".join(lines)
 
 
-def handler(args: argparse.Namespace) -> int:
-    """Run the chunker and write ``plan.json``, ``chunks/*.stl``, ``chunks.png`` and ``tree.png``."""
-    from ..geometry import chunk_mesh, save_plan
+def chunk_to(mesh: "trimesh.Trimesh", config: "Config", out: Path, *, pictures: bool = True,
+             progress: bool = True) -> tuple["ChunkPlan", list[Path]]:
+    """Chunk ``mesh`` for ``config`` and write ``plan.json``, ``chunks/*.stl`` (and the PNGs) to ``out``.
 
-    config = config_from_args(args)
-    mesh = mesh_from_args(args, config)
+    The one chunking path of the CLI, ``aerial-print plan`` and the benchmarks, so their figures agree.
+    Returns the plan and the paths written.
+    """
+    from ..geometry import chunk_mesh, save_plan
     from ..geometry.cost import fewest_equal_chunks
 
     material = float(mesh.volume) * config.search.material_factor
     fits = material <= config.fleet.total_capacity_m3
     expected = fewest_equal_chunks(material, config.fleet.capacities_m3) if fits else 1
-    bar = tqdm(total=max(1, expected - 1), desc="chunking (cuts)", unit="round", disable=args.quiet, leave=False)
+    bar = tqdm(total=max(1, expected - 1), desc="chunking (cuts)", unit="round", disable=not progress, leave=False)
 
     def on_round(i: int, tree: object) -> None:
         if bar.n >= bar.total:
@@ -63,12 +68,20 @@ def handler(args: argparse.Namespace) -> int:
         plan = chunk_mesh(mesh, config, on_round=on_round)
     finally:
         bar.close()
-    save_plan(plan, args.out)
-    print(format_table(plan))
-    written = [args.out / "plan.json", args.out / "chunks"]
-    if not args.no_pictures:
+    save_plan(plan, out)
+    written = [out / "plan.json", out / "chunks"]
+    if pictures:
         from ..geometry.render import render_chunks, render_tree
 
-        written += [render_chunks(plan, args.out / "chunks.png"), render_tree(plan, args.out / "tree.png")]
+        written += [render_chunks(plan, out / "chunks.png"), render_tree(plan, out / "tree.png")]
+    return plan, written
+
+
+def handler(args: argparse.Namespace) -> int:
+    """Run the chunker and write ``plan.json``, ``chunks/*.stl``, ``chunks.png`` and ``tree.png``."""
+    config = config_from_args(args)
+    plan, written = chunk_to(mesh_from_args(args, config), config, args.out, pictures=not args.no_pictures,
+                             progress=not args.quiet)
+    print(format_table(plan))
     print("wrote " + ", ".join(str(w) for w in written))
     return 0

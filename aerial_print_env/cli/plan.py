@@ -3,7 +3,17 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Callable
+
+if TYPE_CHECKING:
+    import trimesh
+
+    from ..config import Config
+    from ..geometry.plan import ChunkPlan
+    from ..planning import TaskGraph
+    from ..slicing.toolpath import Toolpath
 
 from .common import add_config_args, add_mesh_args, config_from_args
 
@@ -29,7 +39,7 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 3600:.2f} h" if seconds >= 3 * 3600 else f"{seconds / 60:.1f} min"
 
 
-def format_table(tg) -> str:  # noqa: ANN001
+def format_table(tg: "TaskGraph") -> str:
     """The schedule as a text table: chunk, UAV, print start and end, what it rests on."""
     lines = [f"{'chunk':>5}  {'UAV':>3}  {'start':>10}  {'end':>10}  {'material [L]':>12}  depends on"]
     for t, s in sorted(zip(tg.tasks, tg.schedule.slots), key=lambda ts: ts[1].start_s):
@@ -45,32 +55,66 @@ def format_table(tg) -> str:  # noqa: ANN001
     return "\n".join(lines)
 
 
-def handler(args: argparse.Namespace) -> int:
-    """Chunk (or load a plan), optionally slice, schedule, write schedule.json and the pictures."""
+@dataclass(frozen=True)
+class PlanRun:
+    """What one ``aerial-print plan`` run made: the plan (as read back from ``plan.json``), the G-code
+    toolpaths when sliced (chunk id -> Toolpath, else None), the task graph and the files written."""
+
+    plan: "ChunkPlan"
+    toolpaths: "dict[int, Toolpath] | None"
+    taskgraph: "TaskGraph"
+    written: list[Path]
+
+
+def run_plan(config: "Config", out: Path, *, mesh: "trimesh.Trimesh | None" = None, plan_dir: Path | None = None,
+             slice_gcode: bool = False, mode: str | None = None, pictures: bool = True,
+             progress: bool = False, echo: Callable[[str], None] | None = None) -> PlanRun:
+    """Chunk ``mesh`` (or load the plan in ``plan_dir``), optionally slice it, schedule it on the fleet
+    and write ``schedule.json`` (and the PNGs) to ``out``.
+
+    This is the whole of ``aerial-print plan`` short of parsing its options, so that the benchmarks
+    call the very code the CLI runs: the chunked plan is written and read back (``plan.json``) before it
+    is sliced and scheduled, and print times come from the G-code when ``slice_gcode``, else from the
+    material. ``echo`` receives the chunker's table and file list, as the CLI prints them.
+    """
     from ..geometry.plan_io import load_plan
     from ..planning import build_task_graph
     from ..planning.render import render_gantt, render_taskgraph
-    from . import chunk
+    from .chunk import chunk_to, format_table as chunk_table
 
-    config = config_from_args(args)
-    if args.plan is not None:
-        plan = load_plan(args.plan)
-        args.out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    if plan_dir is not None:
+        plan = load_plan(plan_dir)
+        out.mkdir(parents=True, exist_ok=True)
     else:
-        status = chunk.handler(args)
-        if status:
-            return status
-        plan = load_plan(args.out)
+        if mesh is None:
+            raise ValueError("run_plan needs a mesh to chunk or a plan_dir to load")
+        chunked, files = chunk_to(mesh, config, out, pictures=pictures, progress=progress)
+        if echo is not None:
+            echo(chunk_table(chunked))
+            echo("wrote " + ", ".join(str(w) for w in files))
+        plan = load_plan(out)
     toolpaths = None
-    if args.slice:
+    if slice_gcode:
         from ..slicing import read_gcode, slice_plan
 
-        files = slice_plan(plan, config.slicer, args.out, preview=not args.no_pictures, progress=not args.quiet)
-        toolpaths = {cid: read_gcode(path) for cid, path in files.items()}
-    tg = build_task_graph(plan, config, toolpaths, mode=args.mode, progress=not args.quiet)
-    written = [tg.save(args.out / "schedule.json")]
-    if not args.no_pictures:
-        written += [render_taskgraph(tg, args.out / "taskgraph.png"), render_gantt(tg, args.out / "gantt.png")]
-    print(format_table(tg))
-    print("wrote " + ", ".join(str(w) for w in written))
+        gcode = slice_plan(plan, config.slicer, out, preview=pictures, progress=progress)
+        toolpaths = {cid: read_gcode(path) for cid, path in gcode.items()}
+    tg = build_task_graph(plan, config, toolpaths, mode=mode, progress=progress)
+    written.append(tg.save(out / "schedule.json"))
+    if pictures:
+        written += [render_taskgraph(tg, out / "taskgraph.png"), render_gantt(tg, out / "gantt.png")]
+    return PlanRun(plan, toolpaths, tg, written)
+
+
+def handler(args: argparse.Namespace) -> int:
+    """Chunk (or load a plan), optionally slice, schedule, write schedule.json and the pictures."""
+    from .common import mesh_from_args
+
+    config = config_from_args(args)
+    mesh = None if args.plan is not None else mesh_from_args(args, config)
+    run = run_plan(config, args.out, mesh=mesh, plan_dir=args.plan, slice_gcode=args.slice, mode=args.mode,
+                   pictures=not args.no_pictures, progress=not args.quiet, echo=print)
+    print(format_table(run.taskgraph))
+    print("wrote " + ", ".join(str(w) for w in run.written))
     return 0

@@ -37,9 +37,19 @@ class ScheduleConfig:
     order_evaluations: int = bounded(3000, lo=0, hi=10_000_000,
                                      doc="schedules the local search over the priority order may evaluate"
                                          " (0: none)")
+    order_temperature_s: float = bounded(0.0, lo=0.0,
+                                         doc="initial temperature of the order search's simulated annealing, s"
+                                             " (a move that lengthens the makespan by d is kept with probability"
+                                             " exp(-d / T), T cooling linearly to 0); 0: plain descent")
+    order_window: int = bounded(0, lo=0, hi=1_000_000,
+                                doc="the order search moves a chunk at most this many places (0: anywhere)")
+    order_uavs: str = choice("free", ("free", "fixed"),
+                             doc="UAVs in the order search: free (each decoded schedule gives every chunk the"
+                                 " nearest UAV free when it can start, within the tanks) or fixed (the"
+                                 " assignment search's)")
     order_restarts: int = bounded(1, lo=1, hi=10_000,
-                                  doc="independent order searches from the same start (seeds seed, seed + 1,"
-                                      " ...), the best kept")
+                                  doc="order searches one after another, each from the best schedule so far"
+                                      " (seeds seed, seed + 1, ...; with annealing, each one reheats)")
     seed: int = bounded(0, lo=0, doc="seed of the priority perturbations and of the order search")
     search_time_limit_s: float = bounded(60.0, lo=0.0, lo_open=True,
                                          doc="safety cap on the local search; reaching it makes results"

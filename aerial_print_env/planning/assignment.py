@@ -52,6 +52,24 @@ def packable(problem: Problem, time_limit_s: float) -> Callable[[list[int], np.n
     return check
 
 
+def quick_packable(problem: Problem, time_limit_s: float) -> Callable[[list[int], np.ndarray], bool]:
+    """:func:`packable` with a sufficient test first: each UAV takes at least floor(left / largest chunk
+    left) of any of the chunks left, so when those counts add up to the chunks left they pack without
+    a search. Only when that test fails is the exact (time-limited) packing asked, so a list schedule
+    that picks its own UAVs stays fast, and its result independent of the machine's speed, whenever
+    the tanks have room to spare (the shelter: three chunks fit any tank)."""
+    exact = packable(problem, time_limit_s)
+
+    def check(rest: list[int], left: np.ndarray) -> bool:
+        sizes = problem.material_m3[rest]
+        largest = float(sizes.max()) if len(sizes) else 0.0
+        if largest <= 0.0 or np.floor(np.maximum(left, 0.0) * (1 + 1e-9) / largest).sum() >= len(rest):
+            return True
+        return exact(rest, left)
+
+    return check
+
+
 def _moves(problem: Problem, a: tuple[int, ...], order: Sequence[int]) -> list[tuple[int, ...]]:
     """Every neighbour of ``a`` by one move or one swap that keeps all UAVs within their material."""
     used = np.zeros(problem.k)

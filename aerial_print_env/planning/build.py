@@ -12,7 +12,7 @@ from tqdm.auto import tqdm
 from ..config import Config, ScheduleConfig
 from ..geometry.plan import ChunkPlan
 from ..slicing.toolpath import Toolpath
-from .assignment import exact_assignment, improve, packable
+from .assignment import exact_assignment, improve, packable, quick_packable
 from .dependencies import build_dependency_graph, check_print_order, print_order
 from .durations import approach_point, estimate_print_time, print_time_flown, print_time_from_toolpath, transit_times
 from .errors import PlanningError
@@ -137,10 +137,12 @@ def build_task_graph(
         if mode == "parallel":
             chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1),
                                         bases=(conflict_priority(problem),))
-            start = chosen
-            for r in range(sc.order_restarts):
-                found = order_search(problem, best, start, sc.order_evaluations, sc.seed + r,
-                                     on_eval=lambda: bar.update(1))
+            fixed = best if sc.order_uavs == "fixed" else None
+            check = quick_packable(problem, min(sc.pack_time_limit_s, 1.0))
+            for r in range(sc.order_restarts):  # each search goes on from the best schedule so far
+                found = order_search(problem, fixed, chosen, sc.order_evaluations, sc.seed + r,
+                                     on_eval=lambda: bar.update(1), packable=check,
+                                     temperature_s=sc.order_temperature_s, window=sc.order_window)
                 if found.makespan < chosen.makespan:
                     chosen = found
             if chosen.makespan > sequential.makespan:

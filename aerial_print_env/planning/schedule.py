@@ -39,12 +39,25 @@ class Timing:
 
 
 def _earliest(t0: float, forbidden: list[tuple[float, float]]) -> float:
-    """The earliest t >= t0 outside every open interval of ``forbidden``."""
-    candidates = sorted({t0, *(hi for lo, hi in forbidden if hi > t0)})
-    for t in candidates:
-        if all(not (lo + _EPS < t < hi - _EPS) for lo, hi in forbidden):
-            return t
-    raise AssertionError("no feasible start time")  # the largest interval end is always feasible
+    """The earliest t >= t0 outside every open interval of ``forbidden``.
+
+    A sweep over the intervals by their start: an interval that holds the current t pushes t to its
+    end; once an interval starts at or after t, so do all later ones, and t is free. O(F log F),
+    which matters because every list-scheduling step calls this once per candidate UAV.
+    """
+    t = t0
+    for lo, hi in sorted(forbidden):
+        if lo + _EPS >= t:
+            break
+        if hi - _EPS > t:
+            t = hi
+    return t
+
+
+def _free(s: float, busy: list[tuple[float, float]], before: float, after: float) -> bool:
+    """Whether a job flying in ``before`` s ahead of print start ``s`` and back ``after`` s after it
+    overlaps none of a UAV's ``busy`` (depart, return) windows."""
+    return all(not (lo - after + _EPS < s < hi + before - _EPS) for lo, hi in busy)
 
 
 def list_schedule(
@@ -71,32 +84,51 @@ def list_schedule(
     waiting = [len(p) for p in problem.preds]
     ready = [(-prio[i], i) for i in range(n) if waiting[i] == 0]
     heapq.heapify(ready)
+    if assignment is None:
+        T_max = T.max(axis=1)
+        by_transit = np.argsort(T, axis=1, kind="stable")
     while ready:
         _, i = heapq.heappop(ready)
         p = P[i]
         t_dep = max((end[j] for j in problem.preds[i]), default=0.0)
         clash = [(start[j] - p, end[j]) for j in problem.conflicts[i] if done[j]]
-        if assignment is not None:
-            choices = [int(assignment[i])]
-        else:
-            choices = [q for q in range(k) if left[q] >= problem.material_m3[i] * (1 - 1e-9)]
+        need = problem.material_m3[i] * (1 - 1e-9)
+
+        def keeps_packable(q: int) -> bool:
+            if assignment is not None or packable is None:
+                return True
+            rest = [j for j in range(n) if not done[j] and j != i]
+            left_after = left.copy()
+            left_after[q] -= problem.material_m3[i]
+            return not rest or packable(rest, left_after)
+
         best: tuple[float, float, int] | None = None
-        options = []
-        for q in choices:
-            f, b = T[i, q], T[i, q]
-            forbidden = clash + [(lo - p - b, hi + f) for lo, hi in busy[q]]
-            s = _earliest(max(t_dep, f), forbidden)
-            options.append((s, s + p + b, q))
-        options.sort()
-        for s, r, q in options:
-            if assignment is None and packable is not None:
-                rest = [j for j in range(n) if not done[j] and j != i]
-                left_after = left.copy()
-                left_after[q] -= problem.material_m3[i]
-                if rest and not packable(rest, left_after):
-                    continue
-            best = (s, r, q)
-            break
+        if assignment is None and t_dep >= T_max[i]:
+            # Every UAV can be over the chunk by t_dep, so the least start on any UAV is the one the
+            # conflicts alone allow; the nearest UAV free around it (fewest seconds back, then lowest
+            # index) is the best option of the full comparison below, found without it.
+            s = _earliest(t_dep, clash)
+            for q in by_transit[i]:
+                f = T[i, q]
+                if left[q] >= need and (not busy[q] or _free(s, busy[q], f, p + f)):
+                    if keeps_packable(q):
+                        best = (s, s + p + f, int(q))
+                    break
+        if best is None:
+            choices = [int(assignment[i])] if assignment is not None else [q for q in range(k) if left[q] >= need]
+            options = []
+            alone: dict[float, float] = {}  # earliest start by the conflicts alone, per release time
+            for q in choices:
+                f = b = T[i, q]
+                t0 = max(t_dep, f)
+                if t0 not in alone:
+                    alone[t0] = _earliest(t0, clash)
+                s = alone[t0]  # the least start on any UAV: taken when UAV q is free around it
+                if busy[q] and not _free(s, busy[q], f, p + b):
+                    s = _earliest(t0, clash + [(lo - p - b, hi + f) for lo, hi in busy[q]])
+                options.append((s, s + p + b, q))
+            options.sort()
+            best = next(((s, r, q) for s, r, q in options if keeps_packable(q)), None)
         if best is None:
             raise ValueError(
                 f"no UAV can take chunk index {i} ({problem.material_m3[i] * 1e3:.3f} L) and leave the"
@@ -174,13 +206,21 @@ def perturbed_schedule(problem: Problem, assignment: tuple[int, ...], passes: in
     return best
 
 
-def order_search(problem: Problem, assignment: tuple[int, ...], start: Timing, evaluations: int, seed: int,
-                 on_eval: Callable[[], None] | None = None) -> Timing:
+def order_search(problem: Problem, assignment: tuple[int, ...] | None, start: Timing, evaluations: int, seed: int,
+                 on_eval: Callable[[], None] | None = None, packable: Packable | None = None,
+                 temperature_s: float = 0.0, window: int = 0) -> Timing:
     """Local search over the list scheduler's priority order, from the order of ``start``'s print starts.
 
-    Each step moves one chunk (seeded random) to another place in the order and list-schedules it;
-    a move is kept when the makespan does not grow (sideways moves let the search cross plateaus).
-    Bounded by ``evaluations`` schedules, so it is deterministic. The result is never worse than ``start``.
+    Each step moves one chunk (seeded random) to another place in the order (anywhere, or at most
+    ``window`` places away when ``window`` > 0) and list-schedules it; a move is kept when the makespan
+    does not grow (sideways moves let the search cross plateaus), or, with ``temperature_s`` > 0, with
+    probability exp(-growth / T), T cooling linearly from ``temperature_s`` to 0 over the evaluations
+    (simulated annealing: the single-move descent stalls where two chains must trade places, and a
+    few accepted setbacks let it reach such a trade). With ``assignment`` None each decoded schedule
+    also picks the UAVs (the nearest one free when the chunk can start, keeping the rest ``packable``),
+    so the order alone is searched. Bounded by ``evaluations`` schedules and seeded, so it is
+    deterministic whatever the machine's speed. The result is the best schedule seen, never worse
+    than ``start``.
     """
     n = problem.n
     order = [int(i) for i in np.lexsort((np.arange(n), start.start))]
@@ -188,15 +228,19 @@ def order_search(problem: Problem, assignment: tuple[int, ...], start: Timing, e
     def decode(seq: list[int]) -> Timing:
         prio = np.empty(n)
         prio[seq] = np.arange(n, 0, -1, dtype=float)
-        return list_schedule(problem, assignment, prio)
+        return list_schedule(problem, assignment, prio, packable)
 
     current = decode(order)
     best = current if current.makespan < start.makespan - _EPS else start
     if n < 2:
         return best
     rng = np.random.default_rng(seed)
-    for _ in range(evaluations):
-        i, j = (int(x) for x in rng.integers(n, size=2))
+    for e in range(evaluations):
+        if window > 0:
+            i = int(rng.integers(n))
+            j = min(max(i + int(rng.integers(-window, window + 1)), 0), n - 1)
+        else:
+            i, j = (int(x) for x in rng.integers(n, size=2))
         if i == j:
             continue
         cand = order.copy()
@@ -204,7 +248,9 @@ def order_search(problem: Problem, assignment: tuple[int, ...], start: Timing, e
         t = decode(cand)
         if on_eval is not None:
             on_eval()
-        if t.makespan <= current.makespan + _EPS:
+        growth = t.makespan - current.makespan
+        temperature = temperature_s * (1.0 - e / evaluations)
+        if growth <= _EPS or (temperature > 0 and rng.random() < np.exp(-growth / temperature)):
             order, current = cand, t
             if t.makespan < best.makespan - _EPS:
                 best = t

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerial_print_env.planning import PlanningError
-from aerial_print_env.planning.assignment import exact_assignment, improve, packable
+from aerial_print_env.planning.assignment import exact_assignment, improve, packable, quick_packable
 from aerial_print_env.planning.problem import Problem
 from aerial_print_env.planning.schedule import list_schedule
 
@@ -33,6 +33,18 @@ def test_packable_check() -> None:
     check = packable(p, 1.0)
     assert check([0, 1], np.array([1.0, 1.0]))
     assert not check([0, 1, 2], np.array([2.0, 0.5]))
+
+
+def test_quick_packable_agrees_with_the_exact_check() -> None:
+    """The counting shortcut only ever answers yes where the chunks do pack; otherwise the exact check."""
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        n, k = int(rng.integers(1, 7)), int(rng.integers(1, 4))
+        p = Problem(np.ones(n), np.ones((n, k)), rng.uniform(0.2, 1.0, n), np.full(k, 2.0),
+                    tuple(() for _ in range(n)), tuple(frozenset() for _ in range(n)))
+        rest = [i for i in range(n) if rng.random() < 0.8]
+        left = rng.uniform(0.0, 2.0, k)
+        assert quick_packable(p, 1.0)(rest, left) == packable(p, 1.0)(rest, left)
 
 
 def test_local_search_spreads_work_over_the_fleet() -> None:

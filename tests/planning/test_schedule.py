@@ -133,3 +133,38 @@ def test_order_search_finds_the_better_order() -> None:
     found = order_search(p, a, bad, evaluations=200, seed=0)
     assert found.makespan == pytest.approx(52) == pytest.approx(lower_bound(p).value)
     assert order_search(p, a, bad, evaluations=0, seed=0).makespan == pytest.approx(62)
+
+
+@settings(max_examples=40, deadline=None)
+@given(random_problem(), st.floats(0, 50), st.integers(0, 3))
+def test_order_search_with_free_uavs_and_annealing_keeps_every_rule(case, temperature, window) -> None:
+    """The order search that picks UAVs as it decodes, with annealing and a move window: every rule
+    holds (tanks included), the result is never worse than its start, and the same seed repeats it."""
+    p, a, conflicts = case
+    p = Problem(p.print_s, p.transit_s, p.material_m3, np.full(p.k, float(p.n)), p.preds, p.conflicts)
+    start = list_schedule(p, a)
+    found = order_search(p, None, start, 30, 3, temperature_s=temperature, window=window)
+    again = order_search(p, None, start, 30, 3, temperature_s=temperature, window=window)
+    assert found.makespan <= start.makespan + 1e-9
+    assert found.start.tolist() == again.start.tolist() and found.uav.tolist() == again.uav.tolist()
+    assert p.is_feasible(tuple(found.uav))
+    for i in range(p.n):
+        assert found.start[i] == pytest.approx(found.depart[i] + p.transit_s[i, found.uav[i]])
+        assert found.end[i] == pytest.approx(found.start[i] + p.print_s[i])
+        assert all(found.start[i] >= found.end[j] - 1e-9 for j in p.preds[i])
+        for j in range(i + 1, p.n):
+            if found.uav[i] == found.uav[j]:
+                assert found.ret[i] <= found.depart[j] + 1e-9 or found.ret[j] <= found.depart[i] + 1e-9
+    for i, j in conflicts:
+        assert found.end[i] <= found.start[j] + 1e-9 or found.end[j] <= found.start[i] + 1e-9
+    assert lower_bound(p).value <= found.makespan + 1e-6
+
+
+def test_free_uavs_take_the_nearest_free_one() -> None:
+    """Two chunks at once: each goes to the UAV whose pad is nearest among those free."""
+    p = problem([10, 10], [(), ()], k=3)
+    p = Problem(p.print_s, np.array([[3.0, 1.0, 2.0], [3.0, 1.0, 2.0]]), p.material_m3, p.capacities_m3,
+                p.preds, p.conflicts)
+    t = list_schedule(p, None)
+    assert sorted(t.uav.tolist()) == [1, 2]
+    assert t.makespan == pytest.approx(2 + 10 + 2)
