@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from aerial_print_env.cli.common import mesh_from_args
@@ -127,14 +128,26 @@ def run(case: str, config_path: Path, cfg: Config, variants: list[tuple[str, dic
     return rows
 
 
+def _run_case(name: str, out: Path, gantt: Path | None) -> list[dict]:
+    """One case by name (a top-level function, so that a process pool can run it)."""
+    return run(name, *cases()[name], out=out, gantt=gantt)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=sorted(cases()), action="append")
     ap.add_argument("--out", type=Path, default=OUT, help="folder of each case's plan, G-code and schedule")
     ap.add_argument("--gantt", type=Path, default=GANTT, help="where the shelter's Gantt chart goes")
+    ap.add_argument("--jobs", type=int, default=1, help="cases run at once, each in its own process (same figures)")
     args = ap.parse_args()
-    rows = [r for n, c in cases().items() if not args.only or n in args.only
-            for r in run(n, *c, out=args.out, gantt=args.gantt if n == "shelter" else None)]
+    names = [n for n in cases() if not args.only or n in args.only]
+    jobs = [(n, args.out, args.gantt if n == "shelter" else None) for n in names]
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            per_case = list(pool.map(_run_case, *zip(*jobs)))
+    else:
+        per_case = [_run_case(*job) for job in jobs]
+    rows = [r for case_rows in per_case for r in case_rows]
     print(f"\n{'case':8} {'variant':36} {'chunks':>6} {'edges':>5} {'conflicts':>9} {'D m':>5} {'par h':>6} "
           f"{'seq h':>6} {'seq/par':>7} {'LB h':>6} {'CP h':>6} {'work h':>6} {'1-mach h':>8} {'alpha h':>7} "
           f"{'frac h':>6} "

@@ -25,7 +25,7 @@ RESULTS = HERE / "results"
 #: name -> the benchmark's arguments (its script is HERE / the first item)
 BENCHMARKS: dict[str, list[str]] = {
     "chunker": ["bench_chunker.py", "--repeat", "1"],
-    "schedule": ["bench_schedule.py"],
+    "schedule": ["bench_schedule.py", "--jobs", "3"],  # its cases in 3 processes (the figures do not change)
     "slicer": ["bench_slicer.py", "--repeat", "3"],
     "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
     "env": ["bench_env.py"],

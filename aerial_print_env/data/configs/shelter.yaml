@@ -24,20 +24,21 @@
 # Chunk size. A tank is a capacity, not a chunk size: a UAV may print several chunks, its material
 # used up as it prints. What limits this print is D against the dome, not material: two chunks print
 # at once only when their footprints are D apart, so a chunk's own width adds to D, and near the top
-# (where everything lies within D of everything) smaller chunks let the cap be finished piece by piece
-# while the last of the walls below are still printing. Measured (same fleet, D, seed; parallel /
-# sequential / lower bound in hours, one order search): 52 x 8 L (one per tank, weight 0.3): 11.46 /
-# 20.01 / 9.99; weight 1.0: 104 x 4 L: 10.54 / 20.82 / 9.06; 156 x 2.66 L: 10.23 / 21.63 / 9.12
-# (10.13 with the schedule settings below); 208 x 2 L: 10.02 / 22.69 / 8.69. Each chunk costs one
-# more round trip from the 15 m pad ring (2 x 27 s at 0.5 m/s, 12 % of a 2.66 L chunk's 7.4 min
-# print), which is why the sequential figure grows; 3 L is the finest bound whose schedule stays
-# within 15 % of its lower bound (2 L: 15.3 %). The concurrency term's weight is 1.0 because with
-# 156 chunks each ground chunk earns it a third of what it did with 52; measured against weight 0 on
-# the same 3 L bound: 10.23 h against 10.37 h with one order search, but 10.13 h against 10.11 h
-# with the four below (benchmarks/bench_schedule.py, row "plain"), so at this chunk size the term
-# no longer shortens the schedule.
+# (where everything lies within D of everything) smaller chunks let the cap be finished piece by
+# piece while the last of the walls below are still printing. Measured (same fleet, D, seed;
+# parallel / sequential / lower bound in hours, one order search, print times estimated from the
+# material, as the benchmark did before it ran the CLI's sliced path; README for the G-code
+# figures): 52 x 8 L (one per tank, weight 0.3): 11.46 / 20.01 / 9.99; weight 1.0: 104 x 4 L: 10.54
+# / 20.82 / 9.06; 156 x 2.66 L: 10.23 / 21.63 / 9.12 (10.13 with the schedule settings then); 208 x
+# 2 L: 10.02 / 22.69 / 8.69. Each chunk costs one more round trip from the 15 m pad ring (2 x 27 s
+# at 0.5 m/s, 12 % of a 2.66 L chunk's 7.4 min print), which is why the sequential figure grows; 3 L
+# is the finest bound whose schedule stays within 15 % of its lower bound (2 L: 15.3 %). The
+# concurrency term's weight is 1.0 because with 156 chunks each ground chunk earns it a third of
+# what it did with 52; measured against weight 0 on the same 3 L bound: 10.23 h against 10.37 h with
+# one order search, but 10.13 h against 10.11 h with the four below (benchmarks/bench_schedule.py,
+# row "plain"), so at this chunk size the term no longer shortens the schedule.
 #
-#   aerial-print plan --config configs/shelter.yaml --out runs/shelter
+#   aerial-print plan --config configs/shelter.yaml --slice --out runs/shelter   # the README figures
 mesh: shelter
 fleet:
   count: 64
