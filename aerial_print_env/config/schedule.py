@@ -43,7 +43,7 @@ class ScheduleConfig:
                                              " exp(-d / T), T cooling linearly to 0); 0: plain descent")
     order_window: int = bounded(0, lo=0, hi=1_000_000,
                                 doc="the order search moves a chunk at most this many places (0: anywhere)")
-    order_uavs: str = choice("free", ("free", "fixed"),
+    order_uavs: str = choice("fixed", ("fixed", "free"),
                              doc="UAVs in the order search: free (each decoded schedule gives every chunk the"
                                  " nearest UAV free when it can start, within the tanks) or fixed (the"
                                  " assignment search's)")
