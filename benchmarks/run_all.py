@@ -33,6 +33,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
     "training": ["bench_training.py"],
     "multidof_overhang": ["bench_multidof_overhang.py", "--slice"],
+    "multidof": ["bench_multidof.py"],
     "recording": ["bench_recording.py", "--seconds", "40", "--repeat", "5"],
 }
 
