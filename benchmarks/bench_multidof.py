@@ -28,8 +28,12 @@ control (no residual), seed 0, run until the chunk's track ends. Reported from t
   high behind the nozzle tip along its tool axis, consecutive beads joined into straight strips.
   Planar layers on a wall leaning theta from vertical leave steps of +- (h / 2) sin(theta); the
   figure is the 95th percentile (and mean) of the magnitude, mm, capped at 1.5 w where no material
-  is near. ``surf p95 held`` is the same with the beads that fell removed (the surface as it would
-  stand), so staircase and lost material can be told apart;
+  is near. Fallen beads count where they were laid (what fell is the ``unsup`` column); ``mean held``
+  is the mean with them removed (the surface as it would stand). A bead cannot fill a corner:
+  within about w / 2 of a sharp edge of the chunk (its own edges and its seams with the cut planes)
+  the error is the bead's rounding, not the layers' staircase, so ``p95 faces`` is the p95 over the
+  points at least w / 2 from every edge where faces meet at more than 30 deg
+  (:func:`~aerial_print_env.sim.surface_error.edge_distance`): the staircase alone;
 * ``RMS mm``: the nozzle/bead deviation from the planned move (``rms_mm`` of
   :func:`aerial_print_env.envs.reward.episode_metrics`), and ``axis RMS``: the RMS angle between the
   flown and the planned tool axis while extruding, degrees;
@@ -37,7 +41,7 @@ control (no residual), seed 0, run until the chunk's track ends. Reported from t
 
 Targets (issue #13), checked and reported, not tuned for: with auto, unsupported material at most
 1 % on the bridge (the overhanging built-in) and at most half of planar's; surface-error p95 on the
-dome lower with auto than with planar.
+dome lower with auto than with planar (checked on the whole surface and off the edges).
 
     python benchmarks/bench_multidof.py [--builtins dome arch bridge] [--modes planar base-parallel auto]
         [--json benchmarks/results/multidof.json] [--figure docs/img/multidof_side_by_side.png]
@@ -64,7 +68,7 @@ from aerial_print_env.planning import build_task_graph
 from aerial_print_env.sim.metrics import PathDistance
 from aerial_print_env.sim.mission import Phase
 from aerial_print_env.sim.references import extrusion_arc, print_track
-from aerial_print_env.sim.surface_error import bead_segments, sample_surface, surface_deviation
+from aerial_print_env.sim.surface_error import bead_segments, edge_distance, sample_surface, surface_deviation
 from aerial_print_env.sim.world import FleetSim, rates
 from aerial_print_env.slicing.plan_slicer import slice_chunks
 from aerial_print_env.slicing.toolpath import Toolpath
@@ -104,11 +108,17 @@ def surface_error(chunk: Chunk, tp: Toolpath, centre: np.ndarray, ref: np.ndarra
     """Surface-error figures (mm) of a chunk's printed beads (in laying order), with and without the fallen ones."""
     pts, nrm = sample_surface(chunk.mesh, outer_surface(chunk), 0.5 * w, seed=SEED, max_points=20_000)
     axes = bead_axes(tp, ref)
-    out = {"surface_points": int(len(pts))}
+    faces = edge_distance(chunk.mesh, pts) >= 0.5 * w
+    out = {"surface_points": int(len(pts)), "surface_points_faces": int(faces.sum())}
+
+    def p95(x: np.ndarray) -> float:
+        return float(np.percentile(x, 95) * 1e3) if len(x) else 0.0
+
     for key, keep in (("", np.ones(len(centre), bool)), ("_held", ~fell)):
         a, b, d = bead_segments(centre[keep], axes[keep], max_gap=2.0 * spacing)
         dev = np.abs(surface_deviation(pts, nrm, a, b, d, w, h))
-        out[f"surf_p95_mm{key}"] = float(np.percentile(dev, 95) * 1e3) if len(dev) else 0.0
+        out[f"surf_p95_mm{key}"] = p95(dev)
+        out[f"surf_p95_faces_mm{key}"] = p95(dev[faces])
         out[f"surf_mean_mm{key}"] = float(dev.mean() * 1e3) if len(dev) else 0.0
     return out
 
@@ -177,7 +187,8 @@ def run(name: str, modes: tuple[str, ...]) -> tuple[dict, dict]:
 
 
 HEADER = (f"  {'mode':<14} {'plan ovh':>8} {'chunk ovh':>9} {'direction':<18} {'stair an':>8} {'unsup %':>7}"
-          f" {'surf p95':>8} {'surf mean':>9} {'p95 held':>8} {'RMS mm':>6} {'axis RMS':>8} {'sim s':>6}"
+          f" {'surf p95':>8} {'surf mean':>9} {'p95 faces':>9} {'mean held':>9} {'RMS mm':>6} {'axis RMS':>8}"
+          f" {'sim s':>6}"
           f" {'wall s':>6}")
 
 
@@ -185,8 +196,8 @@ def row_text(mode: str, r: dict) -> str:
     """One line of the table."""
     return (f"  {mode:<14} {r['overhang_cm2']:>8.1f} {r['chunk_overhang_cm2']:>9.1f} {r['chunk_direction']:<18}"
             f" {r['chunk_stair_analysis_mm']:>8.2f} {r['unsupported_pct']:>7.2f} {r['surf_p95_mm']:>8.2f}"
-            f" {r['surf_mean_mm']:>9.2f} {r['surf_p95_mm_held']:>8.2f} {r['rms_mm']:>6.2f}"
-            f" {r['tool_axis_rms_deg']:>8.2f} {r['sim_s']:>6.0f} {r['wall_s']:>6.0f}"
+            f" {r['surf_mean_mm']:>9.2f} {r['surf_p95_faces_mm']:>9.2f} {r['surf_mean_mm_held']:>9.2f}"
+            f" {r['rms_mm']:>6.2f} {r['tool_axis_rms_deg']:>8.2f} {r['sim_s']:>6.0f} {r['wall_s']:>6.0f}"
             + ("" if r["finished"] else "  NOT FINISHED") + (f"  crashes {r['crashes']}" if r["crashes"] else ""))
 
 
@@ -203,8 +214,10 @@ def targets(results: dict) -> list[str]:
                        f" -> {'met' if u <= p / 2 else 'MISSED'}")
     dome = results.get("dome", {}).get("modes", {})
     if "auto" in dome and "planar" in dome:
-        a, p = dome["auto"]["surf_p95_mm"], dome["planar"]["surf_p95_mm"]
-        out.append(f"dome surface-error p95 auto < planar: {a:.2f} mm vs {p:.2f} mm -> {'met' if a < p else 'MISSED'}")
+        for key, where in (("surf_p95_mm", "whole surface"), ("surf_p95_faces_mm", "off the edges")):
+            a, p = dome["auto"][key], dome["planar"][key]
+            out.append(f"dome surface-error p95 auto < planar ({where}): {a:.2f} mm vs {p:.2f} mm"
+                       f" -> {'met' if a < p else 'MISSED'}")
     return out
 
 
@@ -269,8 +282,8 @@ def main() -> None:
           f" overhang limit 45 deg; {os.cpu_count()} CPUs")
     print("# plan ovh: unsupported overhang of the whole plan (analysis), cm^2; chunk ovh, stair an: the printed"
           " chunk's overhang (cm^2) and analytic mean cusp (mm);")
-    print("# unsup %, surf p95/mean (mm), p95 held (fallen beads removed), RMS (nozzle/bead, mm), axis RMS (deg):"
-          " from the simulated print of that chunk")
+    print("# unsup %, surf p95/mean (mm), p95 faces (>= w/2 from sharp edges), mean held (fallen beads removed),"
+          " RMS (nozzle/bead, mm), axis RMS (deg): from the simulated print of that chunk")
     results = {}
     for name in args.builtins:
         t0 = time.perf_counter()

@@ -37,7 +37,7 @@ import trimesh
 from numba import njit
 from scipy.spatial import cKDTree
 
-__all__ = ["bead_segments", "inside_solid", "sample_surface", "surface_deviation"]
+__all__ = ["bead_segments", "edge_distance", "inside_solid", "sample_surface", "surface_deviation"]
 
 
 def bead_segments(centre: np.ndarray, axis: np.ndarray, group: np.ndarray | None = None,
@@ -183,3 +183,25 @@ def sample_surface(mesh: trimesh.Trimesh, faces: np.ndarray, spacing: float, see
     tri = mesh.triangles[pick]
     pts = tri[:, 0] + r1[:, None] * (tri[:, 1] - tri[:, 0]) + r2[:, None] * (tri[:, 2] - tri[:, 0])
     return pts, mesh.face_normals[pick]
+
+
+def edge_distance(mesh: trimesh.Trimesh, points: np.ndarray, angle_deg: float = 30.0, step: float = 1e-3) -> np.ndarray:
+    """Distance (M,), m, of each point to the nearest sharp edge of ``mesh`` (faces meeting at more than
+    ``angle_deg``, or an open boundary), to within ``step`` / 2 (the edges are sampled every ``step``).
+
+    Why: a bead of width w cannot fill a corner, so within about w / 2 of an edge (the chunk's own
+    edges and its seams with the cut planes) the surface error is the bead's rounding, not the
+    staircase of the layers; figures away from the edges isolate the staircase.
+    """
+    points = np.asarray(points, float).reshape(-1, 3)
+    sharp = mesh.face_adjacency_edges[mesh.face_adjacency_angles > np.radians(angle_deg)]
+    boundary = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+    edges = np.concatenate([sharp, mesh.edges_sorted[boundary]]) if len(boundary) else sharp
+    if not len(edges) or not len(points):
+        return np.full(len(points), np.inf)
+    a, b = mesh.vertices[edges[:, 0]], mesh.vertices[edges[:, 1]]
+    count = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / step).astype(np.int64), 1) + 1
+    seg = np.repeat(np.arange(len(edges)), count)
+    t = (np.arange(len(seg)) - np.repeat(np.cumsum(count) - count, count)) / (count[seg] - 1)
+    samples = a[seg] + t[:, None] * (b[seg] - a[seg])
+    return cKDTree(samples).query(points)[0]

@@ -87,3 +87,13 @@ def test_bead_segments_break_at_gaps_and_groups() -> None:
     assert np.allclose(d, [0, 0, 1])
     assert inside_solid(np.array([[0.0025, 0.004, -0.003], [0.0025, 0.006, -0.003], [0.05, 0, -0.003]]),
                         a, b, d, W, H).tolist() == [True, False, False]
+
+
+def test_edge_distance_on_a_box() -> None:
+    import trimesh
+
+    from aerial_print_env.sim.surface_error import edge_distance
+
+    box = trimesh.creation.box((1.0, 1.0, 1.0))
+    d = edge_distance(box, np.array([[0.5, 0.0, 0.0], [0.5, 0.4, 0.0], [0.5, 0.5, 0.5]]))
+    assert d == pytest.approx([0.5, 0.1, 0.0], abs=6e-4)
