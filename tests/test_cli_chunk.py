@@ -20,6 +20,10 @@ def test_chunk_builtin_writes_plan_and_pictures(tmp_path, capsys):
     for c in data["chunks"]:
         assert (out / c["stl"]).is_file()
     assert (out / "chunks.png").stat().st_size > 10000 and (out / "tree.png").is_file()
+    from aerial_print_env.config import load_config
+
+    made_with = load_config(out / "config.yaml")  # the settings the plan was made with, for simulate
+    assert made_with.fleet.count == 4 and made_with.fleet.capacity_l == (7.0,)
 
 
 def test_chunk_mesh_file_in_mm(tmp_path):

@@ -55,6 +55,7 @@ def chunk_to(mesh: "trimesh.Trimesh", config: "Config", out: Path, *, pictures: 
     The one chunking path of the CLI, ``aerial-print plan`` and the benchmarks, so their figures agree.
     Returns the plan and the paths written.
     """
+    from ..config import PLAN_CONFIG, save_config
     from ..geometry import chunk_mesh, save_plan
     from ..geometry.cost import fewest_equal_chunks
     from ..geometry.overhang import annotate_plan
@@ -76,7 +77,7 @@ def chunk_to(mesh: "trimesh.Trimesh", config: "Config", out: Path, *, pictures: 
         bar.close()
     plan = annotate_plan(plan, config.slicer)  # each chunk's overhang and build direction for slicer.mode
     save_plan(plan, out)
-    written = [out / "plan.json", out / "chunks"]
+    written = [out / "plan.json", out / "chunks", save_config(config, out / PLAN_CONFIG)]
     if pictures:
         from ..geometry.render import render_chunks, render_tree
 

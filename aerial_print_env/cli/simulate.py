@@ -27,7 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="folder with plan.json (and gcode/, schedule.json when present)")
     p.add_argument("--scenario", default="nominal",
                    help="nominal, disturbed, or a YAML file with a 'scenario' section (default: nominal)")
-    p.add_argument("--config", type=Path, help="YAML config (fleet, slicer, flight, ...); defaults otherwise")
+    p.add_argument("--config", type=Path, help="YAML config (fleet, slicer, flight, ...); default: the plan's own"
+                                                " PLAN_DIR/config.yaml (the settings it was made with), else the"
+                                                " defaults")
     p.add_argument("--seed", type=int, default=0, help="episode seed (wind gusts, sensor noise)")
     p.add_argument("--max-seconds", type=float, default=0.0, metavar="S",
                    help="stop after S simulated seconds (default: the schedule's time limit)")
@@ -39,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handler(args: argparse.Namespace) -> int:
-    from ..config import load_config
+    from ..config import PLAN_CONFIG, load_config
     from ..config.schema import merge
     from ..envs.common import scenario_overrides
 
@@ -51,7 +53,12 @@ def handler(args: argparse.Namespace) -> int:
         raise ValueError(f"--video-frames must be >= 1, got {args.video_frames}")
     over = merge(scenario_overrides(args.scenario), {"env": {"control_mode": "classical",
                                                              "max_episode_s": args.max_seconds}})
-    cfg = load_config(args.config, over)
+    config_path = args.config
+    if config_path is None and (args.plan_dir / PLAN_CONFIG).is_file():
+        config_path = args.plan_dir / PLAN_CONFIG
+        if not args.quiet:
+            print(f"using the plan's settings, {config_path} (--config to use others)")
+    cfg = load_config(config_path, over)
     name = cfg.scenario.name
     out = args.out or args.plan_dir / f"sim_{name}"
     out.mkdir(parents=True, exist_ok=True)

@@ -53,8 +53,25 @@ def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | N
     return from_mapping(Config, data)
 
 
+#: the name of the config a plan folder was made with (written by ``aerial-print chunk`` and ``plan``)
+PLAN_CONFIG = "config.yaml"
+
+
+def save_config(config: Config, path: str | Path) -> Path:
+    """Write ``config`` as YAML that :func:`load_config` reads back to an equal Config (whole, or absent)."""
+    import yaml
+
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("# the settings this plan was made with (aerial-print simulate uses them unless --config)\n"
+                   + yaml.safe_dump(to_mapping(config), sort_keys=False))
+    tmp.replace(path)
+    return path
+
+
 __all__ = [
     "CONFIG_DIR",
+    "PLAN_CONFIG",
     "LITRE",
     "ArmConfig",
     "Config",
@@ -74,5 +91,6 @@ __all__ = [
     "from_mapping",
     "load_config",
     "read_yaml",
+    "save_config",
     "to_mapping",
 ]

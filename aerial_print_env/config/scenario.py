@@ -62,7 +62,9 @@ class NoiseConfig:
 class FailureConfig:
     """When a UAV counts as failed: the limits of the site and of its attitude."""
 
-    site_radius: float = bounded(8.0, lo=0.0, lo_open=True, doc="horizontal distance from the origin, m")
+    site_radius: float = bounded(8.0, lo=0.0, lo_open=True,
+                                 doc="horizontal distance from the origin, m; the simulator widens it to the"
+                                     " pads' circle plus two UAV spans and 1 m when the pads lie farther out")
     ceiling: float = bounded(8.0, lo=0.0, lo_open=True, doc="highest allowed body altitude, m")
     max_tilt_deg: float = bounded(75.0, lo=0.0, hi=180.0, lo_open=True, doc="body z axis to world z, deg")
     ground_penetration: float = bounded(0.01, lo=0.0, doc="how far the nozzle tip may sink below the ground, m")

@@ -37,6 +37,7 @@ import numpy as np
 import trimesh
 
 from ..config import Config, ConfigError
+from ..config.scenario import FailureConfig
 from ..flight.arm import axis_angle_deg
 from ..flight.controller import SE3Controller
 from ..flight.kernel import OUT_WIDTH
@@ -190,6 +191,7 @@ class FleetSim:
         self._arm_q = np.ascontiguousarray(self.index.arm_qpos, dtype=np.int64)
         self._arm_v = np.ascontiguousarray(self.index.arm_qvel, dtype=np.int64)
         self.failure_every = max(1, int(round(FAILURE_CHECK_S / self.step_dt)))
+        self.failure_config = site_for_pads(config, np.asarray(graph.pads, float))
         self._dock_qpos = np.zeros((self.n, 7))
         self._dock_qpos[:, 0:3] = self.mission.docks  # a free joint's qpos: position, then quaternion
         self._dock_qpos[:, 3] = 1.0
@@ -450,7 +452,7 @@ class FleetSim:
         self._bad = bad
         self._steps += 1
         if self._steps % self.failure_every == 0 or not finite:
-            fc = self.config.scenario.failure
+            fc = self.failure_config
             code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle,
                                    self.mission.flying & self.alive, self.grid, nozzle_from_rows(self.last_rows),
                                    fc.ground_penetration, fc.ground_drop)
@@ -538,3 +540,13 @@ class FleetSim:
 
 
 __all__ = ["ChunkState", "FleetSim", "Measured", "Phase", "ideal_beads", "rates"]
+
+
+def site_for_pads(config: Config, pads: np.ndarray) -> "FailureConfig":
+    """The scenario's failure limits with the site widened to hold the pads: a UAV on its pad, or
+    climbing from it, never leaves the site (its radius is at least the pads' farthest distance plus
+    two UAV spans and 1 m)."""
+    fc = config.scenario.failure
+    far = float(np.max(np.linalg.norm(pads[:, :2], axis=1), initial=0.0)) if len(pads) else 0.0
+    need = far + 2.0 * config.fleet.uav.size + 1.0
+    return fc if fc.site_radius >= need else replace(fc, site_radius=need)

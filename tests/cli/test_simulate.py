@@ -67,3 +67,19 @@ def test_simulate_flies_base_parallel_and_auto_plans_with_the_actuated_arm(plan_
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["crashes"] == [] and doc["whole"]["beads"] > 0
     assert 0 <= doc["whole"]["tool_axis_rms_deg"] < 2.0
+
+
+def test_simulate_uses_the_settings_the_plan_was_made_with(plan_dir, tmp_path, capsys) -> None:
+    """A plan folder's config.yaml (written by chunk and plan) is simulate's default config."""
+    from aerial_print_env.config import PLAN_CONFIG, load_config, save_config
+
+    root, cfg = plan_dir
+    folder = tmp_path / "plan"
+    save_plan(stacked_plan(), folder)
+    save_config(load_config(cfg), folder / PLAN_CONFIG)
+    assert load_config(folder / PLAN_CONFIG) == load_config(cfg)  # the YAML reads back to the same settings
+    out = tmp_path / "out"
+    assert main(["simulate", str(folder), "--out", str(out), "--max-seconds", "2"]) == 0
+    assert "using the plan's settings" in capsys.readouterr().out
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["sim_seconds"] == pytest.approx(2.0, abs=0.05) and doc["crashes"] == []

@@ -204,3 +204,19 @@ def test_actuated_arm_follows_a_tilted_tool_axis(plan, tmp_path) -> None:
     assert max(angles) > 0.45  # the joint turned onto the axis
     m = tool_axis_metrics(sim)
     assert 0 < m["tool_axis_rms_deg"] < 1.5 and m["tool_axis_max_deg"] < 5.0
+
+
+def test_the_site_holds_the_pads() -> None:
+    """Pads farther out than the scenario's site radius widen the site, so no UAV leaves it on take-off."""
+    import numpy as np
+
+    from aerial_print_env.config import load_config
+    from aerial_print_env.sim.world import site_for_pads
+
+    cfg = load_config(None, {"scenario": {"failure": {"site_radius": 8.0}}})
+    near = np.array([[1.5, 0.0, 0.0], [0.0, -1.5, 0.0]])
+    assert site_for_pads(cfg, near).site_radius == 8.0
+    far = np.array([[15.0, 0.0, 0.0], [0.0, -15.0, 0.0]])
+    widened = site_for_pads(cfg, far)
+    assert widened.site_radius == pytest.approx(15.0 + 2 * cfg.fleet.uav.size + 1.0)
+    assert widened.ceiling == cfg.scenario.failure.ceiling
