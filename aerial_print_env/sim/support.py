@@ -15,6 +15,12 @@ in its footprint and lies there, spread over its footprint (its volume over the 
 area thick), so whatever is printed over it next has no
 support either (an overhang printed over nothing stays unsupported, layer after layer).
 
+Layers that are not horizontal (an arm following a tilted tool axis d): a bead not held from
+straight below is also held by the layer before it, which lies one layer height back along d: by
+the same rule applied to the footprint at p - h d, with material reaching the height of that
+point (the nozzle presses the bead onto that layer). A bead held by neither still falls straight
+down, under gravity, in its own column.
+
 What it does not model: material flowing sideways, bridging by surface tension, curing time,
 and material leaving the mapped area (beyond the part's bounding box plus a margin only the
 ground supports, and nothing is recorded there). Material laid beside an existing bead at the
@@ -82,11 +88,12 @@ def _top_below(lo, hi, count, i, j, bottom, below):
 
 
 @njit(cache=True, nogil=True)
-def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, height, tol, min_fraction, force,
-                 drop, unsupported):
+def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, axis, height, tol, min_fraction,
+                 force, drop, unsupported):
     """Settle the beads ``centres`` (M, 3) of ``volume`` (M,) in order (see the module docstring)
     into the map ``lo``/``hi``/``count``; ``query`` and ``occupy`` are the cell offsets of the
-    footprint that must support a bead and of the one it fills. Their fall goes into ``drop``
+    footprint that must support a bead and of the one it fills; ``axis`` (M, 3) each bead's layer
+    normal (the planned tool axis), along which the layer below it lies. Their fall goes into ``drop``
     (M,) and the unsupported flag into ``unsupported`` (M,). With ``force`` every bead counts as
     supported (a part printed before)."""
     nx, ny = count.shape[0], count.shape[1]
@@ -101,6 +108,7 @@ def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, he
         ci = int(math.floor((cx - x0) / cell))
         cj = int(math.floor((cy - y0) / cell))
         bottom = z - height
+        # straight below: material under the bead's own footprint that reaches its bottom
         n_sup = 0
         best = -np.inf
         land = 0.0
@@ -111,8 +119,25 @@ def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, he
                 n_sup += 1
                 best = max(best, top)
         ok = force or n_sup >= min_fraction * query.shape[0]
+        sag = max(bottom - best, 0.0) if best > -np.inf else 0.0
+        ax, ay, az = axis[b, 0], axis[b, 1], axis[b, 2]
+        if not ok and not (ax == 0.0 and ay == 0.0):
+            # or, with layers along a tilted tool axis d, the layer before it: one layer height back
+            # along d, its footprint at p - h d holding material up to that point's height
+            qi = int(math.floor((cx - height * ax - x0) / cell))
+            qj = int(math.floor((cy - height * ay - y0) / cell))
+            q_bottom = z - height * az
+            n_sup = 0
+            best = -np.inf
+            for f in range(query.shape[0]):
+                top = _top_below(lo, hi, count, qi + query[f, 0], qj + query[f, 1], q_bottom, below)
+                if top >= q_bottom - tol * height:
+                    n_sup += 1
+                    best = max(best, top)
+            ok = n_sup >= min_fraction * query.shape[0]
+            sag = max(q_bottom - best, 0.0) if best > -np.inf else 0.0
         if ok:
-            drop[b] = max(bottom - best, 0.0) if best > -np.inf else 0.0
+            drop[b] = sag
             unsupported[b] = False
         else:
             drop[b] = bottom - land
@@ -210,15 +235,20 @@ class SupportMap:
         fill_part(self.lo, self.hi, self.count, self.x0, self.y0, self.cell, self.occupy, centres, self.height,
                   self._low, self._high)
 
-    def settle(self, centres: np.ndarray, volume: np.ndarray, force: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def settle(self, centres: np.ndarray, volume: np.ndarray, force: bool = False,
+               axis: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Settle beads (M, 3) of ``volume`` (M,) m^3 in order; their fall (M,), m, and whether each
-        is unsupported (M,)."""
+        is unsupported (M,). ``axis`` (M, 3): each bead's layer normal, the planned tool axis (None:
+        +z, planar layers); the layer that holds a bead lies one layer height back along it."""
         centres = np.ascontiguousarray(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
         volume = np.ascontiguousarray(np.broadcast_to(np.asarray(volume, dtype=np.float64), (len(centres),)))
+        if axis is None:
+            axis = np.zeros((len(centres), 3))
+            axis[:, 2] = 1.0
+        axis = np.ascontiguousarray(np.asarray(axis, dtype=np.float64).reshape(-1, 3))
         drop = np.zeros(len(centres))
         unsupported = np.zeros(len(centres), dtype=np.bool_)
         if len(centres):
             settle_beads(self.lo, self.hi, self.count, self.x0, self.y0, self.cell, self.query, self.occupy, centres,
-                         volume,
-                         self.height, self.tolerance, self.min_fraction, bool(force), drop, unsupported)
+                         volume, axis, self.height, self.tolerance, self.min_fraction, bool(force), drop, unsupported)
         return drop, unsupported

@@ -485,7 +485,15 @@ class FleetSim:
         dep = self.deposition
         centre = dep.centre[beads]
         self.grid.add(centre)
-        drop, unsupported = self.support.settle(centre, dep.volume[beads])
+        axis = None
+        if self._follow:  # layers along the planned tool axis: the layer below lies back along it
+            uav = dep.uav[beads]
+            axis = np.zeros((len(beads), 3))
+            axis[:, 2] = 1.0
+            own = uav >= 0
+            axis[own] = self.last_rows[uav[own]][:, TOOL_AXIS]
+            axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        drop, unsupported = self.support.settle(centre, dep.volume[beads], axis=axis)
         dep.set_support(beads, drop, unsupported)
 
     def finish(self) -> np.ndarray:

@@ -112,3 +112,33 @@ def test_a_part_filled_at_once_holds_like_one_settled_bead_by_bead() -> None:
         _, unsupported = m.settle(line(0.0, 5 * H + 0.02), VOL)
         assert unsupported.all()
     a.fill(np.zeros((0, 3)))  # nothing to lay: nothing happens
+
+
+@pytest.mark.parametrize("lean_deg", [80.0, 85.0])
+def test_layers_along_a_tilted_tool_axis_hold_what_planar_layers_drop(lean_deg) -> None:
+    """A stack of layers along a tool axis leaning far from vertical, out from the top of a wall into
+    the air: each layer rests on the one before it (one layer height back along the axis) and
+    holds; read as planar layers (the layer below straight down) the beads out over the air fall."""
+    d = np.array([0.0, np.sin(np.radians(lean_deg)), np.cos(np.radians(lean_deg))])
+    top = 16 * H
+    tilted, planar = site(), site()
+    for m in (tilted, planar):
+        m.fill(np.concatenate([line(0.0, (k + 1) * H) for k in range(16)]))  # the wall printed before
+    first = line(0.0, top + H)
+    held_t, held_p = [], []
+    for k in range(8):
+        beads = first + k * H * d
+        _, u_t = tilted.settle(beads, VOL, axis=np.tile(d, (len(beads), 1)))
+        _, u_p = planar.settle(beads, VOL)
+        held_t.append(not u_t.any())
+        held_p.append(not u_p.any())
+    assert all(held_t), held_t
+    assert not held_p[-1], held_p  # far out over the air, nothing is straight below
+
+
+def test_a_vertical_axis_is_the_planar_rule() -> None:
+    a, b = site(), site()
+    up = np.tile([0.0, 0.0, 1.0], (60, 1))
+    for k in range(4):
+        beads = line(0.004 * k, (k + 1) * H)  # a 34 degree overhang
+        np.testing.assert_array_equal(a.settle(beads, VOL)[1], b.settle(beads, VOL, axis=up)[1])
