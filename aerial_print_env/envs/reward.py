@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from ..config.env import EnvConfig
-from ..sim.metrics import PathDistance
+from ..sim.metrics import PathDistance, bead_deviations
 from ..sim.references import NOZZLE, PATH_S
 from ..sim.world import FleetSim
 
@@ -79,12 +79,7 @@ class RewardTracker:
             dep = sim.deposition
             centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
             vol, ref = dep.volume[new_beads], dep.ref[new_beads]
-            dist = np.full(len(new_beads), np.nan)
-            for cid in set(chunk.tolist()):
-                path = self.paths.get(cid)
-                if path is not None:
-                    sel = chunk == cid
-                    dist[sel] = path.corresponding(centre[sel], ref[sel])
+            dist = bead_deviations(self.paths, centre, chunk, ref)
             acc = np.zeros((4, n))  # deviation-scored length, progress length, material, material x deviation
             bead_terms(uav.astype(np.int64), dist, vol, self.bead_area, w, acc)
             has = acc[2] > 0

@@ -65,7 +65,7 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     ~30 s on a CPU); ``video`` also writes ``print.mp4`` (``print.gif`` without imageio-ffmpeg)
     of ``video_frames`` frames. Ctrl-C stops the print, writes the files for what was printed
     and raises KeyboardInterrupt again."""
-    from .print_files import bead_deviation_mm, part_camera, write_results
+    from .print_files import part_camera, write_results
     from ..envs.parallel import AerialPrintParallelEnv
     from ..viewer.recording import PoseRecorder
 
@@ -116,12 +116,13 @@ def run_fleet_print(config: Config, plan_dir: str | Path, out_dir: str | Path, c
     finally:
         bar.close()
         wall = time.perf_counter() - t0
-        metrics = write_results(env, out, interrupted, wall, setup_s, steps, render=render, recorder=recorder)
+        metrics, deviation_mm = write_results(env, out, interrupted, wall, setup_s, steps, render=render,
+                                              recorder=recorder)
         if writer is not None:
             print(f"wrote {writer.close()} ({writer.frames} frames)")
     dep = sim.deposition
     n = dep.count
-    dev = bead_deviation_mm(env) / 1000.0
+    dev = deviation_mm / 1000.0
     result = FleetPrint(controller=controller, out_dir=out, metrics=metrics, bead_time=dep.time[:n].copy(),
                         bead_deviation=dev, bead_chunk=dep.chunk[:n].copy(), bead_centre=dep.centre[:n].copy(),
                         bead_unsupported=dep.unsupported[:n].copy(), sim_seconds=float(sim.time),

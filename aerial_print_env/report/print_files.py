@@ -32,22 +32,18 @@ def part_camera(sim) -> dict:  # noqa: ANN001
 
 def bead_deviation_mm(env) -> "np.ndarray":  # noqa: ANN001
     """Each bead's distance to the planned move it was meant to be (mm; NaN: no path for its chunk)."""
-    import numpy as np
+    from ..sim.metrics import bead_deviations
 
     dep = env.sim.deposition
     n = dep.count
-    dev = np.full(n, np.nan)
-    for cid, path in env.paths.items():
-        sel = dep.chunk[:n] == cid
-        if sel.any():
-            dev[sel] = path.corresponding(dep.centre[:n][sel], dep.ref[:n][sel])
-    return dev * 1000.0
+    return bead_deviations(env.paths, dep.centre[:n], dep.chunk[:n], dep.ref[:n]) * 1000.0
 
 
 def write_results(env, out: Path, interrupted: bool, wall: float, setup_s: float,  # noqa: ANN001
-                  steps: int, render: bool = True, recorder: "PoseRecorder | None" = None) -> dict:
+                  steps: int, render: bool = True, recorder: "PoseRecorder | None" = None) -> tuple[dict, "np.ndarray"]:
     """metrics.json, beads.ply, (unless ``render`` is False) final.png and (with a ``recorder``)
-    poses.npz for the episode so far; returns what metrics.json holds (non-finite figures as None)."""
+    poses.npz for the episode so far; returns what metrics.json holds (non-finite figures as None)
+    and each bead's deviation, mm (:func:`bead_deviation_mm`, computed once here)."""
     from ..envs.reward import episode_metrics
 
     sim = env.sim
@@ -69,8 +65,9 @@ def write_results(env, out: Path, interrupted: bool, wall: float, setup_s: float
     text = json.dumps(doc, indent=2, allow_nan=False, default=_plain)
     (out / "metrics.json").write_text(text + "\n")
     sim.deposition.save_ply(out / "beads.ply")
+    deviation_mm = bead_deviation_mm(env)
     if recorder is not None:
-        recorder.save(out / POSE_FILE, sim, bead_deviation_mm(env))
+        recorder.save(out / POSE_FILE, sim, deviation_mm)
     if render:
         final_png(sim, out / "final.png")
     print(f"wrote {out / 'metrics.json'}, {out / 'beads.ply'}" + (f", {out / 'final.png'}" if render else "")
@@ -78,7 +75,7 @@ def write_results(env, out: Path, interrupted: bool, wall: float, setup_s: float
           f" ({whole['beads']} beads, coverage {whole['coverage']:.3f}, RMS {whole['rms_mm']:.2f} mm,"
           f" within 1 mm {whole['within_1mm']:.3f}, unsupported {whole['unsupported']:.3f},"
           f" {whole['crashes']} crashes{', interrupted' if interrupted else ''})")
-    return json.loads(text)
+    return json.loads(text), deviation_mm
 
 
 def _plain(x):  # noqa: ANN001, ANN202

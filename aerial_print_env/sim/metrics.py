@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Mapping
 
 import numpy as np
 from numba import njit
@@ -247,6 +248,19 @@ class ChunkQuality:
     off_path: float  # material farther than a bead width from every planned move, m^3
     planned_length: float
     planned_volume: float
+
+
+def bead_deviations(paths: Mapping[int, PathDistance], centre: np.ndarray, chunk: np.ndarray,
+                    ref: np.ndarray) -> np.ndarray:
+    """Each bead's correspondence deviation (M,), m: its distance to the move of its chunk's path at
+    its reference arc length ``ref`` (:meth:`PathDistance.corresponding`); NaN where its chunk has no path."""
+    out = np.full(len(chunk), np.nan)
+    for cid in set(np.asarray(chunk).tolist()):
+        path = paths.get(cid)
+        if path is not None:
+            sel = chunk == cid
+            out[sel] = path.corresponding(centre[sel], ref[sel])
+    return out
 
 
 def chunk_quality(path: PathDistance, centre: np.ndarray, volume: np.ndarray, time: np.ndarray,

@@ -105,6 +105,8 @@ def build_direction(build: BuildChoice, cfg: SlicerConfig) -> np.ndarray | None:
 def slice_chunks(plan: ChunkPlan, cfg: SlicerConfig) -> dict[int, Toolpath]:
     """Every chunk's toolpath, each sliced along the build direction it gets as part of ``plan`` (in
     mode auto chosen with the support of the chunks printed before it, as :func:`slice_plan` does)."""
+    if cfg.mode != "auto":  # the fixed modes need no build choice
+        return {c.id: slice_chunk(c, cfg) for c in plan.chunks}
     builds = plan_builds(plan, cfg)
     return {c.id: slice_chunk(c, cfg, direction=build_direction(builds[c.id], cfg)) for c in plan.chunks}
 

@@ -179,13 +179,13 @@ def _load_print(run: RunData, print_dir: Path, max_beads: int) -> None:
         dev = run.poses.bead_deviation_mm.astype(float)
     elif run.toolpaths and m:
         from ..config.slicer import SlicerConfig
-        from ..sim.metrics import PathDistance
+        from ..sim.metrics import PathDistance, bead_deviations
 
         width = run.poses.bead_width if run.poses is not None else SlicerConfig().bead_width
-        for cid, tp in run.toolpaths.items():
-            sel = beads["chunk"] == cid
-            if sel.any() and tp.extruding.any():
-                dev[sel] = 1000.0 * PathDistance(tp, width).corresponding(beads["centre"][sel], beads["ref"][sel])
+        present = set(beads["chunk"].tolist())
+        paths = {cid: PathDistance(tp, width) for cid, tp in run.toolpaths.items()
+                 if cid in present and tp.extruding.any()}
+        dev = 1000.0 * bead_deviations(paths, beads["centre"], beads["chunk"], beads["ref"])
     beads["deviation_mm"] = dev
     beads["index"] = np.arange(m)
     if m > max_beads:  # every k-th bead: the browser draws a few hundred thousand points at most
