@@ -64,9 +64,15 @@ def forward(body_position: np.ndarray, rotation: np.ndarray, theta: np.ndarray |
     """Nozzle position (..., 3) and tool axis (..., 3) for body poses and joint angles."""
     th = np.asarray(theta, float)
     r = arm_vector(th, l_ex, l_g)
-    axis_b = np.stack((np.sin(th), np.zeros_like(th), np.cos(th)), -1)
     p = np.asarray(body_position, float) + np.einsum("...ij,...j->...i", rotation, r)
-    return p, np.einsum("...ij,...j->...i", rotation, axis_b)
+    return p, tool_axis(rotation, th)
+
+
+def tool_axis(rotation: np.ndarray, theta: np.ndarray | float) -> np.ndarray:
+    """The flown tool axis (..., 3), world frame: the attitude times the arm's axis (sin th, 0, cos th)."""
+    th = np.asarray(theta, float)
+    axis_b = np.stack((np.sin(th), np.zeros_like(th), np.cos(th)), -1)
+    return np.einsum("...ij,...j->...i", rotation, axis_b)
 
 
 def body_position(nozzle_position: np.ndarray, rotation: np.ndarray, theta: np.ndarray | float,

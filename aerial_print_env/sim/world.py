@@ -41,6 +41,7 @@ from ..config.scenario import FailureConfig
 from ..flight.arm import axis_angle_deg
 from ..flight.controller import SE3Controller
 from ..flight.kernel import OUT_WIDTH
+from ..flight.kinematics import tool_axis
 from ..flight.params import VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
@@ -394,9 +395,7 @@ class FleetSim:
         on = printing & (rows[:, EXTRUDING] > 0.5)
         if not on.any():
             return
-        th = self.arm_angle[on]
-        rot = self.rot[on]
-        flown = rot[:, :, 0] * np.sin(th)[:, None] + rot[:, :, 2] * np.cos(th)[:, None]
+        flown = tool_axis(self.rot[on], self.arm_angle[on])
         planned = rows[on][:, TOOL_AXIS]
         err = axis_angle_deg(flown, planned / np.linalg.norm(planned, axis=1, keepdims=True))
         self.axis_sq[on] += err ** 2
