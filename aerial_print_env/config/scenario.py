@@ -56,6 +56,7 @@ class NoiseConfig:
     attitude_std: float = bounded(0.0, lo=0.0, hi=1.0, doc="small rotation about a random axis, rad")
     angular_velocity_std: float = bounded(0.0, lo=0.0, hi=10.0, doc="body rates, rad/s")
     arm_angle_std: float = bounded(0.0, lo=0.0, hi=1.0, doc="arm joint angle, rad")
+    arm_rate_std: float = bounded(0.0, lo=0.0, hi=10.0, doc="arm joint rate, rad/s")
 
 
 @dataclass(frozen=True)

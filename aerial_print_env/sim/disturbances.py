@@ -18,7 +18,11 @@ from ..config.scenario import NoiseConfig, WindConfig
 
 #: columns of the measured state block written by :func:`noisy_state` (one row per UAV)
 M_POS, M_VEL, M_ROT, M_OMEGA, M_ARM, M_NOZZLE = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 18), 18, slice(19, 22)
-MEASURED_WIDTH = 22
+M_ARM_RATE = 22
+MEASURED_WIDTH = 23
+#: columns of a tick's scaled noise draw (N, NOISE_WIDTH) of :class:`SensorNoise`
+Z_POS, Z_VEL, Z_ATT, Z_OMEGA, Z_ARM, Z_ARM_RATE = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), 12, 13
+NOISE_WIDTH = 14
 
 
 @njit("void(float64[:, :], float64[:, :], float64, float64[:, :])", cache=True, nogil=True)
@@ -32,13 +36,13 @@ def quadratic_drag(wind, vel, k, out):  # noqa: ANN001, ANN201
         out[i, 0], out[i, 1], out[i, 2] = s * r0, s * r1, s * r2
 
 
-@njit("void(float64[:, :], float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64[:, :], float64, float64,"
-      " float64[:, :])", cache=True, nogil=True)
-def noisy_state(pos, vel, rot, omega, arm, z, l_ex, l_g, out):  # noqa: ANN001, ANN201
-    """The measured state from the true one and the scaled noise ``z`` (N, 13): position + z[0:3],
-    velocity + z[3:6], R dR with dR the rotation of the vector z[6:9] (Rodrigues), body rates
-    + z[9:12], arm angle + z[12], and the nozzle those give (p + R r(theta)); into ``out``
-    (N, MEASURED_WIDTH), columns ``M_*``."""
+@njit("void(float64[:, :], float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64[:], float64[:, :],"
+      " float64, float64, float64[:, :])", cache=True, nogil=True)
+def noisy_state(pos, vel, rot, omega, arm, arm_rate, z, l_ex, l_g, out):  # noqa: ANN001, ANN201
+    """The measured state from the true one and the scaled noise ``z`` (N, NOISE_WIDTH): position
+    + z[0:3], velocity + z[3:6], R dR with dR the rotation of the vector z[6:9] (Rodrigues), body
+    rates + z[9:12], arm angle + z[12], arm rate + z[13], and the nozzle those give
+    (p + R r(theta)); into ``out`` (N, MEASURED_WIDTH), columns ``M_*``."""
     for i in range(pos.shape[0]):
         for j in range(3):
             out[i, j] = pos[i, j] + z[i, j]
@@ -60,6 +64,7 @@ def noisy_state(pos, vel, rot, omega, arm, z, l_ex, l_g, out):  # noqa: ANN001, 
         ax, az = -l_g * math.sin(a), -l_ex - l_g * math.cos(a)
         for r in range(3):
             out[i, 19 + r] = out[i, r] + out[i, 6 + 3 * r] * ax + out[i, 6 + 3 * r + 2] * az
+        out[i, 22] = arm_rate[i] + z[i, 13]
 
 
 
@@ -198,29 +203,30 @@ class SensorNoise:
         self.rng = rng
         self.enabled = any(
             v > 0 for v in (cfg.position_std, cfg.velocity_std, cfg.attitude_std,
-                            cfg.angular_velocity_std, cfg.arm_angle_std)
+                            cfg.angular_velocity_std, cfg.arm_angle_std, cfg.arm_rate_std)
         )
         self.std = np.r_[np.repeat([cfg.position_std, cfg.velocity_std, cfg.attitude_std,
-                                    cfg.angular_velocity_std], 3), cfg.arm_angle_std]
-        self._draws = np.empty((0, n, 13))
+                                    cfg.angular_velocity_std], 3), cfg.arm_angle_std, cfg.arm_rate_std]
+        self._draws = np.empty((0, n, NOISE_WIDTH))
         self._next = 0
 
     def draw(self) -> np.ndarray:
-        """The next tick's noise (N, 13), scaled: position, velocity, attitude (rotation vector),
-        body rates, arm angle."""
+        """The next tick's noise (N, NOISE_WIDTH), scaled: position, velocity, attitude (rotation
+        vector), body rates, arm angle, arm rate (columns ``Z_*``)."""
         if self._next >= len(self._draws):
-            self._draws = self.rng.standard_normal((_block_ticks(13 * self.n), self.n, 13))
+            self._draws = self.rng.standard_normal((_block_ticks(NOISE_WIDTH * self.n), self.n, NOISE_WIDTH))
             self._next = 0
         z = self._draws[self._next] * self.std
         self._next += 1
         return z
 
     def measure(self, pos: np.ndarray, vel: np.ndarray, rot: np.ndarray, omega: np.ndarray, arm: np.ndarray,
-                length_to_joint: float, length_to_nozzle: float) -> np.ndarray:
+                arm_rate: np.ndarray, length_to_joint: float, length_to_nozzle: float) -> np.ndarray:
         """The noisy state and the nozzle it implies, packed (N, MEASURED_WIDTH) as
         :func:`noisy_state` writes it (one compiled call)."""
         out = np.empty((self.n, MEASURED_WIDTH))
-        noisy_state(pos, vel, rot, omega, np.ascontiguousarray(arm, dtype=np.float64), self.draw(),
+        noisy_state(pos, vel, rot, omega, np.ascontiguousarray(arm, dtype=np.float64),
+                    np.ascontiguousarray(arm_rate, dtype=np.float64), self.draw(),
                     float(length_to_joint), float(length_to_nozzle), out)
         return out
 
@@ -231,5 +237,5 @@ class SensorNoise:
         if not self.enabled:
             return pos, vel, rot, omega, arm
         z = self.draw()
-        return (pos + z[:, 0:3], vel + z[:, 3:6], rot @ small_rotations(z[:, 6:9]), omega + z[:, 9:12],
-                arm + z[:, 12])
+        return (pos + z[:, Z_POS], vel + z[:, Z_VEL], rot @ small_rotations(z[:, Z_ATT]), omega + z[:, Z_OMEGA],
+                arm + z[:, Z_ARM])

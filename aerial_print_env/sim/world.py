@@ -47,7 +47,7 @@ from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
 from ..slicing.toolpath import Toolpath
-from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
+from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_POS, RES_WIDTH, SC_ARM_MASS, SC_DT,
@@ -313,10 +313,10 @@ class FleetSim:
         if not self.noise.enabled:
             return Measured(self.pos, self.vel, self.rot, self.omega, self.arm_angle, self.arm_rate, self.nozzle)
         arm = self.config.fleet.arm
-        m = self.noise.measure(self.pos, self.vel, self.rot, self.omega, self.arm_angle, arm.length_to_joint,
-                               arm.length_to_nozzle)
+        m = self.noise.measure(self.pos, self.vel, self.rot, self.omega, self.arm_angle, self.arm_rate,
+                               arm.length_to_joint, arm.length_to_nozzle)
         return Measured(m[:, M_POS], m[:, M_VEL], m[:, M_ROT].reshape(self.n, 3, 3), m[:, M_OMEGA], m[:, M_ARM],
-                        self.arm_rate, m[:, M_NOZZLE])
+                        m[:, M_ARM_RATE], m[:, M_NOZZLE])
 
     @property
     def alive(self) -> np.ndarray:

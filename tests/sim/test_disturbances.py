@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from aerial_print_env.config.scenario import NoiseConfig, WindConfig
-from aerial_print_env.sim.disturbances import SensorNoise, Wind, episode_mean, small_rotations
+from aerial_print_env.sim.disturbances import (M_ARM, M_ARM_RATE, Z_ARM_RATE, SensorNoise, Wind, episode_mean,
+                                                small_rotations)
 
 
 def test_calm_wind_gives_pure_drag() -> None:
@@ -117,14 +118,17 @@ def test_compiled_measurement_matches_the_numpy_noise_and_arm() -> None:
     for the same draws; draws come in blocks but follow from the seed alone."""
     n, l_ex, l_g = 5, 0.05, 0.4
     cfg = NoiseConfig(position_std=0.01, velocity_std=0.1, attitude_std=0.05, angular_velocity_std=0.02,
-                      arm_angle_std=0.05)
+                      arm_angle_std=0.05, arm_rate_std=0.2)
     rng = np.random.default_rng(11)
     pos, vel, om = rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
-    rot, arm = small_rotations(rng.normal(size=(n, 3))), rng.normal(0.3, 0.1, n)
+    rot, arm, arm_rate = small_rotations(rng.normal(size=(n, 3))), rng.normal(0.3, 0.1, n), rng.normal(size=n)
     a, b = SensorNoise(cfg, n, np.random.default_rng(5)), SensorNoise(cfg, n, np.random.default_rng(5))
     for _ in range(3):
-        m = a.measure(pos, vel, rot, om, arm, l_ex, l_g)
+        m = a.measure(pos, vel, rot, om, arm, arm_rate, l_ex, l_g)
+        z = b.draw()
+        b._next -= 1  # apply() below takes the same draw
         p, v, r, w, t = b.apply(pos, vel, rot, om, arm)
+        np.testing.assert_allclose(m[:, M_ARM_RATE], arm_rate + z[:, Z_ARM_RATE], atol=1e-12)
         nozzle = p + np.einsum("nij,nj->ni", r, np.c_[-l_g * np.sin(t), np.zeros(n), -l_ex - l_g * np.cos(t)])
         np.testing.assert_allclose(m[:, 0:3], p, atol=1e-12)
         np.testing.assert_allclose(m[:, 3:6], v, atol=1e-12)
@@ -132,3 +136,22 @@ def test_compiled_measurement_matches_the_numpy_noise_and_arm() -> None:
         np.testing.assert_allclose(m[:, 15:18], w, atol=1e-12)
         np.testing.assert_allclose(m[:, 18], t, atol=1e-12)
         np.testing.assert_allclose(m[:, 19:22], nozzle, atol=1e-12)
+
+
+def test_the_arm_rate_is_measured_with_its_own_noise() -> None:
+    """The joint rate the agents observe carries ``arm_rate_std`` of white noise (the noisy
+    scenario sets it); with it at zero the measured rate is exact."""
+    n = 20000
+    z3, arm = np.zeros((n, 3)), np.zeros(n)
+    rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    rate = np.full(n, 0.3)
+    noisy = SensorNoise(NoiseConfig(arm_rate_std=0.05), n, np.random.default_rng(2))
+    assert noisy.enabled
+    m = noisy.measure(z3, z3, rot, z3, arm, rate, 0.25, 0.2)
+    assert (m[:, M_ARM_RATE] - 0.3).std() == pytest.approx(0.05, rel=0.05)
+    np.testing.assert_allclose(m[:, M_ARM], 0.0)  # only the rate is noisy
+    exact = SensorNoise(NoiseConfig(position_std=0.01), n, np.random.default_rng(2))
+    np.testing.assert_allclose(exact.measure(z3, z3, rot, z3, arm, rate, 0.25, 0.2)[:, M_ARM_RATE], 0.3)
+    from aerial_print_env.config import load_config
+
+    assert load_config("noisy").scenario.noise.arm_rate_std > 0

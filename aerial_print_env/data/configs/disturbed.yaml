@@ -16,6 +16,8 @@ scenario:
     attitude_std: 0.0
     angular_velocity_std: 0.0
     arm_angle_std: 0.0
+    arm_rate_std: 0.0
+    arm_rate_std: 0.0
   arm_mode: passive
   payload_mass_falls: true
   motor_time_constant: 0.03
