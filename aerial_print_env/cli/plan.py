@@ -52,6 +52,10 @@ def format_table(tg: "TaskGraph") -> str:
         f" {len(tg.edges)} rests-on edges, {len(tg.conflicts)} pairs closer than {tg.separation.distance:.2f} m"
         f" ({tg.durations} print times)"
     )
+    from ..planning.occupancy import occupancy
+
+    occ = occupancy(tg.schedule)
+    lines.append(occ.summary(occ.most))
     return "\n".join(lines)
 
 

@@ -15,7 +15,14 @@ manifold3d (revolutions and booleans) so they are watertight by construction.
   arch of two flat soffits rising 30 degrees from the horizontal, that is leaning 60 degrees out
   from vertical: beyond a 45 degree overhang limit for horizontal layers (about 0.069 m^2 of
   overhang), printable without support when each half is built along a direction tilted 15 degrees
-  or more towards the span's centre (0.76 x 0.12 x 0.33 m, about 19.8 L, for the dome's 8 x 4 L fleet).
+  or more towards the span's centre (0.76 x 0.12 x 0.33 m, about 19.8 L, for the dome's 8 x 4 L fleet);
+* ``ring``: a low circular enclosure wall, mean radius 3.5 m, 3 cm thick (three beads), 6 cm high
+  (ten layers), with four 2 m gateways: four separate arcs centred on +x, +y, -x, -y, about 25.0 L
+  (the dome's material). Each gateway is wider than the separation D, so the arcs print side by
+  side: cut once each into a ground half and a half resting on it, four chunks print at once in
+  two waves (``configs/ring.yaml``, the concurrent print). Every cut of a closed ring would leave
+  a rests-on edge (cut faces must slope, ``search.phi_conn_deg``), so a closed ring's arcs form a
+  chain that the scheduler cannot print four at a time; the gateways break the chain.
 """
 
 from __future__ import annotations
@@ -105,6 +112,25 @@ def _bridge() -> trimesh.Trimesh:
     return from_manifold(solid.rotate((90.0, 0.0, 0.0)).translate((0.0, BRIDGE_WIDTH / 2, 0.0)))
 
 
+RING_RADIUS = 3.5  # m, mean radius of the wall
+RING_THICKNESS = 0.03  # m, radial: three beads
+RING_HEIGHT = 0.06  # m: ten layers
+RING_GATES = 4  # gateways, evenly spaced
+RING_GATE_WIDTH = 2.0  # m, chord of each gateway at the mean radius: more than the separation D
+RING_SEGMENTS = 256  # facets per full turn: chord sag R (1 - cos(pi / n)) = 0.26 mm, below a bead's tolerance
+
+
+@lru_cache(maxsize=None)
+def _ring() -> trimesh.Trimesh:
+    inner, outer = RING_RADIUS - RING_THICKNESS / 2, RING_RADIUS + RING_THICKNESS / 2
+    section = manifold3d.CrossSection([[[inner, 0.0], [outer, 0.0], [outer, RING_HEIGHT], [inner, RING_HEIGHT]]])
+    gate = math.degrees(2.0 * math.asin(RING_GATE_WIDTH / (2.0 * RING_RADIUS)))
+    arc = 360.0 / RING_GATES - gate
+    wall = manifold3d.Manifold.revolve(section, RING_SEGMENTS, arc).rotate((0.0, 0.0, -arc / 2))  # centred on +x
+    return from_manifold(sum((wall.rotate((0.0, 0.0, 360.0 * k / RING_GATES)) for k in range(1, RING_GATES)),
+                             wall))
+
+
 BUILTINS: dict[str, Callable[[], trimesh.Trimesh]] = {
     "dome": _dome,
     "box": _box,
@@ -112,6 +138,7 @@ BUILTINS: dict[str, Callable[[], trimesh.Trimesh]] = {
     "arch": _arch,
     "shelter": _shelter,
     "bridge": _bridge,
+    "ring": _ring,
 }
 
 

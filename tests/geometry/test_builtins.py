@@ -64,3 +64,34 @@ def test_bridge_overhangs_for_planar_layers_but_not_along_the_auto_directions():
     auto = sum(b.chosen.overhang_m2 for b in plan_builds(plan, config.slicer).values())
     assert planar == pytest.approx(soffits, rel=1e-6)  # the cuts leave every soffit face in some chunk
     assert auto < 0.1 * planar
+
+
+def test_ring_is_four_arcs_gateways_wider_than_the_separation():
+    """The concurrent print's ring: four separate arcs of the stated size whose gateways (the gaps
+    between their footprints) are wider than the ring config's separation D, with room for an
+    airframe a few centimetres larger."""
+    import math
+
+    from aerial_print_env.config import load_config
+    from aerial_print_env.geometry import builtins as b
+    from aerial_print_env.geometry.separation import footprint, footprint_distances, separation
+
+    m = builtin_mesh("ring")
+    arcs = m.split(only_watertight=True)
+    assert len(arcs) == b.RING_GATES
+    gate = 2 * math.asin(b.RING_GATE_WIDTH / (2 * b.RING_RADIUS))
+    arc = 2 * math.pi / b.RING_GATES - gate
+    annulus = math.pi * ((b.RING_RADIUS + b.RING_THICKNESS / 2) ** 2 - (b.RING_RADIUS - b.RING_THICKNESS / 2) ** 2)
+    exact = annulus * b.RING_HEIGHT * arc * b.RING_GATES / (2 * math.pi)
+    assert m.volume == pytest.approx(exact, rel=1e-3)  # the facets' chord sag only
+    assert 20e-3 < m.volume < 32e-3  # within the 8 x 4 L fleet's tanks
+    assert m.extents[2] == pytest.approx(b.RING_HEIGHT)
+    assert m.extents[0] == pytest.approx(2 * b.RING_RADIUS + b.RING_THICKNESS, rel=1e-3)
+    config = load_config("ring")
+    assert config.mesh == "ring"
+    d = separation(config.fleet, config.search.phi_max(config.fleet.extruder.phi_extr),
+                   config.schedule.max_body_tilt_deg).distance
+    gaps = footprint_distances([footprint(a) for a in arcs])
+    np.fill_diagonal(gaps, np.inf)
+    assert gaps.min() > d + 0.2  # the gateways: every pair of arcs is D apart, with 20 cm to spare
+    assert gaps.min() == pytest.approx(2 * (b.RING_RADIUS - b.RING_THICKNESS / 2) * math.sin(gate / 2), rel=1e-2)
