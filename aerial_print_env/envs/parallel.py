@@ -20,7 +20,9 @@ from ..sim.world import FleetSim
 from . import common
 from .assets import WorldAssets, build_assets, load_plan_dir
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
+from .fleet_view import FleetView, fleet_view
 from .observation import ObservationMemory, memory_dim, obs_dim, observations
+from .presets import apply_preset
 from .reward import RewardTracker, episode_metrics
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode")
@@ -33,7 +35,9 @@ class AerialPrintParallelEnv(ParallelEnv):
     """A fleet of printing UAVs in one MuJoCo world, one PettingZoo agent per UAV (``uav_0`` ...).
 
     With no arguments it is the paper's case: the built-in dome, its plan and schedule, 8 UAVs
-    of 4 L. Keywords: ``config`` (YAML path, mapping or Config), ``overrides`` (nested mapping),
+    of 4 L. ``preset="concurrent"`` prints the ring instead, four UAVs at once (see
+    :mod:`aerial_print_env.envs.presets`; ``"paper"``: the dome). Keywords: ``preset`` or ``config``
+    (YAML path, mapping or Config), ``overrides`` (nested mapping),
     any config section (``fleet={...}``, ``scenario="disturbed"``), any ``env`` setting by name
     (``control_mode="residual"``), ``plan`` (a ChunkPlan or a plan folder), ``toolpaths``
     (chunk id -> Toolpath), ``graph`` (a TaskGraph), ``render_mode`` (``"rgb_array"`` or
@@ -58,6 +62,13 @@ class AerialPrintParallelEnv(ParallelEnv):
     the next L reference nozzle points relative to the nozzle, the extrusion flag, the material
     left.
 
+    **Fleet view.** Every agent's info holds ``info["fleet"]``, the same
+    :class:`~aerial_print_env.envs.fleet_view.FleetView` of the whole fleet: the agents whose UAVs
+    fly, print, hold (wait airborne for their chunk), sit docked with work left, are done, failed.
+
+    **Global state** (``state()``, for centralised critics): MuJoCo's qpos and qvel, every tank's
+    contents (m^3) and the time (s), float32; ``state_space`` is its Box.
+
     **Reward** of agent i per step: deposition (the material laid, scored by its deviation from
     the G-code move it was meant to be), tracking (the nozzle against its reference while that
     extrudes), progress (planned path newly covered correctly), failure; each term also in
@@ -79,7 +90,7 @@ class AerialPrintParallelEnv(ParallelEnv):
                 "render_fps": 25}
 
     def __init__(self, **kwargs: Any) -> None:
-        cfg, extra = common.resolve_config(kwargs, _EXTRA)
+        cfg, extra = common.resolve_config(apply_preset(kwargs), _EXTRA)
         self.render_mode = extra.get("render_mode")
         if self.render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None,"
@@ -95,6 +106,8 @@ class AerialPrintParallelEnv(ParallelEnv):
         d = obs_dim(cfg.env)
         self._obs_space = spaces.Box(-np.inf, np.inf, (d,), np.float32)
         self._act_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        m = self.sim.model
+        self.state_space = spaces.Box(-np.inf, np.inf, (m.nq + m.nv + n + 1,), np.float32)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
         self.dt = self.sim.step_dt
@@ -142,8 +155,13 @@ class AerialPrintParallelEnv(ParallelEnv):
         sim = self.sim
         phase, chunk, fail = sim.mission.phase.tolist(), sim.mission.chunk.tolist(), sim.failure.tolist()
         litres = (sim.material * 1e3).tolist()
+        fleet = self.fleet()
         return [{"phase": PHASE_NAMES[phase[u]], "chunk": chunk[u], "failure": FAILURE_NAMES[fail[u]],
-                 "time_s": sim.time, "material_left_l": litres[u]} for u in uavs]
+                 "time_s": sim.time, "material_left_l": litres[u], "fleet": fleet} for u in uavs]
+
+    def fleet(self) -> FleetView:
+        """Which agents' UAVs fly, print, hold, sit docked, are done or failed now (every agent's ``info["fleet"]``)."""
+        return fleet_view(self.possible_agents, self.sim.mission.phase, self.sim.failure)
 
     def _residuals(self, actions: dict) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
         """The residual acceleration and position setpoint (N, 3) each, and the actions (N, 6) they
@@ -246,7 +264,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         return None
 
     def state(self) -> np.ndarray:
-        """The global state: MuJoCo's qpos and qvel, the tank contents and the time."""
+        """The global state: MuJoCo's qpos and qvel, the tank contents (m^3) and the time (s), in ``state_space``."""
         s = self.sim
         return np.concatenate([s.data.qpos, s.data.qvel, s.material, [s.time]]).astype(np.float32)
 
@@ -277,5 +295,6 @@ def make_assets(cfg: Config, extra: dict) -> WorldAssets:
 
 
 def parallel_env(**kwargs: Any) -> AerialPrintParallelEnv:
-    """The fleet environment (see :class:`AerialPrintParallelEnv`)."""
+    """The fleet environment (see :class:`AerialPrintParallelEnv`); ``preset="concurrent"`` for the
+    print where four UAVs print at once."""
     return AerialPrintParallelEnv(**kwargs)

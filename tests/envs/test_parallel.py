@@ -189,3 +189,70 @@ def test_memory_fields_of_the_observation(kwargs) -> None:
     np.testing.assert_array_equal(obs["uav_1"][-9:], 0.0)  # not printing: nothing remembered
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(obs["uav_0"][-9:], 0.0)  # a new episode forgets
+
+
+def test_state_is_in_state_space(kwargs) -> None:
+    env = parallel_env(**kwargs(max_episode_s=2.0))
+    env.reset(seed=0)
+    space = env.state_space
+    assert space.dtype == np.float32
+    for _ in range(20):
+        s = env.state()
+        assert s.shape == space.shape and s.dtype == space.dtype
+        assert space.contains(s)
+        env.step({})
+    assert space.shape == (env.sim.model.nq + env.sim.model.nv + env.sim.n + 1,)
+
+
+def test_fleet_view_follows_the_mission_phases(kwargs) -> None:
+    """Every agent's info holds one view of the whole fleet; it follows the mission: docked at the
+    start, the bottom chunk's UAV flies and prints while the top chunk's UAV still waits."""
+    from aerial_print_env.envs.fleet_view import FleetView
+    from aerial_print_env.sim.mission import Phase
+
+    env = parallel_env(**kwargs(max_episode_s=40.0))
+    _, info = env.reset(seed=0)
+    view = info["uav_0"]["fleet"]
+    assert isinstance(view, FleetView) and info["uav_1"]["fleet"] is view
+    assert set(view.docked) | set(view.done) == set(env.possible_agents) and not view.flying
+    seen_printing: set[str] = set()
+    while env.agents:
+        _, _, _, _, info = env.step({})
+        if not info:
+            break
+        view = next(iter(info.values()))["fleet"]
+        phase = env.sim.mission.phase
+        for i, a in enumerate(env.possible_agents):
+            assert (a in view.printing) == (phase[i] == Phase.PRINT)
+            assert (a in view.holding) == (phase[i] == Phase.HOLD)
+            assert (a in view.flying) == bool(env.sim.mission.flying[i])
+            assert (a in view.done) == (phase[i] == Phase.FINISHED)
+        assert set(view.printing) <= set(view.flying) and set(view.holding) <= set(view.flying)
+        assert sum(view.counts()[k] for k in ("flying", "docked", "done", "failed")) == len(env.possible_agents)
+        seen_printing |= set(view.printing)
+    assert seen_printing  # somebody printed within the episode
+
+
+def test_fleet_view_lists_failed_agents_after_they_terminate(kwargs) -> None:
+    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=30.0, residual_acceleration=30.0))
+    env.reset(seed=0)
+    for _ in range(500):
+        _, _, term, _, info = env.step({a: np.array([0, 0, -1.0 if a == "uav_0" else 0.0, 0, 0, 0])
+                                        for a in env.agents})
+        if term.get("uav_0"):
+            break
+    assert info["uav_1"]["fleet"].failed == ("uav_0",)
+    assert "uav_0" not in info["uav_1"]["fleet"].flying
+
+
+def test_preset_picks_the_base_config_and_is_checked() -> None:
+    from aerial_print_env.config import load_config
+    from aerial_print_env.envs.presets import PRESETS, apply_preset
+
+    assert apply_preset({"preset": "concurrent", "scenario": "disturbed"}) == {"config": "ring", "scenario": "disturbed"}
+    assert load_config(PRESETS["concurrent"].config).mesh == "ring"
+    assert load_config(PRESETS["paper"].config).mesh == "dome"
+    with pytest.raises(ConfigError, match="unknown preset 'ringg'"):
+        apply_preset({"preset": "ringg"})
+    with pytest.raises(ConfigError, match="not both"):
+        parallel_env(preset="concurrent", config="dome")
