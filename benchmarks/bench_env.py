@@ -1,14 +1,26 @@
-"""Steps per second and real-time factor of the PettingZoo fleet environment at the default rates.
+"""Steps per second and real-time factor of the PettingZoo fleet environment, with the number of
+UAVs flying during each timed window measured and printed beside every figure.
 
-Runs the paper's case (the built-in dome, its plan and schedule) with 8 UAVs, and 1 UAV printing
-the dome's first chunk alone (a one-chunk plan), classical control (actions ignored; residual mode
-with zero actions runs the same code), policy 50 Hz, controller 100 Hz, physics 500 Hz. The
-first run builds and caches the plan, G-code and references (minutes); the timed part is only
-``env.step``. Also prints the cost of MuJoCo's physics alone for the same model, so the
-simulator's own overhead shows. Timings are given per wall second and per CPU second of the
-process (``time.process_time``), the second less inflated on a shared machine. Usage::
+The fleet's cost grows with the UAVs in the air (a docked UAV is pinned and skipped), so a fleet
+speed means nothing without how many fly. Each case times ``--seconds`` simulated seconds of
+``env.step`` (classical control through residual mode with zero actions: the same code), policy
+50 Hz, controller 100 Hz, physics 500 Hz; ``k`` is counted every step (UAVs off their pads), and
+reported as its mean over the window with its least and most:
 
-    python benchmarks/bench_env.py [--seconds 120] [--uavs 1 8]
+* ``dome``: the paper's case from the start (8 UAVs, one chunk printing at a time);
+* ``1 uav``: the dome's first chunk alone, one UAV, from the start (take-off, then its print);
+* ``ring``: the concurrent print (``configs/ring.yaml``, ``preset="concurrent"``) from the start;
+* ``4 on ring``: the ring with its four ground chunks' UAVs started mid-print (row 0 of their
+  tracks, ``FleetSim.reset(print_start=...)``), the other four docked until their wave;
+* ``8 on ring8``: a ring of radius 5 m with eight gateways (eight separate 3.4 L arcs, all
+  printable at once), its eight UAVs started mid-print.
+
+Also the cost of MuJoCo's physics alone for the same model and number of ``mj_step`` calls, so
+the simulator's own overhead shows. Timings per wall second and per CPU second of the process
+(``time.process_time``), the second less inflated on a shared machine. The first run builds and
+caches the plans, G-code and references (minutes). Usage::
+
+    python benchmarks/bench_env.py [--seconds 120] [--cases dome "1 uav" ring "4 on ring" "8 on ring8"]
 """
 
 from __future__ import annotations
@@ -20,10 +32,14 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 
+from aerial_print_env.config import load_config
 from aerial_print_env.envs.assets import build_assets
 from aerial_print_env.envs.parallel import AerialPrintParallelEnv
-from aerial_print_env.config import load_config
+from aerial_print_env.geometry import chunk_mesh
+from aerial_print_env.geometry.builtins import ring_mesh
 from aerial_print_env.geometry.plan import BSPNode, ChunkPlan
+
+RING8 = {"fleet": {"pad_radius": 6.5}}  # the eight-arc ring's pads, 1.5 m outside its 5 m wall
 
 
 def one_chunk(plan: ChunkPlan) -> ChunkPlan:
@@ -32,56 +48,86 @@ def one_chunk(plan: ChunkPlan) -> ChunkPlan:
     return replace(plan, chunks=(c,), tree=BSPNode(chunk_id=c.id), capacities_m3=plan.capacities_m3[:1])
 
 
-def bench(n_uavs: int, seconds: float, plan: ChunkPlan) -> dict:
-    if n_uavs == 1:
-        plan, over = one_chunk(plan), {"fleet": {"count": 1}}
-    else:
-        over = {"fleet": {"count": n_uavs}}
-    env = AerialPrintParallelEnv(plan=plan, overrides=over, control_mode="residual")
+def make_env(case: str) -> tuple[AerialPrintParallelEnv, bool]:
+    """The environment of a case, and whether its ground chunks' UAVs start mid-print."""
+    if case == "dome":
+        return AerialPrintParallelEnv(control_mode="residual"), False
+    if case == "1 uav":
+        plan = one_chunk(build_assets(load_config()).plan)
+        return AerialPrintParallelEnv(plan=plan, fleet={"count": 1}, control_mode="residual"), False
+    if case == "ring":
+        return AerialPrintParallelEnv(preset="concurrent", control_mode="residual"), False
+    if case == "4 on ring":
+        return AerialPrintParallelEnv(preset="concurrent", control_mode="residual"), True
+    if case == "8 on ring8":
+        cfg = load_config("ring", RING8)
+        plan = chunk_mesh(ring_mesh(radius=5.0, gates=8), cfg)
+        return AerialPrintParallelEnv(plan=plan, config="ring", overrides=RING8, control_mode="residual"), True
+    raise ValueError(f"unknown case {case!r}")
+
+
+def bench(case: str, seconds: float) -> dict:
+    env, mid_print = make_env(case)
     env.reset(seed=0)
+    if mid_print:  # every ground chunk's UAV starts printing it, at the first row of its track
+        graph = env.assets.graph
+        ground = {t.id for t in graph.tasks if not t.depends_on}
+        start = {s.uav: (s.chunk_id, 0) for s in graph.schedule.slots if s.chunk_id in ground}
+        env.sim.reset(0, print_start=start)
+        env.rewards_of.reset()
     zero = np.zeros(6, np.float32)
     steps = int(round(seconds / env.dt))
+    sim, t_start = env.sim, env.sim.time
+    flying, printing = np.zeros(steps, np.int64), np.zeros(steps, np.int64)
     t0, c0 = time.perf_counter(), time.process_time()
     done = 0
-    for _ in range(steps):
+    for i in range(steps):
         if not env.agents:
             break
         env.step({a: zero for a in env.agents})
+        flying[i] = np.count_nonzero(sim.mission.flying)
+        printing[i] = np.count_nonzero(sim.mission.phase == 4)  # Phase.PRINT
         done += 1
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    sim_s = env.sim.time
-    flying = int(env.sim.mission.flying.sum())
+    sim_s = sim.time - t_start
+    failed = int(np.count_nonzero(sim.failure))
     # physics alone: the same model, the same number of mj_step calls
-    m, d = env.sim.model, mujoco.MjData(env.sim.model)
+    m, d = sim.model, mujoco.MjData(sim.model)
     mujoco.mj_resetDataKeyframe(m, d, 0)
-    calls = done * env.sim.ticks_per_step
+    calls = done * sim.ticks_per_step
     t1, c1 = time.perf_counter(), time.process_time()
     for _ in range(calls):
-        mujoco.mj_step(m, d, env.sim.nstep)
+        mujoco.mj_step(m, d, sim.nstep)
     phys, phys_cpu = time.perf_counter() - t1, time.process_time() - c1
+    n = sim.n
     env.close()
-    return {"uavs": n_uavs, "steps": done, "sim_s": sim_s, "wall_s": wall, "cpu_s": cpu, "steps_per_s": done / wall,
-            "rtf": sim_s / wall, "rtf_cpu": sim_s / cpu, "physics_rtf": sim_s / phys,
-            "physics_rtf_cpu": sim_s / phys_cpu, "flying_at_end": flying}
+    f, p = flying[:done], printing[:done]
+    return {"case": case, "uavs": n, "k_mean": float(f.mean()), "k_min": int(f.min()), "k_max": int(f.max()),
+            "printing_mean": float(p.mean()), "failed": failed, "steps": done, "sim_s": sim_s, "wall_s": wall,
+            "cpu_s": cpu, "steps_per_s": done / wall, "rtf": sim_s / wall, "rtf_cpu": sim_s / cpu,
+            "physics_rtf": sim_s / phys, "physics_rtf_cpu": sim_s / phys_cpu}
+
+
+CASES = ("dome", "1 uav", "ring", "4 on ring", "8 on ring8")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=120.0, help="simulated seconds per run")
-    ap.add_argument("--uavs", type=int, nargs="+", default=[1, 8], help="1 (one chunk) and/or the dome's fleet size")
+    ap.add_argument("--seconds", type=float, default=120.0, help="simulated seconds per case")
+    ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
     args = ap.parse_args()
     t = time.perf_counter()
-    plan = build_assets(load_config()).plan
-    print(f"assets ready in {time.perf_counter() - t:.1f} s (cached after the first run)")
-    print(f"{'UAVs':>4} {'steps':>7} {'sim s':>7} {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'RTF':>7} {'RTF cpu':>8}"
-          f" {'physics-only RTF':>17} {'(cpu)':>7}")
-    for n in args.uavs:
-        r = bench(n, args.seconds, plan)
-        print(f"{r['uavs']:>4} {r['steps']:>7} {r['sim_s']:>7.1f} {r['wall_s']:>7.2f} {r['cpu_s']:>7.2f}"
-              f" {r['steps_per_s']:>8.0f} {r['rtf']:>6.1f}x {r['rtf_cpu']:>7.1f}x {r['physics_rtf']:>16.1f}x"
-              f" {r['physics_rtf_cpu']:>6.1f}x")
-    print("RTF: simulated seconds per wall second; RTF cpu: per CPU second of this process (less disturbed"
-          " when other work shares the cores). Targets: 8 UAVs >= 40x real time on one core.")
+    print(f"{'case':<11} {'UAVs':>4} {'k flying':>12} {'printing':>8} {'failed':>6} {'steps':>6} {'sim s':>6}"
+          f" {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'RTF':>7} {'RTF cpu':>8} {'physics RTF':>12} {'(cpu)':>7}")
+    for case in args.cases:
+        r = bench(case, args.seconds)
+        k = f"{r['k_mean']:.2f} ({r['k_min']}-{r['k_max']})"
+        print(f"{r['case']:<11} {r['uavs']:>4} {k:>12} {r['printing_mean']:>8.2f} {r['failed']:>6} {r['steps']:>6}"
+              f" {r['sim_s']:>6.1f} {r['wall_s']:>7.2f} {r['cpu_s']:>7.2f} {r['steps_per_s']:>8.0f} {r['rtf']:>6.1f}x"
+              f" {r['rtf_cpu']:>7.1f}x {r['physics_rtf']:>11.1f}x {r['physics_rtf_cpu']:>6.1f}x", flush=True)
+    print(f"whole run {time.perf_counter() - t:.0f} s (setup included). k flying: mean over the window's steps"
+          " (least-most); printing: mean UAVs laying material. RTF: simulated seconds per wall second; RTF cpu:"
+          " per CPU second of this process (less disturbed when other work shares the cores).")
 
 
 if __name__ == "__main__":

@@ -37,7 +37,7 @@ import trimesh
 
 from .meshes import from_manifold, validate_mesh
 
-__all__ = ["BUILTINS", "builtin_mesh", "dome_mesh", "DOME_VOLUME_M3"]
+__all__ = ["BUILTINS", "builtin_mesh", "dome_mesh", "ring_mesh", "DOME_VOLUME_M3"]
 
 DOME_VOLUME_M3 = 25.24e-3
 DOME_OUTER_RADIUS = 0.30
@@ -120,15 +120,25 @@ RING_GATE_WIDTH = 2.0  # m, chord of each gateway at the mean radius: more than 
 RING_SEGMENTS = 256  # facets per full turn: chord sag R (1 - cos(pi / n)) = 0.26 mm, below a bead's tolerance
 
 
+def ring_mesh(radius: float = RING_RADIUS, thickness: float = RING_THICKNESS, height: float = RING_HEIGHT,
+              gates: int = RING_GATES, gate_width: float = RING_GATE_WIDTH) -> trimesh.Trimesh:
+    """A circular wall of mean ``radius`` broken by ``gates`` evenly spaced gateways of chord
+    ``gate_width`` (m, at the mean radius): ``gates`` separate arcs, the first centred on +x."""
+    if not 0 < thickness < radius or height <= 0 or gates < 1 or not 0 < gate_width < 2 * radius * math.sin(
+            math.pi / gates):
+        raise ValueError(f"ring_mesh: need 0 < thickness {thickness} < radius {radius}, height {height} > 0,"
+                         f" gates {gates} >= 1 and 0 < gate_width {gate_width} < the spacing of the gates")
+    inner, outer = radius - thickness / 2, radius + thickness / 2
+    section = manifold3d.CrossSection([[[inner, 0.0], [outer, 0.0], [outer, height], [inner, height]]])
+    gate = math.degrees(2.0 * math.asin(gate_width / (2.0 * radius)))
+    arc = 360.0 / gates - gate
+    wall = manifold3d.Manifold.revolve(section, RING_SEGMENTS, arc).rotate((0.0, 0.0, -arc / 2))  # centred on +x
+    return from_manifold(sum((wall.rotate((0.0, 0.0, 360.0 * k / gates)) for k in range(1, gates)), wall))
+
+
 @lru_cache(maxsize=None)
 def _ring() -> trimesh.Trimesh:
-    inner, outer = RING_RADIUS - RING_THICKNESS / 2, RING_RADIUS + RING_THICKNESS / 2
-    section = manifold3d.CrossSection([[[inner, 0.0], [outer, 0.0], [outer, RING_HEIGHT], [inner, RING_HEIGHT]]])
-    gate = math.degrees(2.0 * math.asin(RING_GATE_WIDTH / (2.0 * RING_RADIUS)))
-    arc = 360.0 / RING_GATES - gate
-    wall = manifold3d.Manifold.revolve(section, RING_SEGMENTS, arc).rotate((0.0, 0.0, -arc / 2))  # centred on +x
-    return from_manifold(sum((wall.rotate((0.0, 0.0, 360.0 * k / RING_GATES)) for k in range(1, RING_GATES)),
-                             wall))
+    return ring_mesh()
 
 
 BUILTINS: dict[str, Callable[[], trimesh.Trimesh]] = {

@@ -249,7 +249,8 @@ def test_preset_picks_the_base_config_and_is_checked() -> None:
     from aerial_print_env.config import load_config
     from aerial_print_env.envs.presets import PRESETS, apply_preset
 
-    assert apply_preset({"preset": "concurrent", "scenario": "disturbed"}) == {"config": "ring", "scenario": "disturbed"}
+    got = apply_preset({"preset": "concurrent", "scenario": "disturbed"})
+    assert got == {"config": "ring", "scenario": "disturbed"}
     assert load_config(PRESETS["concurrent"].config).mesh == "ring"
     assert load_config(PRESETS["paper"].config).mesh == "dome"
     with pytest.raises(ConfigError, match="unknown preset 'ringg'"):
