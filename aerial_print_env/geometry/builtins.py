@@ -15,7 +15,14 @@ manifold3d (revolutions and booleans) so they are watertight by construction.
   arch of two flat soffits rising 30 degrees from the horizontal, that is leaning 60 degrees out
   from vertical: beyond a 45 degree overhang limit for horizontal layers (about 0.069 m^2 of
   overhang), printable without support when each half is built along a direction tilted 15 degrees
-  or more towards the span's centre (0.76 x 0.12 x 0.33 m, about 19.8 L, for the dome's 8 x 4 L fleet).
+  or more towards the span's centre (0.76 x 0.12 x 0.33 m, about 19.8 L, for the dome's 8 x 4 L fleet);
+* ``ring``: a low circular enclosure wall, mean radius 3.5 m, 3 cm thick (three beads), 6 cm high
+  (ten layers), with four 2 m gateways: four separate arcs centred on +x, +y, -x, -y, about 25.0 L
+  (the dome's material). Each gateway is wider than the separation D, so the arcs print side by
+  side: cut once each into a ground half and a half resting on it, four chunks print at once in
+  two waves (``configs/ring.yaml``, the concurrent print). Every cut of a closed ring would leave
+  a rests-on edge (cut faces must slope, ``search.phi_conn_deg``), so a closed ring's arcs form a
+  chain that the scheduler cannot print four at a time; the gateways break the chain.
 """
 
 from __future__ import annotations
@@ -30,7 +37,7 @@ import trimesh
 
 from .meshes import from_manifold, validate_mesh
 
-__all__ = ["BUILTINS", "builtin_mesh", "dome_mesh", "DOME_VOLUME_M3"]
+__all__ = ["BUILTINS", "builtin_mesh", "dome_mesh", "ring_mesh", "DOME_VOLUME_M3"]
 
 DOME_VOLUME_M3 = 25.24e-3
 DOME_OUTER_RADIUS = 0.30
@@ -105,6 +112,35 @@ def _bridge() -> trimesh.Trimesh:
     return from_manifold(solid.rotate((90.0, 0.0, 0.0)).translate((0.0, BRIDGE_WIDTH / 2, 0.0)))
 
 
+RING_RADIUS = 3.5  # m, mean radius of the wall
+RING_THICKNESS = 0.03  # m, radial: three beads
+RING_HEIGHT = 0.06  # m: ten layers
+RING_GATES = 4  # gateways, evenly spaced
+RING_GATE_WIDTH = 2.0  # m, chord of each gateway at the mean radius: more than the separation D
+RING_SEGMENTS = 256  # facets per full turn: chord sag R (1 - cos(pi / n)) = 0.26 mm, below a bead's tolerance
+
+
+def ring_mesh(radius: float = RING_RADIUS, thickness: float = RING_THICKNESS, height: float = RING_HEIGHT,
+              gates: int = RING_GATES, gate_width: float = RING_GATE_WIDTH) -> trimesh.Trimesh:
+    """A circular wall of mean ``radius`` broken by ``gates`` evenly spaced gateways of chord
+    ``gate_width`` (m, at the mean radius): ``gates`` separate arcs, the first centred on +x."""
+    if not 0 < thickness < radius or height <= 0 or gates < 1 or not 0 < gate_width < 2 * radius * math.sin(
+            math.pi / gates):
+        raise ValueError(f"ring_mesh: need 0 < thickness {thickness} < radius {radius}, height {height} > 0,"
+                         f" gates {gates} >= 1 and 0 < gate_width {gate_width} < the spacing of the gates")
+    inner, outer = radius - thickness / 2, radius + thickness / 2
+    section = manifold3d.CrossSection([[[inner, 0.0], [outer, 0.0], [outer, height], [inner, height]]])
+    gate = math.degrees(2.0 * math.asin(gate_width / (2.0 * radius)))
+    arc = 360.0 / gates - gate
+    wall = manifold3d.Manifold.revolve(section, RING_SEGMENTS, arc).rotate((0.0, 0.0, -arc / 2))  # centred on +x
+    return from_manifold(sum((wall.rotate((0.0, 0.0, 360.0 * k / gates)) for k in range(1, gates)), wall))
+
+
+@lru_cache(maxsize=None)
+def _ring() -> trimesh.Trimesh:
+    return ring_mesh()
+
+
 BUILTINS: dict[str, Callable[[], trimesh.Trimesh]] = {
     "dome": _dome,
     "box": _box,
@@ -112,6 +148,7 @@ BUILTINS: dict[str, Callable[[], trimesh.Trimesh]] = {
     "arch": _arch,
     "shelter": _shelter,
     "bridge": _bridge,
+    "ring": _ring,
 }
 
 
