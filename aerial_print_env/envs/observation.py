@@ -19,6 +19,8 @@ the nozzle); ``previous_action`` (``env.observe_previous_action``): a_{k-1}, 0 a
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numba import njit
 
@@ -94,6 +96,22 @@ def observation_structure(cfg: EnvConfig) -> dict[str, slice]:
     return layout
 
 
+_MEMORY_SETTINGS = tuple(setting for *_, setting in FIELDS if setting is not None)
+
+
+def needs_memory(cfg: EnvConfig) -> bool:
+    """Whether these settings enable a memory field (``memory_dim(cfg) > 0``, at a fraction of its cost)."""
+    return any(getattr(cfg, setting) for setting in _MEMORY_SETTINGS)
+
+
+@lru_cache(maxsize=64)
+def lookahead_ticks(points: int, lookahead_dt: float, dt: float) -> np.ndarray:
+    """The controller ticks ahead of now (points,) at which the lookahead field samples the reference
+    (the same array for the same settings: not to be written)."""
+    stride = max(1, int(round(lookahead_dt / dt)))
+    return np.arange(1, points + 1, dtype=np.int64) * stride
+
+
 def memory_dim(cfg: EnvConfig) -> int:
     """Number of optional memory fields in the observation (filtered nozzle error, previous action)."""
     return sum(_width(w, cfg) for _, w, _, _, setting in FIELDS if setting is not None and _enabled(setting, cfg))
@@ -158,24 +176,25 @@ class ObservationMemory:
         return np.concatenate(parts, axis=1) if parts else np.zeros((len(uavs), 0))
 
 
-def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray,
+def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray | slice,
                  memory: ObservationMemory | None = None) -> np.ndarray:
-    """Observations (len(uavs), obs_dim) float32 of the given UAVs, laid out as :data:`FIELDS`."""
-    if memory is None and memory_dim(cfg):
+    """Observations (len(uavs), obs_dim) float32 of the given UAVs (indices, or a slice such as
+    ``slice(None)``: every UAV), laid out as :data:`FIELDS`."""
+    remember = needs_memory(cfg)
+    if memory is None and remember:
         raise ConfigError(f"env.error_filter_s={cfg.error_filter_s!r} / env.observe_previous_action="
                           f"{cfg.observe_previous_action!r} need an ObservationMemory, which this environment"
                           " does not keep (supported by AerialPrint-v0)")
     meas = sim.measured
     rows = sim.reference_rows()
     L = cfg.lookahead_points
-    stride = max(1, int(round(cfg.lookahead_dt / sim.dt)))
-    ahead = sim.reference_nozzle(np.arange(1, L + 1) * stride) if L else np.zeros((sim.n, 0, 3))
+    ahead = sim.reference_nozzle(lookahead_ticks(L, cfg.lookahead_dt, sim.dt)) if L else np.zeros((sim.n, 0, 3))
     out = np.empty((sim.n, BASE_WIDTH + 3 * L))  # the whole fleet in one compiled call, then the asked-for rows
     observation_block(meas.nozzle, meas.position, meas.velocity, meas.rotation, meas.angular_velocity,
                       meas.arm_angle, meas.arm_rate, rows, NOZZLE.start, BODY.start, BODY_VEL.start, EXTRUDING,
                       ahead, float(sim.config.fleet.arm.tilt), sim.material, sim.capacity, out)
     out = out[uavs]
-    if memory is not None and memory_dim(cfg):
+    if memory is not None and remember:
         out = np.concatenate([out, memory.features(np.swapaxes(meas.rotation[uavs], 1, 2), uavs)], axis=1)
     return out.astype(np.float32)
 

@@ -119,7 +119,8 @@ class AerialPrintParallelEnv(ParallelEnv):
             env.time_limit_factor * planned_duration(self.assets, self.sim.dt) + 60.0
         self.agents: list[str] = []
         self._live: set[str] = set()
-        self._rows_of: dict[tuple[str, ...], np.ndarray] = {}  # agent names -> their UAV rows
+        self._rows_of: dict[tuple[str, ...], np.ndarray | slice] = {}  # agent names -> their UAV rows
+        self._fleet_key, self._fleet_view = b"", None  # the fleet view and the phases and failures it shows
         self._viewer = None
 
     # -- spaces ----------------------------------------------------------------------------
@@ -140,15 +141,20 @@ class AerialPrintParallelEnv(ParallelEnv):
         obs = self._observe()
         return obs, dict(zip(self.agents, self._infos([self.agent_index[a] for a in self.agents])))
 
+    def _rows(self, names: tuple[str, ...]) -> np.ndarray | slice:
+        """The UAV rows of these agents, in their order (``slice(None)``: every agent, in order)."""
+        idx = self._rows_of.get(names)
+        if idx is None:
+            idx = slice(None) if list(names) == self.possible_agents else \
+                np.array([self.agent_index[a] for a in names], dtype=np.int64)
+            self._rows_of[names] = idx
+        return idx
+
     def _observe(self) -> dict:
         if not self.agents:
             return {}
-        names = tuple(self.agents)
-        idx = self._rows_of.get(names)
-        if idx is None:
-            idx = self._rows_of.setdefault(names, np.array([self.agent_index[a] for a in names], dtype=np.int64))
-        o = observations(self.sim, self.config.env, idx, self.memory)
-        return {a: o[j] for j, a in enumerate(self.agents)}
+        o = observations(self.sim, self.config.env, self._rows(tuple(self.agents)), self.memory)
+        return dict(zip(self.agents, o))
 
     def _infos(self, uavs: list[int]) -> list[dict]:
         """The per-agent info of the given UAVs (arrays read once as lists: this runs every step)."""
@@ -160,8 +166,13 @@ class AerialPrintParallelEnv(ParallelEnv):
                  "time_s": sim.time, "material_left_l": litres[u], "fleet": fleet} for u in uavs]
 
     def fleet(self) -> FleetView:
-        """Which agents' UAVs fly, print, hold, sit docked, are done or failed now (every agent's ``info["fleet"]``)."""
-        return fleet_view(self.possible_agents, self.sim.mission.phase, self.sim.failure)
+        """Which agents' UAVs fly, print, hold, sit docked, are done or failed now (every agent's ``info["fleet"]``;
+        built again only when a phase or a failure changed: a view is immutable)."""
+        phase, failure = self.sim.mission.phase, self.sim.failure
+        key = phase.tobytes() + failure.tobytes()
+        if key != self._fleet_key or self._fleet_view is None:
+            self._fleet_key, self._fleet_view = key, fleet_view(self.possible_agents, phase, failure)
+        return self._fleet_view
 
     def _residuals(self, actions: dict) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
         """The residual acceleration and position setpoint (N, 3) each, and the actions (N, 6) they
@@ -184,10 +195,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         big = float(np.abs(stacked).max()) if stacked is not None and stacked.shape == (len(names), ACTION_DIM) \
             else math.nan  # NaN also when an action holds a NaN
         if big <= 1.0 or (math.isfinite(big) and env.action_out_of_bounds == "clip"):
-            rows = self._rows_of.get(names)
-            if rows is None:
-                rows = self._rows_of.setdefault(names, np.array([self.agent_index[k] for k in names], dtype=np.int64))
-            a[rows] = stacked if big <= 1.0 else np.clip(stacked, -1.0, 1.0)
+            a[self._rows(names)] = stacked if big <= 1.0 else np.clip(stacked, -1.0, 1.0)
         else:  # something is wrong: find and name it
             for agent, act in actions.items():
                 a[self.agent_index[agent]] = check_action(act, env, agent)
@@ -205,21 +213,26 @@ class AerialPrintParallelEnv(ParallelEnv):
         failed = np.zeros(self.sim.n, bool)
         failed[info["failed"]] = True
         reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed)
-        term_lists = {"reward_" + k: v.tolist() for k, v in reward_terms.items()}
+        term_keys = ["reward_" + k for k in reward_terms]
+        term_cols = [v.tolist() for v in reward_terms.values()]
         sim = self.sim
         nan = bool(sim.nan_reason)
         truncate = sim.time >= self.time_limit - 1e-9
         rewards, terms, truncs, infos = {}, {}, {}, {}
-        uavs = [self.agent_index[a] for a in self.agents]
+        index = self.agent_index
         phase, fail, hit = sim.mission.phase.tolist(), sim.failure.tolist(), failed.tolist()
         rew, dev = reward.tolist(), mean_dev.tolist()
-        for a, u, info in zip(self.agents, uavs, self._infos(uavs)):
+        chunk, litres = sim.mission.chunk.tolist(), (sim.material * 1e3).tolist()
+        fleet, time_s = self.fleet(), sim.time
+        for a in self.agents:  # the per-agent dicts, built in one pass (this runs every step)
+            u = index[a]
             rewards[a] = rew[u]
             finished = phase[u] == _FINISHED
             done = nan or hit[u] or finished or fail[u] != 0
             terms[a] = done
             truncs[a] = truncate and not done
-            infos[a] = info
+            infos[a] = info = {"phase": PHASE_NAMES[phase[u]], "chunk": chunk[u], "failure": FAILURE_NAMES[fail[u]],
+                               "time_s": time_s, "material_left_l": litres[u], "fleet": fleet}
             if nan:
                 info["failure"] = "nan_state"
                 info["nan_reason"] = sim.nan_reason
@@ -227,7 +240,7 @@ class AerialPrintParallelEnv(ParallelEnv):
                 info["failure"] = ""
                 info["finished"] = True
             info["deviation"] = dev[u] if math.isfinite(dev[u]) else 0.0
-            for key, values in term_lists.items():
+            for key, values in zip(term_keys, term_cols):
                 info[key] = values[u]
         live = [a for a in self.agents if not (terms[a] or truncs[a])]
         obs = self._observe()

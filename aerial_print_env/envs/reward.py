@@ -48,6 +48,26 @@ def bead_terms(uav, dist, vol, bead_area, w, acc):  # noqa: ANN001, ANN201
         acc[3, u] += vol[k] * d / w
 
 
+@njit("void(float64[:], float64[:], int64[:], int64[:], float64[:, :], float64[:, :], int64, float64, float64,"
+      " float64[:])", cache=True, nogil=True)
+def tracking_term(s_now, s_before, chunk_now, chunk_before, nozzle, rows, c_nozzle, coefficient, w, out):  # noqa: ANN001, ANN201
+    """Per UAV into ``out`` (N,): the tracking term ``coefficient * (ds / w) * (e / w)`` (coefficient:
+    -reward_tracking) of a UAV whose reference advanced along the same chunk's path (ds > 0 from a
+    known position), e the distance of its true ``nozzle`` from the reference row's (columns
+    ``c_nozzle:c_nozzle+3``); 0 for the others and for a non-finite e. The numpy formulation's
+    arithmetic, operation for operation (the squared distance summed as ``np.einsum`` sums it)."""
+    for i in range(out.shape[0]):
+        advance = s_now[i] - s_before[i]
+        out[i] = 0.0
+        if advance > 0 and chunk_now[i] == chunk_before[i] and s_before[i] >= 0:
+            d0 = nozzle[i, 0] - rows[i, c_nozzle]
+            d1 = nozzle[i, 1] - rows[i, c_nozzle + 1]
+            d2 = nozzle[i, 2] - rows[i, c_nozzle + 2]
+            err = math.sqrt((d0 * d0 + d2 * d2) + d1 * d1)
+            if math.isfinite(err):
+                out[i] = coefficient * (advance / w) * (err / w)
+
+
 #: the terms of the step reward, in the order they are added; ``info["reward_<name>"]`` holds each
 REWARD_TERMS: tuple[str, ...] = ("deposition", "tracking", "progress", "failure")
 
@@ -73,7 +93,7 @@ class RewardTracker:
         """Rewards (N,), the volume-weighted mean correspondence deviation / w of the beads laid
         (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step."""
         n, w, cfg, sim = self.sim.n, self.w, self.cfg, self.sim
-        terms = {name: np.zeros(n) for name in REWARD_TERMS}
+        terms = dict(zip(REWARD_TERMS, np.zeros((len(REWARD_TERMS), n))))
         mean_dev = np.full(n, np.nan)
         if len(new_beads):
             dep = sim.deposition
@@ -89,13 +109,8 @@ class RewardTracker:
         # tracking: the true nozzle against its reference, per path length the reference advanced
         rows = sim.reference_rows()
         s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
-        advance = s_now - self._s
-        moving = (advance > 0) & (chunk_now == self._chunk) & (self._s >= 0)
-        if moving.any():
-            diff = sim.nozzle - rows[:, NOZZLE]
-            err = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-            terms["tracking"] = np.where(moving & np.isfinite(err),
-                                         -cfg.reward_tracking * (advance / w) * (err / w), 0.0)
+        tracking_term(s_now, self._s, chunk_now, self._chunk, sim.nozzle, rows, NOZZLE.start, -cfg.reward_tracking, w,
+                      terms["tracking"])
         self._s, self._chunk = s_now, chunk_now.copy()
         if failed.any():
             terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)

@@ -38,15 +38,14 @@ import trimesh
 
 from ..config import Config, ConfigError
 from ..config.scenario import FailureConfig
-from ..flight.arm import axis_angle_deg
 from ..flight.controller import SE3Controller
 from ..flight.kernel import OUT_WIDTH
-from ..flight.kinematics import tool_axis
 from ..flight.params import VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
 from ..slicing.toolpath import Toolpath
+from .axis_score import score_axis
 from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
 from .failures import Failure, PartGrid, UAVShape, detect_failures
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
@@ -199,6 +198,8 @@ class FleetSim:
         self._key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover")
         self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
         self.renderer = None
+        self._episode = 0  # counts resets: a reset may rewrite the pool's legs
+        self._rows_key: tuple | None = None
         self.reset(0)
 
     # -- episode ---------------------------------------------------------------------------
@@ -218,6 +219,7 @@ class FleetSim:
         beads of those (partial) toolpaths as printed before the episode (uav index -1).
         """
         self.rng = np.random.default_rng(seed)
+        self._episode += 1
         sc = self.config.scenario
         self._pin_cache, self._pin_version = None, 0
         self._allow_sleep(np.zeros(self.n, bool))
@@ -390,17 +392,10 @@ class FleetSim:
 
     def _score_axis(self, printing: np.ndarray) -> None:
         """Tool-axis error (flown: attitude and true joint angle; planned: the row's TOOL_AXIS) of
-        the UAVs extruding now, sampled once per policy step into the per-UAV sums."""
-        rows = self.last_rows
-        on = printing & (rows[:, EXTRUDING] > 0.5)
-        if not on.any():
-            return
-        flown = tool_axis(self.rot[on], self.arm_angle[on])
-        planned = rows[on][:, TOOL_AXIS]
-        err = axis_angle_deg(flown, planned / np.linalg.norm(planned, axis=1, keepdims=True))
-        self.axis_sq[on] += err ** 2
-        self.axis_count[on] += 1
-        self.axis_max[on] = np.maximum(self.axis_max[on], err)
+        the UAVs extruding now, sampled once per policy step into the per-UAV sums (one compiled
+        call, :func:`~aerial_print_env.sim.axis_score.score_axis`)."""
+        score_axis(printing, self.last_rows, self.rot, self.arm_angle, EXTRUDING, TOOL_AXIS.start, self.axis_sq,
+                   self.axis_count, self.axis_max)
 
     def _allow_sleep(self, pinned: np.ndarray) -> None:
         """Let MuJoCo put the pinned UAVs (docked or failed, held still every tick) to sleep, so
@@ -520,7 +515,13 @@ class FleetSim:
         return out
 
     def reference_rows(self) -> np.ndarray:
-        return self._gather(self.tick)
+        """Every UAV's reference row now (N, width), gathered once per tick and track state (the reward
+        and the observation both ask for it after a step): the same array until then, not to be written."""
+        key = (self._episode, self.tick, self.mission.track.tobytes(), id(self.pool.data))
+        if self._rows_key != key:  # in an episode the pool only grows: rows once written stay
+            self._rows = self._gather(self.tick)
+            self._rows_key = key
+        return self._rows
 
     def segment(self) -> np.ndarray:
         return segment_from_rows(self.reference_rows())
