@@ -28,7 +28,11 @@ same height does not support it: only material that starts below a bead's bottom
 line drawn in the air is unsupported bead after bead. With the default minimum fraction of 0.25
 the steepest overhang that prints is about 48° from the vertical for 10 mm beads on 6 mm layers.
 
-Cost: one compiled pass per step over the new beads, ~13 cells and ``SLOTS`` intervals each.
+Cost: one compiled pass per step over the new beads, ~13 cells and ``SLOTS`` intervals each. The
+map is sparse: cells are kept in tiles of ``TILE`` x ``TILE``, allocated from a compact pool the
+first time material lands in them (a table per tile says where), so that memory, and the page
+faults of first touching it, follow the area printed rather than the site's (a dense map of a 10 m
+ring is 230 MB, touched bit by bit over the whole print).
 """
 
 from __future__ import annotations
@@ -41,12 +45,33 @@ from numba import njit
 CELLS_PER_WIDTH = 6  # cells across a bead width
 OCCUPY_RADIUS = 0.56  # radius of the disc a bead fills, in bead widths (the support disc is 0.5)
 SLOTS = 4  # material intervals kept per cell; more are merged (the gap between the closest two filled)
-MAX_CELLS = 16_000_000  # the cell size grows for very large sites so that the map stays below ~0.5 GB
+MAX_CELLS = 16_000_000  # the cell size grows for very large sites (the resolution the map has always had)
+TILE = 8  # cells per tile side: the unit the sparse map allocates
+_T = TILE
 
 
 @njit(cache=True, nogil=True)
-def _insert(lo, hi, count, i, j, a, b, join):
-    """Add material [a, b] to cell (i, j), merging every interval it touches (within ``join``)."""
+def _tile(tiles, used, i, j):
+    """The pool index of the tile holding cell (i, j), allocated (empty) if it has none; the caller
+    has reserved room in the pool (:meth:`SupportMap._reserve`)."""
+    t = tiles[i // _T, j // _T]
+    if t < 0:
+        t = used[0]
+        used[0] = t + 1
+        tiles[i // _T, j // _T] = t
+    return t
+
+
+@njit(cache=True, nogil=True)
+def _insert(lo, hi, count, tiles, used, ci, cj, a, b, join):
+    """Add material [a, b] to cell (ci, cj) of the map, allocating its tile if it has none."""
+    t = _tile(tiles, used, ci, cj)
+    _insert_cell(lo[t], hi[t], count[t], ci % _T, cj % _T, a, b, join)
+
+
+@njit(cache=True, nogil=True)
+def _insert_cell(lo, hi, count, i, j, a, b, join):
+    """Add material [a, b] to cell (i, j) of a tile, merging every interval it touches (within ``join``)."""
     k = 0
     while k < count[i, j]:
         if a <= hi[i, j, k] + join and b >= lo[i, j, k] - join:
@@ -76,27 +101,30 @@ def _insert(lo, hi, count, i, j, a, b, join):
 
 
 @njit(cache=True, nogil=True)
-def _top_below(lo, hi, count, i, j, bottom, below):
-    """The top of the material of cell (i, j) that starts ``below`` under ``bottom``, capped at
-    ``bottom`` (the ground, z = 0, everywhere; off the map only the ground)."""
+def _top_below(lo, hi, count, tiles, nx, ny, i, j, bottom, below):
+    """The top of the material of cell (i, j) (of the ``nx`` x ``ny`` map) that starts ``below``
+    under ``bottom``, capped at ``bottom`` (the ground, z = 0, everywhere; off the map only the ground)."""
     top = 0.0 if bottom >= 0.0 else bottom
-    if 0 <= i < count.shape[0] and 0 <= j < count.shape[1]:
-        for k in range(count[i, j]):
-            if lo[i, j, k] < bottom - below:
-                top = max(top, min(hi[i, j, k], bottom))
+    if 0 <= i < nx and 0 <= j < ny:
+        t = tiles[i // _T, j // _T]
+        if t >= 0:
+            a, b = i % _T, j % _T
+            for k in range(count[t, a, b]):
+                if lo[t, a, b, k] < bottom - below:
+                    top = max(top, min(hi[t, a, b, k], bottom))
     return top
 
 
 @njit(cache=True, nogil=True)
-def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, axis, height, tol, min_fraction,
-                 force, drop, unsupported):
+def settle_beads(lo, hi, count, tiles, used, nx, ny, x0, y0, cell, query, occupy, centres, volume, axis, height,
+                 tol, min_fraction, force, drop, unsupported):
     """Settle the beads ``centres`` (M, 3) of ``volume`` (M,) in order (see the module docstring)
-    into the map ``lo``/``hi``/``count``; ``query`` and ``occupy`` are the cell offsets of the
+    into the ``nx`` x ``ny`` map ``lo``/``hi``/``count`` (the tile pool; ``tiles``: each tile's pool
+    index, -1: none yet; ``used``: the pool's tiles in use, [1]); ``query`` and ``occupy`` are the cell offsets of the
     footprint that must support a bead and of the one it fills; ``axis`` (M, 3) each bead's layer
     normal (the planned tool axis), along which the layer below it lies. Their fall goes into ``drop``
     (M,) and the unsupported flag into ``unsupported`` (M,). With ``force`` every bead counts as
     supported (a part printed before)."""
-    nx, ny = count.shape[0], count.shape[1]
     below = 0.25 * height  # material must start this far below the bead's bottom to hold it up
     join = 1e-6
     area = occupy.shape[0] * cell * cell
@@ -113,7 +141,7 @@ def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, ax
         best = -np.inf
         land = 0.0
         for f in range(query.shape[0]):
-            top = _top_below(lo, hi, count, ci + query[f, 0], cj + query[f, 1], bottom, below)
+            top = _top_below(lo, hi, count, tiles, nx, ny, ci + query[f, 0], cj + query[f, 1], bottom, below)
             land = max(land, top)
             if top >= bottom - tol * height:
                 n_sup += 1
@@ -130,7 +158,7 @@ def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, ax
             n_sup = 0
             best = -np.inf
             for f in range(query.shape[0]):
-                top = _top_below(lo, hi, count, qi + query[f, 0], qj + query[f, 1], q_bottom, below)
+                top = _top_below(lo, hi, count, tiles, nx, ny, qi + query[f, 0], qj + query[f, 1], q_bottom, below)
                 if top >= q_bottom - tol * height:
                     n_sup += 1
                     best = max(best, top)
@@ -147,20 +175,20 @@ def settle_beads(lo, hi, count, x0, y0, cell, query, occupy, centres, volume, ax
             i, j = ci + occupy[f, 0], cj + occupy[f, 1]
             if not (0 <= i < nx and 0 <= j < ny):
                 continue
-            top = _top_below(lo, hi, count, i, j, bottom, below)
+            top = _top_below(lo, hi, count, tiles, nx, ny, i, j, bottom, below)
             if ok:  # sags onto its support where there is some, hangs from its own bottom elsewhere
                 a = top if top >= bottom - tol * height else bottom
-                _insert(lo, hi, count, i, j, min(a, bottom), z, join)
+                _insert(lo, hi, count, tiles, used, i, j, min(a, bottom), z, join)
             else:  # falls: lies on whatever is below, spread over its footprint
-                _insert(lo, hi, count, i, j, top, top + thick, join)
+                _insert(lo, hi, count, tiles, used, i, j, top, top + thick, join)
 
 
 @njit(cache=True, nogil=True)
-def fill_part(lo, hi, count, x0, y0, cell, occupy, centres, height, low, high):
-    """Lay a part printed before (beads ``centres`` (M, 3), all held up) into the map at once: each
-    cell its footprints touch gets one interval from the lowest bead bottom to the highest top
-    there (``low``/``high``: scratch (nx, ny), +inf/-inf on entry and on return)."""
-    nx, ny = count.shape[0], count.shape[1]
+def part_extent(x0, y0, cell, occupy, centres, height, low, high, tiles):
+    """The column each cell of a part printed before (beads ``centres`` (M, 3)) holds, into
+    ``low``/``high`` (scratch (nx, ny), +inf/-inf on entry); returns how many tiles it needs that the
+    map has not allocated yet."""
+    nx, ny = low.shape[0], low.shape[1]
     for b in range(centres.shape[0]):
         ci = int(math.floor((centres[b, 0] - x0) / cell))
         cj = int(math.floor((centres[b, 1] - y0) / cell))
@@ -170,10 +198,23 @@ def fill_part(lo, hi, count, x0, y0, cell, occupy, centres, height, low, high):
             if 0 <= i < nx and 0 <= j < ny:
                 low[i, j] = min(low[i, j], z - height)
                 high[i, j] = max(high[i, j], z)
+    need = np.zeros(tiles.shape, np.bool_)
+    for i in range(nx):
+        for j in range(ny):
+            if high[i, j] > low[i, j] and tiles[i // _T, j // _T] < 0:
+                need[i // _T, j // _T] = True
+    return np.count_nonzero(need)
+
+
+@njit(cache=True, nogil=True)
+def fill_part(lo, hi, count, tiles, used, low, high):
+    """Lay the columns ``low``/``high`` of :func:`part_extent` into the map, one interval per cell,
+    and clear them back to +inf/-inf (the pool has room for the tiles they need)."""
+    nx, ny = low.shape[0], low.shape[1]
     for i in range(nx):
         for j in range(ny):
             if high[i, j] > low[i, j]:
-                _insert(lo, hi, count, i, j, low[i, j], high[i, j], 1e-6)
+                _insert(lo, hi, count, tiles, used, i, j, low[i, j], high[i, j], 1e-6)
                 low[i, j], high[i, j] = np.inf, -np.inf
 
 
@@ -211,15 +252,42 @@ class SupportMap:
         self.query = footprint(0.5 * bead_width, self.cell)
         # the strip of a line of beads spaced half a width apart is w wide: discs of 0.56 w cover it
         self.occupy = footprint(OCCUPY_RADIUS * bead_width, self.cell)
-        self.lo = np.zeros((*self.shape, SLOTS), dtype=np.float32)
-        self.hi = np.zeros((*self.shape, SLOTS), dtype=np.float32)
-        self.count = np.zeros(self.shape, dtype=np.int8)
+        # the sparse map: a tile table, and the pool of tiles (intervals lo/hi and their count per cell)
+        self.tiles = np.full((-(-self.shape[0] // TILE), -(-self.shape[1] // TILE)), -1, dtype=np.int32)
+        self.used = np.zeros(1, dtype=np.int64)  # tiles of the pool in use (a kernel allocates)
+        self._pool(64)
+        # a bead fills at most this many tiles it may be the first to reach
+        span = 2 * int(np.abs(self.occupy).max(initial=0)) + 1
+        self._tiles_per_bead = (-(-span // TILE) + 1) ** 2
         self._low: np.ndarray | None = None  # scratch of fill()
         self._high: np.ndarray | None = None
 
+    def _pool(self, capacity: int) -> None:
+        """(Re)allocate the tile pool for ``capacity`` tiles, keeping the tiles in use."""
+        lo = np.zeros((capacity, TILE, TILE, SLOTS), dtype=np.float32)
+        hi = np.zeros((capacity, TILE, TILE, SLOTS), dtype=np.float32)
+        count = np.zeros((capacity, TILE, TILE), dtype=np.int8)
+        k = int(self.used[0])
+        if k:
+            lo[:k], hi[:k], count[:k] = self.lo[:k], self.hi[:k], self.count[:k]
+        self.lo, self.hi, self.count = lo, hi, count
+
+    def _reserve(self, tiles: int) -> None:
+        """Room in the pool for ``tiles`` more tiles (it doubles when it must grow)."""
+        need = int(self.used[0]) + tiles
+        if need > len(self.count):
+            self._pool(max(need, 2 * len(self.count)))
+
+    @property
+    def tiles_used(self) -> int:
+        """Tiles of the map holding material (each ``TILE`` x ``TILE`` cells)."""
+        return int(self.used[0])
+
     def reset(self) -> None:
         """No material on the site (the ground remains)."""
-        self.count[:] = 0
+        self.count[: int(self.used[0])] = 0
+        self.tiles[:] = -1
+        self.used[0] = 0
 
     def fill(self, centres: np.ndarray) -> None:
         """Lay a part printed before (beads (M, 3)) as held up, at once: each cell it covers holds one
@@ -232,8 +300,10 @@ class SupportMap:
         if self._low is None:
             self._low = np.full(self.shape, np.inf)
             self._high = np.full(self.shape, -np.inf)
-        fill_part(self.lo, self.hi, self.count, self.x0, self.y0, self.cell, self.occupy, centres, self.height,
-                  self._low, self._high)
+        need = part_extent(self.x0, self.y0, self.cell, self.occupy, centres, self.height, self._low, self._high,
+                           self.tiles)
+        self._reserve(int(need))
+        fill_part(self.lo, self.hi, self.count, self.tiles, self.used, self._low, self._high)
 
     def settle(self, centres: np.ndarray, volume: np.ndarray, force: bool = False,
                axis: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -249,6 +319,9 @@ class SupportMap:
         drop = np.zeros(len(centres))
         unsupported = np.zeros(len(centres), dtype=np.bool_)
         if len(centres):
-            settle_beads(self.lo, self.hi, self.count, self.x0, self.y0, self.cell, self.query, self.occupy, centres,
-                         volume, axis, self.height, self.tolerance, self.min_fraction, bool(force), drop, unsupported)
+            self._reserve(self._tiles_per_bead * len(centres))
+            nx, ny = self.shape
+            settle_beads(self.lo, self.hi, self.count, self.tiles, self.used, nx, ny, self.x0, self.y0, self.cell,
+                         self.query, self.occupy, centres, volume, axis, self.height, self.tolerance, self.min_fraction,
+                         bool(force), drop, unsupported)
         return drop, unsupported
