@@ -50,7 +50,7 @@ class Deposition:
         self.pending = np.zeros(self.n)  # material extruded since that UAV's last bead, m^3
         self.last_pos = np.zeros((self.n, 3))  # where extrusion was last seen, m
         self.last_time = np.zeros(self.n)
-        self.last_chunk = np.full(self.n, -1, dtype=np.int32)
+        self.last_chunk = np.full(self.n, -1, dtype=np.int64)
         self.last_ref = np.full(self.n, np.nan)
         self.extruding = np.zeros(self.n, dtype=bool)
         self._idle = True
@@ -108,7 +108,7 @@ class Deposition:
         return self._idle
 
     def _update_idle(self) -> None:
-        self._idle = not self.extruding.any() and not (self.pending > 0).any()
+        self._idle = is_idle(self.extruding, self.pending)
 
     @property
     def total_volume(self) -> float:
@@ -160,9 +160,10 @@ class Deposition:
         ``ref`` (K, N): the reference's extrusion-path position at each tick, m (None: unknown).
         """
         positions, extruded, chunk = self._checked(positions, extruded, chunk)
-        if not extruded.any():
+        flow = extrusion_state(extruded)
+        if flow == 0:
             return self._flush_stopped()
-        if not (float(extruded.min()) >= 0.0 and math.isfinite(float(extruded.sum()))):
+        if flow < 0:
             raise ValueError("extruded volumes must be finite and >= 0")
         start = self.count
         ref = np.full(extruded.shape, np.nan) if ref is None else np.asarray(ref, dtype=np.float64)
@@ -170,9 +171,9 @@ class Deposition:
             raise ValueError(f"deposit expects ref of shape {extruded.shape}, got {ref.shape}")
         (centre, vol, when, bead_chunk, bead_uav, bead_ref, self.arc, self.pending, self.last_pos, self.last_time,
          last_chunk, self.last_ref, self.extruding) = lay_beads(
-            positions, extruded, chunk.astype(np.int64), ref, float(t0), float(dt), self.spacing, self.arc,
-            self.pending, self.last_pos, self.last_time, self.last_chunk.astype(np.int64), self.last_ref)
-        self.last_chunk = last_chunk.astype(np.int32)
+            positions, extruded, np.asarray(chunk, dtype=np.int64), ref, float(t0), float(dt), self.spacing, self.arc,
+            self.pending, self.last_pos, self.last_time, self.last_chunk, self.last_ref)
+        self.last_chunk = last_chunk
         self._append(centre, vol, when, bead_chunk, bead_uav, bead_ref)
         self._update_idle()
         return np.arange(start, self.count)
@@ -334,6 +335,33 @@ def read_beads_ply(path: str | Path) -> dict[str, np.ndarray]:
         "drop": rows["drop"].astype(float) if "drop" in names else zeros,
         "unsupported": rows["unsupported"].astype(bool) if "unsupported" in names else np.zeros(m, bool),
     }
+
+
+@njit("int64(float64[:, :])", cache=True, nogil=True)
+def extrusion_state(extruded):  # noqa: ANN001, ANN201
+    """What the extruded volumes (K, N) of a deposit hold: 0 nothing flows (every value 0), -1 a
+    value below 0 or not finite (or a non-finite sum), 1 a valid flow."""
+    flows, valid, total = False, True, 0.0
+    for t in range(extruded.shape[0]):
+        for i in range(extruded.shape[1]):
+            x = extruded[t, i]
+            if x != 0.0:  # NaN too
+                flows = True
+            if not (x >= 0.0 and math.isfinite(x)):
+                valid = False
+            total += x
+    if not flows:
+        return 0
+    return 1 if valid and math.isfinite(total) else -1
+
+
+@njit("boolean(boolean[:], float64[:])", cache=True, nogil=True)
+def is_idle(extruding, pending):  # noqa: ANN001, ANN201
+    """No extruder running and no material pending."""
+    for i in range(extruding.shape[0]):
+        if extruding[i] or pending[i] > 0:
+            return False
+    return True
 
 
 @njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], int64[:], float64[:], float64[:], float64[:],"

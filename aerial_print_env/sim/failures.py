@@ -63,10 +63,23 @@ class PartGrid:
         """Mark the voxels holding these bead centres (M, 3)."""
         if len(points) == 0:
             return
-        idx, inside = self._index(np.asarray(points, float))
-        idx = idx[inside]
-        self.occ[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-        self.any = self.any or bool(len(idx))
+        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        self.any = mark_voxels(self.occ, self.lo, self.voxel, points) or self.any  # one compiled call
+
+
+@njit("boolean(boolean[:, :, :], float64[:], float64, float64[:, :])", cache=True, nogil=True)
+def mark_voxels(occ, lo, voxel, points):  # noqa: ANN001, ANN201
+    """Mark the voxels of ``occ`` (origin ``lo``, edge ``voxel``) holding the points (M, 3); points
+    off the grid or not finite mark nothing. Returns whether any point marked one."""
+    marked = False
+    for m in range(points.shape[0]):
+        i = np.floor((points[m, 0] - lo[0]) / voxel) if math.isfinite(points[m, 0]) else -1.0
+        j = np.floor((points[m, 1] - lo[1]) / voxel) if math.isfinite(points[m, 1]) else -1.0
+        k = np.floor((points[m, 2] - lo[2]) / voxel) if math.isfinite(points[m, 2]) else -1.0
+        if 0 <= i < occ.shape[0] and 0 <= j < occ.shape[1] and 0 <= k < occ.shape[2]:
+            occ[int(i), int(j), int(k)] = True
+            marked = True
+    return marked
 
 
 def detect_failures(

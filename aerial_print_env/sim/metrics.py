@@ -184,6 +184,10 @@ class PathDistance:
             return np.zeros(0)
         out = np.empty(len(points))
         known = np.isfinite(s)
+        if known.all():  # the usual case (beads laid in the simulator): one compiled call
+            corresponding_distance(self.a, self.b, self.arc_start, self.length, np.ascontiguousarray(points),
+                                   np.ascontiguousarray(s), 0.25 * self.bead_width, out)
+            return out
         if (~known).any():
             out[~known] = self.distance(points[~known])
         if known.any():
