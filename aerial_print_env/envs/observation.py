@@ -101,7 +101,10 @@ _MEMORY_SETTINGS = tuple(setting for *_, setting in FIELDS if setting is not Non
 
 def needs_memory(cfg: EnvConfig) -> bool:
     """Whether these settings enable a memory field (``memory_dim(cfg) > 0``, at a fraction of its cost)."""
-    return any(getattr(cfg, setting) for setting in _MEMORY_SETTINGS)
+    for setting in _MEMORY_SETTINGS:
+        if getattr(cfg, setting):
+            return True
+    return False
 
 
 @lru_cache(maxsize=64)

@@ -205,7 +205,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset()")
         acc, pos, taken = self._residuals(actions or {})
-        printing = self.sim.mission.phase == _PRINT
+        printing = self.sim.mission.phase == _PRINT if self.memory is not None else None
         info = self.sim.step(acc, pos)
         if self.memory is not None:
             self.memory.update(self.sim, taken)
@@ -214,7 +214,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         failed[info["failed"]] = True
         reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed)
         term_keys = ["reward_" + k for k in reward_terms]
-        term_cols = [v.tolist() for v in reward_terms.values()]
+        term_rows = list(zip(*[v.tolist() for v in reward_terms.values()]))  # per UAV, the terms' values
         sim = self.sim
         nan = bool(sim.nan_reason)
         truncate = sim.time >= self.time_limit - 1e-9
@@ -240,8 +240,7 @@ class AerialPrintParallelEnv(ParallelEnv):
                 info["failure"] = ""
                 info["finished"] = True
             info["deviation"] = dev[u] if math.isfinite(dev[u]) else 0.0
-            for key, values in zip(term_keys, term_cols):
-                info[key] = values[u]
+            info.update(zip(term_keys, term_rows[u]))
         live = [a for a in self.agents if not (terms[a] or truncs[a])]
         obs = self._observe()
         if not live:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
+from numba import njit
 
 from ..config import Config
 from ..planning.taskgraph import TaskGraph
@@ -217,7 +218,10 @@ class Mission:
         """Advance phases at a policy-step boundary; returns events (uav, what, chunk)."""
         events: list[tuple[int, str, int]] = []
         # only UAVs whose track ended, or who wait on a time or a condition, can change phase; a
-        # docked UAV only once its wake time has come (``fail`` resets every wake time)
+        # docked UAV only once its wake time has come (``fail`` resets every wake time); most
+        # steps nobody is due, which one compiled call tells
+        if not any_due(self.phase, self.start_tick, self.length, self.wake, int(tick), float(t)):
+            return events
         # (Python lists: for a fleet's handful this beats a dozen small numpy operations)
         phase, start, length, wake = (self.phase.tolist(), self.start_tick.tolist(), self.length.tolist(),
                                       self.wake.tolist())
@@ -305,3 +309,17 @@ class Mission:
     @property
     def all_done(self) -> bool:
         return bool(np.all((self.phase == Phase.FINISHED) | (self.phase == Phase.FAILED)))
+
+
+@njit("boolean(int64[:], int64[:], int64[:], float64[:], int64, float64)", cache=True, nogil=True)
+def any_due(phase, start_tick, length, wake, tick, t):  # noqa: ANN001, ANN201
+    """Whether some UAV may change phase at this step (:meth:`Mission.update`'s test, per UAV): a
+    docked one whose wake time has come, or one in flight whose track ended or who holds."""
+    for u in range(phase.shape[0]):
+        p = phase[u]
+        if p == _DOCKED:
+            if t + 1e-9 >= wake[u]:
+                return True
+        elif p != _FINISHED and p != _FAILED and (tick - start_tick[u] >= length[u] - 1 or p == _HOLD):
+            return True
+    return False

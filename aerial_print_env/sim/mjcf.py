@@ -291,6 +291,9 @@ class TankMass:
         self._inertia_per_kg = tank_inertia(np.ones(n), self.capacity)  # (N, 3), scales with mass
         self._tank_body = np.ascontiguousarray(index.tank_body, dtype=np.int64)
         self.capacity = self.capacity.astype(np.float64)
+        # the model's arrays and the constants every update passes (views live as long as the model)
+        self._body_mass, self._body_inertia = model.body_mass, model.body_inertia
+        self._constants = (float(self.empty), float(self.density), float(self._fraction))
 
     def mass(self, material_m3: np.ndarray) -> np.ndarray:
         return self.empty + self.density * np.asarray(material_m3, float)
@@ -301,9 +304,9 @@ class TankMass:
         if mat.shape != self.capacity.shape:
             raise ValueError(f"tank material needs one value per UAV ({len(self.capacity)}), got {mat.shape}")
         m = np.empty(len(mat))
-        status = tank_masses(mat, self.capacity, float(self.empty), float(self.density), self._inertia_per_kg,
-                             self.model.body_mass, self.model.body_inertia, self._tank_body, self._last,
-                             float(self._fraction), m)
+        empty, density, fraction = self._constants
+        status = tank_masses(mat, self.capacity, empty, density, self._inertia_per_kg, self._body_mass,
+                             self._body_inertia, self._tank_body, self._last, fraction, m)
         if status < 0:
             raise ValueError(f"tank material must be finite and within [0, capacity], got {mat}")
         if status:

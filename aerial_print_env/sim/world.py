@@ -30,7 +30,8 @@ non-finite state ends the episode (``nan_reason``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -52,6 +53,7 @@ from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_POS, RES_WIDTH, SC_ARM_MASS, SC_DT,
                    SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick, gather_columns_ahead,
                    gather_rows, step_masks)
+from .tick import MASK_ALIVE, MASK_HELD, MASK_PINNED, MASK_PRINTING
 from .mission import ChunkState, Mission, Phase
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
@@ -95,9 +97,9 @@ def _mesh_xml(meshes: dict[int, trimesh.Trimesh]) -> tuple[str, str]:
     return "\n".join(assets), "\n".join(geoms)
 
 
-@dataclass(frozen=True, eq=False)
-class Measured:
-    """The state as the sensors report it (noisy when the scenario says so)."""
+class Measured(NamedTuple):
+    """The state as the sensors report it (noisy when the scenario says so); a named tuple, made
+    twice per policy step (cheaper to build than a frozen dataclass)."""
 
     position: np.ndarray
     velocity: np.ndarray
@@ -196,6 +198,11 @@ class FleetSim:
         self._dock_qpos[:, 0:3] = self.mission.docks  # a free joint's qpos: position, then quaternion
         self._dock_qpos[:, 3] = 1.0
         self._key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover")
+        # views of MuJoCo's arrays the tick reads and writes (they live as long as ``data``), and
+        # the state read-out's constants
+        d = self.data
+        self._mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
+        self._read_constants = (float(self._tilt), float(arm.length_to_joint), float(arm.length_to_nozzle))
         self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
         self.renderer = None
         self._episode = 0  # counts resets: a reset may rewrite the pool's legs
@@ -303,10 +310,10 @@ class FleetSim:
     # -- state -----------------------------------------------------------------------------
     def _read_state(self) -> None:
         """The fleet's true state from ``qpos``/``qvel`` (one compiled call; fresh arrays each time)."""
-        arm = self.config.fleet.arm
+        tilt, l_ex, l_g = self._read_constants
+        _, _, qpos, qvel = self._mj
         st = np.empty((self.n, STATE_WIDTH))
-        read_fleet(self.data.qpos, self.data.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v,
-                   float(self._tilt), arm.length_to_joint, arm.length_to_nozzle, st)
+        read_fleet(qpos, qvel, self._qadr, self._vadr, self._arm_q, self._arm_v, tilt, l_ex, l_g, st)
         self.pos, self.vel, self.omega, self.quat = st[:, S_POS], st[:, S_VEL], st[:, S_OMEGA], st[:, S_QUAT]
         self.rot = st[:, S_ROT].reshape(self.n, 3, 3)
         self.arm_angle, self.arm_rate, self.nozzle = st[:, S_ARM], st[:, S_ARM_RATE], st[:, S_NOZZLE]
@@ -341,10 +348,11 @@ class FleetSim:
         t0 = self.time
         masks = np.empty((MASKS, n), dtype=bool)
         flags = step_masks(mission.phase, self.failure, _DOCKED, _FINISHED, _PRINT, masks)
-        alive, held, pinned, printing = masks
+        pinned, printing = masks[MASK_PINNED], masks[MASK_PRINTING]
         any_pinned, any_printing = bool(flags & 1), bool(flags & 2)
         self._allow_sleep(pinned)
         if any_pinned:  # a sleeping UAV stays put by itself; writing its qpos would wake it
+            alive, held = masks[MASK_ALIVE], masks[MASK_HELD]
             awake = pinned & (d.tree_asleep[self._tree] < 0)
             pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = self._pin_targets(awake, held & alive & awake)
         else:
@@ -359,7 +367,7 @@ class FleetSim:
                 residual[:, RES_POS] = residual_pos
         law = self.controller.kernel_arguments()
         pool = self.pool.data
-        mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
+        mj = self._mj
         scalars = np.empty(SC_WIDTH)
         scalars[SC_TILT], scalars[SC_DT] = float(self._tilt), self.dt
         scalars[SC_K_DRAG] = self._k_drag if self._drag else 0.0
