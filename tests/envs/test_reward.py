@@ -71,3 +71,30 @@ def test_a_step_without_beads_is_not_free(kwargs) -> None:
         if term or trunc:
             break
     assert max(paid[3:]) < 0
+
+
+def test_the_compiled_tracking_term_equals_the_numpy_formula() -> None:
+    """``tracking_term`` against the numpy expression it replaced, to the bit, with the cases it
+    must leave at 0: no advance, a chunk change, an unknown start, a non-finite nozzle."""
+    from aerial_print_env.envs.reward import tracking_term
+    from aerial_print_env.sim.references import NOZZLE, WIDTH
+
+    rng = np.random.default_rng(0)
+    n, w, k = 400, 0.01, 0.7
+    s_before = rng.uniform(-0.1, 1.0, n)
+    s_now = s_before + rng.normal(0.01, 0.02, n)
+    chunk_before = rng.integers(0, 3, n)
+    chunk_now = np.where(rng.random(n) < 0.1, chunk_before + 1, chunk_before)
+    rows = rng.normal(size=(n, WIDTH))
+    nozzle = rows[:, NOZZLE] + rng.normal(0.0, 0.01, (n, 3))
+    nozzle[rng.random(n) < 0.05, 1] = np.nan
+    fast = np.empty(n)
+    tracking_term(s_now, s_before, chunk_now, chunk_before, nozzle, rows, NOZZLE.start, -k, w, fast)
+    advance = s_now - s_before
+    moving = (advance > 0) & (chunk_now == chunk_before) & (s_before >= 0)
+    diff = nozzle - rows[:, NOZZLE]
+    err = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    with np.errstate(invalid="ignore"):
+        slow = np.where(moving & np.isfinite(err), -k * (advance / w) * (err / w), 0.0)
+    np.testing.assert_array_equal(fast, slow)
+    assert (fast != 0).sum() > n // 4 and (fast == 0).sum() > n // 10

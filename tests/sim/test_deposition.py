@@ -268,3 +268,19 @@ def test_a_truncated_or_foreign_bead_file_is_named(tmp_path) -> None:
     path.write_bytes(b"hello")
     with pytest.raises(BeadFileError, match="not a PLY"):
         read_beads_ply(path)
+
+
+def test_the_flow_check_names_nothing_valid_and_invalid() -> None:
+    """``extrusion_state``: 0 when nothing flows, 1 for a valid flow, -1 for a negative or non-finite value."""
+    from aerial_print_env.sim.deposition import extrusion_state, is_idle
+
+    assert extrusion_state(np.zeros((2, 3))) == 0
+    assert extrusion_state(np.array([[0.0, -0.0]])) == 0
+    assert extrusion_state(np.array([[0.0, 1e-9]])) == 1
+    for bad in (-1e-12, np.nan, np.inf):
+        assert extrusion_state(np.array([[1e-9, bad]])) == -1
+    dep = Deposition(2, spacing=0.01)
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        dep.deposit(line_ticks(0.01, 1, 2), np.array([[np.nan, 0.0]]), np.zeros((1, 2), int), 0.0, 0.01)
+    assert is_idle(np.zeros(2, bool), np.zeros(2)) and not is_idle(np.array([False, True]), np.zeros(2))
+    assert not is_idle(np.zeros(2, bool), np.array([0.0, 1e-12]))

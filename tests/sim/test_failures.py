@@ -190,3 +190,24 @@ def test_compiled_checks_equal_the_numpy_reference(n, seed, with_grid, with_ref)
     got = detect_failures(SHAPE, cfg, pos, rot, nozzle, active, grid, ref)
     want = _reference_codes(SHAPE, cfg, pos, rot, nozzle, active, grid, ref)
     np.testing.assert_array_equal(got, want)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1))
+def test_marking_the_grid_is_the_numpy_indexing(seed: int) -> None:
+    """``PartGrid.add`` (one compiled call) marks what the numpy voxel indexing marks; points off
+    the grid, NaN or infinite mark nothing."""
+    rng = np.random.default_rng(seed)
+    grid = PartGrid(np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]), 0.05)
+    ref = grid.occ.copy()
+    p = rng.uniform(-1.4, 1.4, (60, 3))
+    p[rng.random(60) < 0.1, int(rng.integers(3))] = np.nan
+    p[rng.random(60) < 0.05, int(rng.integers(3))] = -np.inf
+    with np.errstate(invalid="ignore"):
+        idx = np.floor((p - grid.lo) / grid.voxel)
+    inside = np.all(np.isfinite(idx) & (idx >= 0) & (idx < np.array(grid.occ.shape)), axis=1)
+    i = idx[inside].astype(np.int64)
+    ref[i[:, 0], i[:, 1], i[:, 2]] = True
+    grid.add(p)
+    np.testing.assert_array_equal(grid.occ, ref)
+    assert grid.any == bool(inside.any())

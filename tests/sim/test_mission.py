@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aerial_print_env.envs.assets import build_assets
 from aerial_print_env.sim.mission import ChunkState, Mission, Phase
@@ -66,3 +68,21 @@ def test_failure_abandons_dependants(plan, tmp_path) -> None:
     assert m.phase[0] == Phase.FAILED
     play(m, 300.0)
     assert m.phase[1] == Phase.FINISHED
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1))
+def test_the_compiled_due_test_is_the_python_one(seed: int) -> None:
+    """``any_due`` (the early return of ``Mission.update``) says yes exactly when the per-UAV rule does."""
+    from aerial_print_env.sim.mission import any_due
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 10))
+    phase = rng.integers(0, len(Phase), n).astype(np.int64)
+    start, length = rng.integers(0, 50, n).astype(np.int64), rng.integers(1, 30, n).astype(np.int64)
+    wake = rng.uniform(0.0, 2.0, n)
+    tick, t = int(rng.integers(0, 80)), float(rng.uniform(0.0, 2.0))
+    rule = any(t + 1e-9 >= wake[u] if phase[u] == Phase.DOCKED else (
+        phase[u] not in (Phase.FINISHED, Phase.FAILED) and (tick - start[u] >= length[u] - 1 or phase[u] == Phase.HOLD))
+        for u in range(n))
+    assert any_due(phase, start, length, wake, tick, t) == rule

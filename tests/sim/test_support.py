@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aerial_print_env.sim.support import SupportMap, footprint
+from aerial_print_env.sim.support import SLOTS, SupportMap, footprint
 
 W, H = 0.01, 0.006
 VOL = W * H * W / 2  # a bead every half width of a 10 x 6 mm line
@@ -142,3 +142,125 @@ def test_a_vertical_axis_is_the_planar_rule() -> None:
     for k in range(4):
         beads = line(0.004 * k, (k + 1) * H)  # a 34 degree overhang
         np.testing.assert_array_equal(a.settle(beads, VOL)[1], b.settle(beads, VOL, axis=up)[1])
+
+
+class _DenseMap:
+    """The dense map (every cell's intervals in (nx, ny, SLOTS) arrays) the sparse tiled one
+    replaced, in plain Python: the reference the tiled kernels must match bead for bead."""
+
+    def __init__(self, m: SupportMap) -> None:
+        self.m = m
+        self.lo = np.zeros((*m.shape, SLOTS), np.float32)
+        self.hi = np.zeros((*m.shape, SLOTS), np.float32)
+        self.count = np.zeros(m.shape, np.int8)
+
+    def _insert(self, i: int, j: int, a: float, b: float, join: float = 1e-6) -> None:
+        lo, hi, count = self.lo[i, j], self.hi[i, j], self.count
+        k = 0
+        while k < count[i, j]:
+            if a <= hi[k] + join and b >= lo[k] - join:
+                a, b = min(a, float(lo[k])), max(b, float(hi[k]))
+                last = count[i, j] - 1
+                lo[k], hi[k] = lo[last], hi[last]
+                count[i, j] = last
+            else:
+                k += 1
+        if count[i, j] == SLOTS:  # full: merge the two intervals with the smallest gap between them
+            best, bk, bm = np.inf, 0, 1
+            for k in range(count[i, j]):
+                for q in range(count[i, j]):
+                    if k != q and lo[q] >= hi[k] and lo[q] - hi[k] < best:
+                        best, bk, bm = lo[q] - hi[k], k, q
+            lo[bk], hi[bk] = min(lo[bk], lo[bm]), max(hi[bk], hi[bm])
+            last = count[i, j] - 1
+            lo[bm], hi[bm] = lo[last], hi[last]
+            count[i, j] = last
+        lo[count[i, j]], hi[count[i, j]] = a, b
+        count[i, j] += 1
+
+    def _top_below(self, i: int, j: int, bottom: float, below: float) -> float:
+        top = 0.0 if bottom >= 0.0 else bottom
+        if 0 <= i < self.m.shape[0] and 0 <= j < self.m.shape[1]:
+            for k in range(self.count[i, j]):
+                if self.lo[i, j, k] < bottom - below:
+                    top = max(top, min(float(self.hi[i, j, k]), bottom))
+        return top
+
+    def _support(self, ci: int, cj: int, bottom: float) -> tuple[int, float, float]:
+        m, n_sup, best, land = self.m, 0, -np.inf, 0.0
+        for di, dj in m.query:
+            top = self._top_below(ci + di, cj + dj, bottom, 0.25 * m.height)
+            land = max(land, top)
+            if top >= bottom - m.tolerance * m.height:
+                n_sup, best = n_sup + 1, max(best, top)
+        return n_sup, best, land
+
+    def settle(self, centres: np.ndarray, volume: np.ndarray, axis: np.ndarray,
+               force: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        m, h, tol = self.m, self.m.height, self.m.tolerance
+        drop, unsupported = np.zeros(len(centres)), np.zeros(len(centres), bool)
+        for b, ((cx, cy, z), v, (ax, ay, az)) in enumerate(zip(centres, volume, axis)):
+            if not np.isfinite([cx, cy, z]).all():
+                drop[b], unsupported[b] = 0.0, True
+                continue
+            ci, cj = int(np.floor((cx - m.x0) / m.cell)), int(np.floor((cy - m.y0) / m.cell))
+            bottom = z - h
+            n_sup, best, land = self._support(ci, cj, bottom)
+            ok = force or n_sup >= m.min_fraction * len(m.query)
+            sag = max(bottom - best, 0.0) if best > -np.inf else 0.0
+            if not ok and not (ax == 0.0 and ay == 0.0):
+                qi, qj = int(np.floor((cx - h * ax - m.x0) / m.cell)), int(np.floor((cy - h * ay - m.y0) / m.cell))
+                n_sup, best, _ = self._support(qi, qj, z - h * az)
+                ok = n_sup >= m.min_fraction * len(m.query)
+                sag = max(z - h * az - best, 0.0) if best > -np.inf else 0.0
+            drop[b], unsupported[b] = (sag, False) if ok else (bottom - land, True)
+            for di, dj in m.occupy:
+                i, j = ci + di, cj + dj
+                if 0 <= i < m.shape[0] and 0 <= j < m.shape[1]:
+                    top = self._top_below(i, j, bottom, 0.25 * h)
+                    if ok:
+                        self._insert(i, j, min(top if top >= bottom - tol * h else bottom, bottom), z)
+                    else:
+                        self._insert(i, j, top, top + v / (len(m.occupy) * m.cell ** 2))
+        return drop, unsupported
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_the_tiled_map_settles_as_the_dense_map(seed: int) -> None:
+    """Random strokes of beads, on and off the map, planar and along tilted axes, enough to fill
+    cells' interval slots: the sparse tiled map gives the dense map's drops and flags exactly."""
+    rng = np.random.default_rng(seed)
+    m = SupportMap(np.array([-0.05, -0.05, 0.0]), np.array([0.05, 0.05, 0.1]), W, H,
+                   tolerance=float(rng.uniform(0.2, 0.8)), min_fraction=float(rng.uniform(0.1, 0.6)))
+    dense = _DenseMap(m)
+    for _ in range(12):
+        k = int(rng.integers(1, 12))
+        c = np.c_[rng.uniform(-0.07, 0.07, 2) + np.cumsum(rng.normal(0.0, 0.004, (k, 2)), 0),
+                  rng.uniform(0.0, 0.04, k)]
+        if rng.random() < 0.1:
+            c[0, 2] = np.nan
+        v = rng.uniform(0.0, 2 * VOL, k)
+        axis = np.tile([0.0, 0.0, 1.0], (k, 1))
+        if rng.random() < 0.5:
+            axis = axis + rng.normal(0.0, 0.4, (k, 3))
+            axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        force = bool(rng.random() < 0.3)  # held wherever it is: intervals with gaps, slots fill and merge
+        drop, unsupported = m.settle(c, v, force=force, axis=axis)
+        ref_drop, ref_unsupported = dense.settle(c, v, axis, force)
+        np.testing.assert_array_equal(drop, ref_drop)
+        np.testing.assert_array_equal(unsupported, ref_unsupported)
+
+
+def test_the_map_holds_tiles_only_where_material_lies() -> None:
+    """A 10 m site printed along one 1 m line holds a few dozen tiles, not the site's thousands;
+    a reset empties it, and the pool grows as the print needs."""
+    m = SupportMap(np.array([-5.0, -5.0, 0.0]), np.array([5.0, 5.0, 1.0]), W, H)
+    tiles = m.tiles.size
+    for k in range(4):
+        m.settle(line(0.0, (k + 1) * H, n=200), VOL)
+    assert 0 < m.tiles_used < 0.01 * tiles, (m.tiles_used, tiles)
+    m.reset()
+    assert m.tiles_used == 0
+    _, unsupported = m.settle(line(0.0, 0.1), VOL)
+    assert unsupported.all()  # nothing left of the old part to stand on

@@ -220,3 +220,21 @@ def test_the_site_holds_the_pads() -> None:
     widened = site_for_pads(cfg, far)
     assert widened.site_radius == pytest.approx(15.0 + 2 * cfg.fleet.uav.size + 1.0)
     assert widened.ceiling == cfg.scenario.failure.ceiling
+
+
+def test_reference_rows_are_gathered_once_per_tick_and_track(plan, tmp_path) -> None:
+    """``reference_rows`` keeps one gather per tick and track state: the same array when asked
+    again, a fresh one after a step, a phase change (new track) or a reset, always the pool's rows."""
+    sim = make_sim(plan, tmp_path)
+    first = sim.reference_rows()
+    assert sim.reference_rows() is first
+    changes = 0
+    while sim.time < 20.0 and not sim.done:
+        before = sim.mission.track.copy()
+        sim.step()
+        rows = sim.reference_rows()
+        np.testing.assert_array_equal(rows, sim._gather(sim.tick))
+        changes += not np.array_equal(before, sim.mission.track)
+    assert changes  # the tracks changed on the way (take-off, approach, print)
+    sim.reset(0)
+    np.testing.assert_array_equal(sim.reference_rows(), sim._gather(0))
