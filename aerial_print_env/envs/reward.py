@@ -93,8 +93,10 @@ class RewardTracker:
         """Rewards (N,), the volume-weighted mean correspondence deviation / w of the beads laid
         (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step."""
         n, w, cfg, sim = self.sim.n, self.w, self.cfg, self.sim
-        terms = dict(zip(REWARD_TERMS, np.zeros((len(REWARD_TERMS), n))))
-        mean_dev = np.full(n, np.nan)
+        block = np.zeros((len(REWARD_TERMS) + 1, n))  # the terms, and the mean deviation
+        terms = dict(zip(REWARD_TERMS, block))
+        mean_dev = block[-1]
+        mean_dev.fill(np.nan)
         if len(new_beads):
             dep = sim.deposition
             centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
