@@ -1,4 +1,4 @@
-"""Gymnasium registration of the single-UAV environment, done when ``aerial_print_env`` is imported.
+"""Gymnasium registration of the single-UAV environment (and its batched vector entry point), done when ``aerial_print_env`` is imported.
 
 ``gym.make("AerialPrint-v0")`` works after ``import aerial_print_env``, and
 ``gym.make("aerial_print_env:AerialPrint-v0")`` works with no import of ours (Gymnasium imports
@@ -9,6 +9,8 @@ from __future__ import annotations
 
 ENV_ID = "AerialPrint-v0"
 ENTRY_POINT = "aerial_print_env.envs.single:AerialPrintEnv"
+#: ``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")``: the batched env
+VECTOR_ENTRY_POINT = "aerial_print_env.envs.vector:AerialPrintVectorEnv"
 
 
 def register_envs() -> None:
@@ -16,4 +18,5 @@ def register_envs() -> None:
     from gymnasium.envs.registration import register, registry
 
     if ENV_ID not in registry:
-        register(id=ENV_ID, entry_point=ENTRY_POINT, disable_env_checker=False)
+        register(id=ENV_ID, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
+                 disable_env_checker=False)

@@ -41,7 +41,7 @@ from .observation import ObservationMemory, obs_dim, observations
 from .reward import RewardTracker
 from .parallel import make_assets
 
-_EXTRA = ("plan", "toolpaths", "graph", "render_mode")
+_EXTRA = ("plan", "toolpaths", "graph", "render_mode", "assets")
 METRIC_KEYS_OF_PRINT = tuple(k for k in PrintMetrics.__dataclass_fields__ if k not in ("beads", "within"))
 
 
@@ -74,7 +74,8 @@ class AerialPrintEnv(gym.Env):
                              f" got {self.render_mode!r}")
         self._viewer = None
         self.config = cfg
-        self.assets = make_assets(cfg, extra)
+        # ``assets=``: built ones shared (the batched vector env's copies of this env share one set)
+        self.assets = extra["assets"] if extra.get("assets") is not None else make_assets(cfg, extra)
         self.chunk_ids = [t.id for t in self.assets.graph.tasks]
         if cfg.env.chunk >= 0 and cfg.env.chunk not in self.chunk_ids:
             raise ValueError(f"env.chunk={cfg.env.chunk} is not a chunk of the plan (ids: {self.chunk_ids})")
@@ -157,14 +158,24 @@ class AerialPrintEnv(gym.Env):
                 "segment": int(sim.segment()[0])}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        a = self.checked_action(action)
+        if a is not None:
+            env = self.config.env
+            out = self.sim.step(a[:, ACTION_ACC] * env.residual_acceleration, a[:, ACTION_POS] * env.residual_position)
+        else:
+            out = self.sim.step()
+        return self.after_sim_step(a, out)
+
+    def checked_action(self, action: Any) -> np.ndarray | None:
+        """The validated action (1, 6) the step applies (None in classical mode: ignored)."""
         if self.sim is None:
             raise RuntimeError("step() called before reset()")
         env = self.config.env
-        if env.control_mode == "residual":
-            a = check_action(action, env, "the agent")[None, :]
-            out = self.sim.step(a[:, ACTION_ACC] * env.residual_acceleration, a[:, ACTION_POS] * env.residual_position)
-        else:
-            a, out = None, self.sim.step()
+        return check_action(action, env, "the agent")[None, :] if env.control_mode == "residual" else None
+
+    def after_sim_step(self, a: np.ndarray | None, out: dict) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """The step's result once the simulator has advanced with action ``a`` and reported ``out``
+        (shared with the batched vector env, which advances many of these simulators at once)."""
         self.memory.update(self.sim, a)
         failed = np.zeros(1, bool)
         failed[out["failed"]] = True
