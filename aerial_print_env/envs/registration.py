@@ -1,4 +1,4 @@
-"""Gymnasium registration of the single-UAV environment (and its batched vector entry point), done when ``aerial_print_env`` is imported.
+"""Gymnasium registration of the single-UAV environment and its batched vector entry point, done when
 
 ``gym.make("AerialPrint-v0")`` works after ``import aerial_print_env``, and
 ``gym.make("aerial_print_env:AerialPrint-v0")`` works with no import of ours (Gymnasium imports

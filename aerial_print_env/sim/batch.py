@@ -276,9 +276,10 @@ class BatchWorld:
         self._score_axis(printing, rows, rot, st[:, S_ARM])
         reports = []
         for i, s in enumerate(sims):
-            reports.append(s._after_step(np.ascontiguousarray(nozzles[:, i:i + 1]), np.ascontiguousarray(vol[:, i:i + 1]),
-                                         np.ascontiguousarray(chunk[:, i:i + 1]), t0[i], bool(printing[i]),
-                                         np.ascontiguousarray(ref_s[:, i:i + 1])))
+            lane = slice(i, i + 1)
+            reports.append(s._after_step(np.ascontiguousarray(nozzles[:, lane]), np.ascontiguousarray(vol[:, lane]),
+                                         np.ascontiguousarray(chunk[:, lane]), t0[i], bool(printing[i]),
+                                         np.ascontiguousarray(ref_s[:, lane])))
             if s.model.body_mass[self._tank] != self._tank_mass[i]:  # the payload changed its tank
                 self._copy_masses(i, s)
         return reports

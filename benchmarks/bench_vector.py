@@ -1,0 +1,79 @@
+"""Env steps per second of the single env and of the batched vector env (N = 1, 4, 16, 64), one core.
+
+The tiny two-chunk slab of the env tests (``envs.small_world``), residual mode with zero
+actions, episodes of ``--episode-s`` simulated seconds started at a random segment (so resets are
+part of the timing, as in training), in the ``--scenario``. A batched step counts N env steps.
+Timings per wall second and per CPU second of the process (``time.process_time``; less inflated
+on a shared machine); the ratio is to the single env's, per CPU second. Usage::
+
+    python benchmarks/bench_vector.py [--steps 3000] [--sizes 1 4 16 64] [--scenario disturbed]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from aerial_print_env.envs.single import AerialPrintEnv
+from aerial_print_env.envs.small_world import small_world_kwargs
+from aerial_print_env.envs.vector import AerialPrintVectorEnv
+
+
+def kwargs(args: argparse.Namespace) -> dict:
+    return dict(small_world_kwargs(env={"max_episode_s": args.episode_s, "start": "segment"}), scenario=args.scenario)
+
+
+def time_single(args: argparse.Namespace) -> tuple[int, float, float]:
+    env = AerialPrintEnv(**kwargs(args))
+    env.reset(seed=0)
+    zero = np.zeros(6, np.float32)
+    for _ in range(50):  # warm-up (compiled kernels loaded)
+        if any(env.step(zero)[2:4]):
+            env.reset()
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(args.steps):
+        if any(env.step(zero)[2:4]):
+            env.reset()
+    return args.steps, time.perf_counter() - t0, time.process_time() - c0
+
+
+def time_batched(args: argparse.Namespace, n: int) -> tuple[int, float, float]:
+    env = AerialPrintVectorEnv(n, **kwargs(args))
+    env.reset(seed=0)
+    zero = np.zeros((n, 6), np.float32)
+    for _ in range(20):
+        env.step(zero)
+    calls = max(1, args.steps // n)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(calls):
+        env.step(zero)
+    return calls * n, time.perf_counter() - t0, time.process_time() - c0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=3000, help="env steps per run (a batched run: steps // N calls)")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64])
+    ap.add_argument("--scenario", default="disturbed")
+    ap.add_argument("--episode-s", type=float, default=4.0, help="simulated seconds per episode")
+    args = ap.parse_args()
+    if hasattr(os, "sched_setaffinity"):  # one core
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    print(f"scenario {args.scenario}, {args.steps} env steps per run, episodes of {args.episode_s:g} s,"
+          " zero residual actions, one core")
+    print(f"{'env':<12} {'N':>3} {'steps':>6} {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'steps/cpu-s':>11}"
+          f" {'x single (cpu)':>14}")
+    steps, wall, cpu = time_single(args)
+    base = steps / cpu
+    print(f"{'single':<12} {1:>3} {steps:>6} {wall:>7.2f} {cpu:>7.2f} {steps / wall:>8.0f} {base:>11.0f} {1.0:>14.2f}")
+    for n in args.sizes:
+        steps, wall, cpu = time_batched(args, n)
+        print(f"{'batched':<12} {n:>3} {steps:>6} {wall:>7.2f} {cpu:>7.2f} {steps / wall:>8.0f} {steps / cpu:>11.0f}"
+              f" {steps / cpu / base:>14.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,115 @@
+"""The batched vector env: make_vec, spaces, SAME_STEP autoreset, seeds, render, and each sub-env's
+trajectory against the single env's for the same seeds (to 1e-9)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
+from aerial_print_env.envs.single import AerialPrintEnv
+from aerial_print_env.envs.vector import AerialPrintVectorEnv
+
+N, SEED = 3, 10
+# float32 observations of values that differ by ~1e-13 (the lanes' offsets round positions) may
+# land one float32 ulp apart: allowed on top of the 1e-9
+OBS_RTOL = float(np.finfo(np.float32).eps)
+
+
+def make_vec(kwargs, spacing: float | None = None, **env) -> VectorEnv:
+    extra = {} if spacing is None else {"env_spacing": spacing}
+    return gym.make_vec("AerialPrint-v0", num_envs=N, vectorization_mode="vector_entry_point", **extra,
+                        **kwargs(**env))
+
+
+def test_make_vec_gives_the_batched_env(kwargs) -> None:
+    venv = make_vec(kwargs)
+    single = AerialPrintEnv(**kwargs())
+    assert isinstance(venv, AerialPrintVectorEnv) and venv.num_envs == N
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    assert venv.single_observation_space == single.observation_space
+    assert venv.single_action_space == single.action_space
+    assert venv.observation_space.shape == (N, *single.observation_space.shape)
+    obs, info = venv.reset(seed=3)
+    assert obs.shape == venv.observation_space.shape and obs.dtype == np.float32
+    assert info["_chunk"].all()
+    # the UAVs fly far apart in the shared world, each read in its own frame
+    world = venv.world
+    gaps = [np.linalg.norm(world.uav_position(i)[:2] - world.uav_position(j)[:2]) for i in range(N) for j in range(i)]
+    assert min(gaps) > 100.0
+
+
+def _run(kwargs, scenario: str, steps: int, spacing: float | None = None) -> tuple[float, float, int, float]:
+    """Step the batched env and N single envs with the same seeds and actions; the largest
+    observation difference beyond the allowance, the largest difference of the float64 state and
+    rewards, the number of episode ends, and the largest observation difference."""
+    kw = kwargs(max_episode_s=0.6, start="segment")
+    venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario, **kw)
+    singles = [AerialPrintEnv(scenario=scenario, **kw) for _ in range(N)]
+    acts = np.random.default_rng(1).uniform(-0.3, 0.3, (steps, N, 6)).astype(np.float32)
+    vo, _ = venv.reset(seed=SEED)
+    so = [e.reset(seed=SEED + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(vo, np.stack(so))
+    obs_excess, state_diff, ends, obs_diff = -1.0, 0.0, 0, 0.0
+    for t in range(steps):
+        vo, vr, vte, vtr, vi = venv.step(acts[t])
+        for i, e in enumerate(singles):
+            o, r, te, tr, info = e.step(acts[t, i])
+            assert (bool(vte[i]), bool(vtr[i])) == (te, tr), f"step {t}, env {i}"
+            state_diff = max(state_diff, abs(float(vr[i]) - r))
+            if te or tr:
+                ends += 1
+                assert vi["_final_obs"][i]
+                obs_excess = max(obs_excess, _excess(vi["final_obs"][i], o))
+                assert vi["final_info"]["metrics"]["beads"][i] == info["metrics"]["beads"]
+                o, info = e.reset()
+            else:
+                lane = venv.envs[i].sim
+                for name in ("pos", "vel", "nozzle", "omega"):
+                    state_diff = max(state_diff, float(np.abs(getattr(lane, name) - getattr(e.sim, name)).max()))
+                state_diff = max(state_diff, float(np.abs(lane.measured.nozzle - e.sim.measured.nozzle).max()))
+            assert vi["chunk"][i] == info["chunk"] and vi["phase"][i] == info["phase"]
+            obs_excess = max(obs_excess, _excess(vo[i], o))
+            obs_diff = max(obs_diff, float(np.abs(vo[i] - o).max()))
+    return obs_excess, state_diff, ends, obs_diff
+
+
+def _excess(a: np.ndarray, b: np.ndarray) -> float:
+    """How far |a - b| exceeds 1e-9 + one float32 ulp of b (<= 0: within)."""
+    return float(np.max(np.abs(a.astype(np.float64) - b) - OBS_RTOL * np.abs(b))) - 1e-9
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "noisy", "disturbed"])
+def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
+    obs_excess, state_diff, ends, _ = _run(kwargs, scenario, 150)
+    assert ends >= N  # every sub-env went through at least one autoreset
+    assert obs_excess <= 0.0
+    assert state_diff <= 1e-9
+
+
+def test_without_offsets_the_trajectories_are_bitwise_equal(kwargs) -> None:
+    """With the lanes' offsets negligible the positions round as the single env's: no difference at all."""
+    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, spacing=1e-300)
+    assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
+
+
+def test_seeds_actions_and_render(kwargs) -> None:
+    venv = AerialPrintVectorEnv(N, render_mode="rgb_array", render_env=2, **kwargs(render_width=96, render_height=64))
+    obs_a, _ = venv.reset(seed=[5, 6, 7])
+    obs_b, _ = venv.reset(seed=5)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    with pytest.raises(ValueError, match="one seed per sub-env"):
+        venv.reset(seed=[1, 2])
+    with pytest.raises(ValueError, match=r"shape \(3, 6\)"):
+        venv.step(np.zeros((2, 6)))
+    bad = np.zeros((N, 6))
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        venv.step(bad)
+    with pytest.raises(ValueError, match="render_env"):
+        AerialPrintVectorEnv(2, render_env=2, **kwargs())
+    img = venv.render()
+    assert img.shape == (64, 96, 3) and img.std() > 0
+    assert venv.envs[0].render() is None  # only the chosen sub-env renders
