@@ -22,6 +22,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", choices=("ppo", "sac"), default=None, help="override the config's algorithm")
     p.add_argument("--seed", type=int, default=None, help="override the config's seed")
     p.add_argument("--timesteps", type=int, default=None, help="override total_timesteps")
+    p.add_argument("--batched", type=int, default=None, metavar="N",
+                   help="train on one batched vector env of N sub-envs (one MuJoCo world) instead of n_envs envs")
     p.add_argument("--multi-agent", action="store_true", help="parameter-shared training on the ParallelEnv")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config key, e.g. --set ppo.n_steps=256 (repeatable)")
@@ -36,7 +38,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         overrides: dict = {}
         for text in args.overrides:
             overrides = merge(overrides, parse_override(text))
-        for key, value in (("algo", args.algo), ("seed", args.seed), ("total_timesteps", args.timesteps)):
+        for key, value in (("algo", args.algo), ("seed", args.seed), ("total_timesteps", args.timesteps),
+                           ("batched", args.batched)):
             if value is not None:
                 overrides[key] = value
         if args.multi_agent:
@@ -48,8 +51,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .train import train
 
     out = args.out or Path("runs") / f"{cfg.algo}-seed{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    envs = f"one batched env of {cfg.batched}" if cfg.batched else str(cfg.n_envs)
     print(f"training {cfg.algo.upper()} on {cfg.env_id} ({cfg.scenario or 'no scenario'}), "
-          f"{cfg.total_timesteps} steps, {cfg.n_envs} envs, seed {cfg.seed} -> {out}", file=sys.stderr)
+          f"{cfg.total_timesteps} steps, {envs} envs, seed {cfg.seed} -> {out}", file=sys.stderr)
     result = train(cfg, out, progress=not args.no_progress)
     how = "interrupted" if result.interrupted else ("time limit" if result.stopped_by_time_limit else "done")
     print(f"{how}: {result.timesteps} steps in {result.wall_time_s:.0f} s ({result.steps_per_s:.0f} steps/s);"

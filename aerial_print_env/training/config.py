@@ -64,6 +64,8 @@ class TrainConfig:
     multi_agent: bool = False
     n_envs: int = bounded(2, lo=1, hi=256)
     vec_env: str = choice("subproc", ("subproc", "dummy"))
+    batched: int = bounded(0, lo=0, hi=4096, doc="train on one batched vector env of this many sub-envs (one MuJoCo"
+                           " world, envs.vector) instead of n_envs separate envs (0: off)")
     net_arch: tuple[int, ...] = bounded((64, 64), lo=1, hi=4096)
     activation: str = choice("tanh", ("tanh", "relu"))
     normalize_obs: bool = True

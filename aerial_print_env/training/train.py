@@ -20,6 +20,7 @@ from typing import Any, Callable
 import gymnasium as gym
 import yaml
 
+from ..config import ConfigError
 from ..config.schema import to_mapping
 from .callbacks import SaveStatsOnBest, TqdmCallback, WallClockLimit
 from .config import TrainConfig
@@ -215,7 +216,15 @@ def train(
         eval_venv = make_shared_vec_env(cfg, n_envs=1, seed=cfg.eval_seed) if cfg.eval_freq > 0 else None
     else:
         factory = env_factory or default_env_factory(cfg)
-        venv = make_vec_env(factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
+        if cfg.batched:
+            if not isinstance(getattr(factory, "kwargs", None), dict):
+                raise ConfigError("config key 'batched' needs an env factory with the env's keywords (.kwargs),"
+                                  f" got {type(factory).__name__}")
+            from .batched import make_batched_vec_env
+
+            venv = make_batched_vec_env(factory.kwargs, cfg.batched, cfg.seed, cfg.env_id)
+        else:
+            venv = make_vec_env(factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
         eval_venv = make_vec_env(factory, 1, cfg.eval_seed, subproc=False) if cfg.eval_freq > 0 else None
     norm = cfg.normalize_obs or cfg.normalize_reward
     if norm:
