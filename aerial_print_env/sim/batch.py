@@ -29,7 +29,7 @@ import numpy as np
 from ..flight.arm import axis_angle_deg
 from ..flight.kernel import OUT_WIDTH
 from ..flight.kinematics import tool_axis
-from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, MEASURED_WIDTH, noisy_state
+from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, MEASURED_WIDTH, noisy_state
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .mjcf import FleetIndex, fleet_mjcf
@@ -242,7 +242,8 @@ class BatchWorld:
             if noisy:
                 z = np.concatenate([s.noise.draw() for s in sims])
                 mo = np.empty((n, MEASURED_WIDTH))
-                noisy_state(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], np.ascontiguousarray(st[:, S_ARM]), z,
+                noisy_state(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], np.ascontiguousarray(st[:, S_ARM]),
+                            np.ascontiguousarray(st[:, S_ARM_RATE]), z,
                             float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle), mo)
                 measured = (mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA])
             else:
@@ -265,7 +266,7 @@ class BatchWorld:
                 s.measured = Measured(s.pos, s.vel, s.rot, s.omega, s.arm_angle, s.arm_rate, s.nozzle)
             else:
                 s.measured = Measured(mo[sl, M_POS], mo[sl, M_VEL], mo[sl, M_ROT].reshape(1, 3, 3), mo[sl, M_OMEGA],
-                                      mo[sl, M_ARM], s.arm_rate, mo[sl, M_NOZZLE])
+                                      mo[sl, M_ARM], mo[sl, M_ARM_RATE], mo[sl, M_NOZZLE])
             s.last_rows = rows[sl]
             s.data.qpos[self._lq] = qpos[i]
             s.data.qvel[self._lv] = qvel[i]
