@@ -16,7 +16,7 @@ import argparse
 import time
 from dataclasses import replace
 
-from aerial_print_env.config import Config, FleetConfig, SearchConfig
+from aerial_print_env.config import Config, ExtruderConfig, FleetConfig, SearchConfig
 from aerial_print_env.geometry import SearchBoundError, builtin_mesh, chunk_mesh
 from aerial_print_env.geometry.cost import fewest_equal_chunks
 from aerial_print_env.geometry.procedural import procedural_mesh
@@ -48,7 +48,9 @@ def _mesh(name: str):
 def run_case(mesh_name: str, count: int, litres: float, cost: str, repeat: int) -> dict:
     """Chunk one case ``repeat`` times; the best wall time and the plan's figures."""
     mesh = _mesh(mesh_name)
-    cfg = Config(fleet=FleetConfig.uniform(count, litres), search=replace(SearchConfig(), cost=cost))
+    # the chunker reads only the tanks' volumes; foam, so that a fleet of 80 L tanks is one that flies
+    fleet = FleetConfig.uniform(count, litres, extruder=ExtruderConfig(material="pu_foam"))
+    cfg = Config(fleet=fleet, search=replace(SearchConfig(), cost=cost))
     k = fewest_equal_chunks(mesh.volume, cfg.fleet.capacities_m3)
     best_wall, best_cpu, plan, error = float("inf"), float("inf"), None, ""
     for _ in range(repeat):

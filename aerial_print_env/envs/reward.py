@@ -90,7 +90,7 @@ class RewardTracker:
         rows = sim.reference_rows()
         s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
         advance = s_now - self._s
-        moving = (advance > 0) & (chunk_now == self._chunk) & (self._s >= 0)
+        moving = (advance > 0) & (chunk_now == self._chunk) & (self._s >= 0) & sim.alive  # a wreck tracks nothing
         if moving.any():
             diff = sim.nozzle - rows[:, NOZZLE]
             err = np.sqrt(np.einsum("ij,ij->i", diff, diff))
@@ -126,7 +126,7 @@ def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[
     states = sim.chunk_states()
     crashes = [
         {"uav": int(u), "reason": Failure(int(sim.failure[u])).reason, "time_s": float(sim.failure_time[u]),
-         "chunk": int(sim.failure_chunk[u])}
+         "chunk": int(sim.failure_chunk[u]), "hit": int(sim.failure_other[u])}
         for u in np.flatnonzero(sim.failure != Failure.NONE)
     ]
     whole = {

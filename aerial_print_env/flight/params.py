@@ -15,9 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..config.fleet import GRAVITY as GRAVITY  # re-exported: the MJCF and the controller read it here
 from ..config.fleet import FleetConfig
-
-GRAVITY = 9.81  # m/s^2, the same value is written into the MJCF
 
 
 def tank_dimensions(capacity_m3: float | np.ndarray) -> tuple:
@@ -66,8 +65,8 @@ class VehicleParams:
         mat = caps.copy() if material_m3 is None else np.broadcast_to(np.asarray(material_m3, float), (n,))
         if np.any(mat < 0) or np.any(mat > caps * (1 + 1e-9)):
             raise ValueError(f"material_m3 must be within [0, capacity] per UAV, got {mat} for {caps}")
-        u, arm = fleet.uav, fleet.arm
-        rho = fleet.extruder.material_density
+        u, arm = fleet.uav, fleet.arm  # the masses as FleetConfig.full_mass composes them
+        rho = fleet.extruder.density
         m_tank = u.tank_mass + rho * mat
         from .kinematics import arm_vector
 

@@ -5,7 +5,13 @@ down to the nozzle. A UAV fails when a sphere touches the ground (the nozzle tip
 but not sink more than ``ground_penetration`` into it), a sphere of another UAV, or the printed
 part (a voxel grid of the laid beads; the spheres near the nozzle are exempt, since the nozzle
 prints on the part); when it tilts past ``max_tilt_deg``; or when it leaves the site. A
-non-finite state is reported apart, since it ends the whole episode.
+non-finite state is reported apart, since it ends the whole episode. The UAVs that are not checked
+themselves (docked on their pads, wrecks falling or on the ground) are obstacles: a flying UAV that
+touches one fails with HIT_UAV, and the UAV it hit is reported beside the code.
+
+Wrecks: :func:`wreck_rest` tells when a falling wreck has come down (a sphere's lowest point, or the
+nozzle tip, at or below the ground, or in a voxel of the part) and :func:`lying_pose` where it then
+lies on the ground.
 """
 
 from __future__ import annotations
@@ -80,8 +86,14 @@ def detect_failures(
     nozzle_ref: np.ndarray | None = None,
     ground_penetration: float = 0.01,
     ground_drop: float = 0.02,
+    obstacle: np.ndarray | None = None,
+    hit: np.ndarray | None = None,
 ) -> np.ndarray:
     """A :class:`Failure` code per UAV (N,) for the ``active`` ones (the others get NONE).
+
+    ``obstacle`` (N,) marks UAVs that are not checked but may be hit (docked, wrecks); ``hit``
+    (N,) int64, when given, receives for each UAV flagged HIT_UAV the index of a UAV it touches
+    (-1 otherwise).
 
     Checked in this order, the first that holds wins: leaving the site (outside ``site_radius``
     or above ``ceiling``), a flip (tilt past ``max_tilt_deg``), the ground (a sphere other than
@@ -101,11 +113,13 @@ def detect_failures(
     else:
         occ, lo, voxel, occupied = grid.occ, grid.lo, grid.voxel, grid.any
     centres = np.empty((n, len(shape.fixed) + len(shape.arm_fraction), 3))
-    failure_kernel(pos, rot, nozzle, np.asarray(active, dtype=bool), ref, nozzle_ref is not None,
+    other = np.full(n, -1, dtype=np.int64) if hit is None else hit
+    obst = np.zeros(n, dtype=bool) if obstacle is None else np.ascontiguousarray(obstacle, dtype=bool)
+    failure_kernel(pos, rot, nozzle, np.asarray(active, dtype=bool), obst, ref, nozzle_ref is not None,
                   shape.fixed, shape.fixed_radius, shape.arm_fraction, float(shape.arm_radius),
                   float(shape.exempt_near_nozzle), float(cfg.site_radius), float(cfg.ceiling),
                   math.cos(math.radians(cfg.max_tilt_deg)), float(ground_penetration), float(ground_drop),
-                  occ, np.asarray(lo, dtype=np.float64), float(voxel), bool(occupied), centres, code)
+                  occ, np.asarray(lo, dtype=np.float64), float(voxel), bool(occupied), centres, code, other)
     return code
 
 
@@ -122,21 +136,25 @@ def _occupied(occ, lo, voxel, x, y, z):  # noqa: ANN001, ANN202
     return occ[int(i), int(j), int(k)]
 
 
-@njit("void(float64[:, :], float64[:, :, :], float64[:, :], boolean[:], float64[:, :], boolean, float64[:, :],"
-      " float64[:], float64[:], float64, float64, float64, float64, float64, float64, float64,"
-      " boolean[:, :, :], float64[:], float64, boolean, float64[:, :, :], int64[:])", cache=True, nogil=True)
-def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_radius, arm_fraction,  # noqa: ANN001, ANN201
+@njit("void(float64[:, :], float64[:, :, :], float64[:, :], boolean[:], boolean[:], float64[:, :], boolean,"
+      " float64[:, :], float64[:], float64[:], float64, float64, float64, float64, float64, float64, float64,"
+      " boolean[:, :, :], float64[:], float64, boolean, float64[:, :, :], int64[:], int64[:])", cache=True, nogil=True)
+def failure_kernel(pos, rot, nozzle, active, obstacle, nozzle_ref, has_ref, fixed, fixed_radius, arm_fraction,  # noqa: ANN001, ANN201
                   arm_radius, exempt, site_radius, ceiling, cos_tilt, ground_penetration, ground_drop,  # noqa: ANN001
-                  occ, lo, voxel, grid_any, centres, code):  # noqa: ANN001
+                  occ, lo, voxel, grid_any, centres, code, other):  # noqa: ANN001
     """The failure code of every UAV (see :func:`aerial_print_env.sim.failures.detect_failures`)
-    into ``code`` (N,); ``centres`` (N, S, 3) is scratch for the collision spheres."""
+    into ``code`` (N,), and into ``other`` (N,) a UAV each HIT_UAV one touches (-1: none);
+    ``centres`` (N, S, 3) is scratch for the collision spheres. ``obstacle`` UAVs (not ``active``)
+    are hit but not checked."""
     n, nf, na = pos.shape[0], fixed.shape[0], arm_fraction.shape[0]
     ns = nf + na
-    ok = np.zeros(n, np.bool_)
+    ok = np.zeros(n, np.bool_)  # checked: active and finite
+    solid = np.zeros(n, np.bool_)  # has spheres to hit: ok, or a finite obstacle
     reach_arm = 0.0
     for u in range(n):
         code[u] = 0
-        if not active[u]:
+        other[u] = -1
+        if not active[u] and not obstacle[u]:
             continue
         finite = True
         for j in range(3):
@@ -144,9 +162,11 @@ def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_r
             for k in range(3):
                 finite &= math.isfinite(rot[u, j, k])
         if not finite:
-            code[u] = _F_NAN
+            if active[u]:
+                code[u] = _F_NAN
             continue
-        ok[u] = True
+        ok[u] = active[u]
+        solid[u] = True
         for s in range(nf):
             for j in range(3):
                 centres[u, s, j] = pos[u, j] + (rot[u, j, 0] * fixed[s, 0] + rot[u, j, 1] * fixed[s, 1]
@@ -163,10 +183,10 @@ def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_r
     reach = 2.0 * (body_reach + reach_arm + arm_radius)
     hit_uav = np.zeros(n, np.bool_)
     for a in range(n):
-        if not ok[a]:
+        if not solid[a]:
             continue
         for b in range(a + 1, n):
-            if not ok[b]:
+            if not solid[b] or not (ok[a] or ok[b]):
                 continue
             dx, dy, dz = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1], pos[a, 2] - pos[b, 2]
             if not math.sqrt(dx * dx + dy * dy + dz * dz) < reach:
@@ -182,12 +202,18 @@ def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_r
                     if math.sqrt(ex * ex + ey * ey + ez * ez) < ra + rb:
                         touch = True
             if touch:
-                hit_uav[a] = True
-                hit_uav[b] = True
+                if ok[a]:
+                    hit_uav[a] = True
+                    other[a] = b if other[a] < 0 else other[a]
+                if ok[b]:
+                    hit_uav[b] = True
+                    other[b] = a if other[b] < 0 else other[b]
     span = reach_arm + 1.0
     for u in range(n):
         if not ok[u]:
             continue
+        mate = other[u]  # reported only if the UAV's code is HIT_UAV
+        other[u] = -1
         p0, p1, p2 = pos[u, 0], pos[u, 1], pos[u, 2]
         if p0 * p0 + p1 * p1 > site_radius * site_radius or p2 > ceiling:
             code[u] = _F_LEFT_SITE
@@ -208,6 +234,7 @@ def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_r
             continue
         if hit_uav[u]:
             code[u] = _F_HIT_UAV
+            other[u] = mate
             continue
         if not grid_any:
             continue
@@ -232,3 +259,46 @@ def failure_kernel(pos, rot, nozzle, active, nozzle_ref, has_ref, fixed, fixed_r
                 break
         if hit:
             code[u] = _F_HIT_PART
+
+
+def _spheres(shape: UAVShape, pos: np.ndarray, rot: np.ndarray, nozzle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World centres (K, S, 3) and radii (S,) of the collision spheres of K UAVs (as the kernel builds them)."""
+    fixed = pos[:, None, :] + np.einsum("kij,sj->ksi", rot, shape.fixed)
+    arm = pos[:, None, :] + shape.arm_fraction[None, :, None] * (nozzle - pos)[:, None, :]
+    radius = np.r_[shape.fixed_radius, np.full(len(shape.arm_fraction), shape.arm_radius)]
+    return np.concatenate([fixed, arm], axis=1), radius
+
+
+def wreck_rest(shape: UAVShape, pos: np.ndarray, rot: np.ndarray, nozzle: np.ndarray,
+               grid: PartGrid | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Whether each of K falling wrecks has come down: on the ground (a sphere's lowest point or
+    the nozzle tip at or below z = 0) and on the part (a sphere's lowest point, or the nozzle
+    tip, in an occupied voxel); two (K,) boolean arrays."""
+    pos, rot, nozzle = (np.asarray(a, float) for a in (pos, rot, nozzle))
+    centre, radius = _spheres(shape, pos, rot, nozzle)
+    bottom = centre.copy()
+    bottom[..., 2] -= radius
+    ground = (bottom[..., 2].min(axis=1) <= 0.0) | (nozzle[:, 2] <= 0.0)
+    if grid is None or not grid.any:
+        return ground, np.zeros(len(pos), bool)
+    points = np.concatenate([bottom, nozzle[:, None, :]], axis=1)
+    idx, inside = grid._index(points)
+    part = (grid.occ[idx[..., 0], idx[..., 1], idx[..., 2]] & inside).any(axis=1)
+    return ground, part
+
+
+def lying_pose(shape: UAVShape, pos: np.ndarray, rot: np.ndarray, arm: np.ndarray) -> np.ndarray:
+    """Where a wreck that came down on the ground lies: turned over (rolled half a turn about its
+    body x axis, its heading kept) onto its four rotor discs, the arm ``arm`` (3,) (body origin to
+    nozzle, body frame, at rest) pointing up, its lowest point on z = 0; a free joint's qpos (7,)."""
+    x = np.asarray(rot, float)[:, 0]
+    heading = math.atan2(x[1], x[0]) if math.hypot(x[0], x[1]) > 1e-6 else 0.0
+    c, s = math.cos(heading / 2.0), math.sin(heading / 2.0)
+    quat = np.array([0.0, c, s, 0.0])  # qz(heading) * qx(pi)
+    ch, sh = math.cos(heading), math.sin(heading)
+    rest = np.array([[ch, sh, 0.0], [sh, -ch, 0.0], [0.0, 0.0, -1.0]])  # Rz(heading) Rx(pi)
+    origin = np.array([[float(pos[0]), float(pos[1]), 0.0]])
+    nozzle = origin + rest @ np.asarray(arm, float)
+    centre, radius = _spheres(shape, origin, rest[None], nozzle)
+    low = min(float((centre[0, :, 2] - radius).min()), float(nozzle[0, 2]))
+    return np.r_[origin[0, :2], -low, quat]

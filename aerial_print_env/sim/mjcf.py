@@ -66,7 +66,6 @@ def integrator_for(arm_mode: str) -> str:
     """MuJoCo's integrator for an arm mode: semi-implicit Euler (joint damping implicit, the
     cheapest step) unless the arm servo's velocity gain needs ``implicitfast``."""
     return "implicitfast" if arm_mode == "actuated" else "Euler"
-MIN_THRUST_TO_WEIGHT = 1.1  # below this a UAV cannot hover with any control margin
 ARM_MODES = ("rigid", "passive", "actuated")
 
 
@@ -90,7 +89,7 @@ def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3
     u, arm, ext = fleet.uav, fleet.arm, fleet.extruder
     name = f"uav_{i}"
     rp = rotor_positions(u.rotor_arm)
-    m_tank = u.tank_mass + ext.material_density * material_m3
+    m_tank = u.tank_mass + ext.density * material_m3
     i_tank = tank_inertia(max(m_tank, 1e-6), capacity_m3)
     r_t, h_t = tank_dimensions(capacity_m3)
     coll = f'contype="2" conaffinity="{uav_affinity}"'
@@ -173,13 +172,9 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
         raise ValueError(f"material_m3 must be within [0, capacity], got {mat}")
     z0 = start_height(fleet)
     bodies, acts, keys_q, keys_c = [], [], [], []
+    # the fleet's thrust-to-weight at full tank was checked when its config was made
+    # (FleetConfig.min_thrust_to_weight): the one check
     params = VehicleParams.from_fleet(fleet, material_m3=mat, n=n)
-    tw = float(params.thrust_to_weight.min())
-    if tw < MIN_THRUST_TO_WEIGHT:
-        raise ValueError(
-            f"the UAVs cannot fly their load: thrust-to-weight {tw:.2f} < {MIN_THRUST_TO_WEIGHT} "
-            f"(4 x {fleet.uav.max_rotor_thrust:g} N against {float(params.mass.max()):.2f} kg with the tank full);"
-            " raise fleet.uav.max_rotor_thrust or lower fleet.capacity_l")
     hover = params.mass * GRAVITY / 4.0
     integrator = integrator_for(mode)
     for i in range(n):
@@ -281,7 +276,7 @@ class TankMass:
                  setconst_fraction: float = 0.02) -> None:
         self.model = model
         self.index = index
-        self.density = fleet.extruder.material_density
+        self.density = fleet.extruder.density
         self.empty = fleet.uav.tank_mass
         n = index.n
         self.capacity = np.array([fleet.capacities_m3[i % len(fleet.capacities_m3)] for i in range(n)])

@@ -13,7 +13,7 @@ path (:class:`~aerial_print_env.sim.deposition.Deposition`), empty the tanks, de
 (collision spheres, flips, leaving the site: at 10 Hz; a non-finite state: every step), and let
 the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase. Failures are
 detected geometrically, so MuJoCo's contact detection is off (``fleet_mjcf(contacts=False)``):
-docked UAVs are held on their pads kinematically and a UAV that hits something is frozen.
+docked UAVs are held on their pads kinematically, and wrecks are held where they came to rest.
 
 Speed: each controller tick is two compiled calls around ``mj_step``
 (:mod:`aerial_print_env.sim.tick`): :func:`~aerial_print_env.sim.tick.control_tick` (the
@@ -24,8 +24,16 @@ integral state, the rotor commands, the drag and the pinning) and
 observation block and the per-step masks are compiled too. ``SE3Controller.compute`` runs the
 same law; ``tests/sim/test_tick.py`` checks the two paths agree.
 
-A failed UAV is frozen where it failed and takes no further part (its chunks are abandoned); a
-non-finite state ends the episode (``nan_reason``).
+Wrecks: a failed UAV takes no further part (its chunks are abandoned). Its rotors stop (zero
+thrust; lagged motors spin down with their time constant) and it falls under gravity, with the air
+drag of the scenario, checked at every policy step (:func:`~aerial_print_env.sim.failures.wreck_rest`).
+When it comes down on the ground it is laid turned over on its rotor discs where it landed
+(:func:`~aerial_print_env.sim.failures.lying_pose`); when it comes down on the part (a sphere's
+lowest point in a voxel of the laid beads) it stays as it touched. Either way it is then held there
+(pinned, asleep). Collisions are checked against every UAV: a flying UAV that touches a wreck,
+falling or lying, or a docked UAV on its pad fails with HIT_UAV, and ``failure_other`` names whom it
+hit. A non-finite state ends the episode (``nan_reason``); a UAV with a non-finite pose stays
+where it last was finite.
 """
 
 from __future__ import annotations
@@ -48,7 +56,8 @@ from ..planning.taskgraph import TaskGraph
 from .deposition import Deposition, chunk_colors
 from ..slicing.toolpath import Toolpath
 from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
-from .failures import Failure, PartGrid, UAVShape, detect_failures
+from ..flight.kinematics import arm_vector
+from .failures import Failure, PartGrid, UAVShape, detect_failures, lying_pose, wreck_rest
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_POS, RES_WIDTH, SC_ARM_MASS, SC_DT,
                    SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick, gather_columns_ahead,
@@ -242,6 +251,8 @@ class FleetSim:
         self.failure = np.zeros(self.n, dtype=np.int64)
         self.failure_time = np.full(self.n, np.nan)
         self.failure_chunk = np.full(self.n, -1, dtype=np.int64)
+        self.failure_other = np.full(self.n, -1, dtype=np.int64)  # whom a HIT_UAV UAV hit (-1: none)
+        self.falling = np.zeros(self.n, dtype=bool)  # wrecks not yet come to rest
         self.nan_reason = ""
         self.extruded = np.zeros(self.n)
         self.axis_sq[:], self.axis_count[:], self.axis_max[:] = 0.0, 0, 0.0
@@ -341,6 +352,9 @@ class FleetSim:
         flags = step_masks(mission.phase, self.failure, _DOCKED, _FINISHED, _PRINT, masks)
         alive, held, pinned, printing = masks
         any_pinned, any_printing = bool(flags & 1), bool(flags & 2)
+        if self.falling.any():  # a falling wreck is not held: unpowered, it falls
+            pinned &= ~self.falling
+            any_pinned = bool(pinned.any())
         self._allow_sleep(pinned)
         if any_pinned:  # a sleeping UAV stays put by itself; writing its qpos would wake it
             awake = pinned & (d.tree_asleep[self._tree] < 0)
@@ -450,11 +464,15 @@ class FleetSim:
         finite = bad == self._bad and all_finite(self.data.qpos, self.data.qvel)
         self._bad = bad
         self._steps += 1
+        if self.falling.any():
+            self._land_wrecks()
         if self._steps % self.failure_every == 0 or not finite:
             fc = self.failure_config
-            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle,
-                                   self.mission.flying & self.alive, self.grid, nozzle_from_rows(self.last_rows),
-                                   fc.ground_penetration, fc.ground_drop)
+            active = self.mission.flying & self.alive
+            hit = np.empty(self.n, dtype=np.int64)
+            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle, active, self.grid,
+                                   nozzle_from_rows(self.last_rows), fc.ground_penetration, fc.ground_drop,
+                                   obstacle=~active, hit=hit)
             failed_now = np.flatnonzero(code != Failure.NONE)
         else:
             code, failed_now = None, _NONE_FAILED
@@ -463,12 +481,16 @@ class FleetSim:
             self.failure[u] = code[u]
             self.failure_time[u] = self.time
             self.failure_chunk[u] = self.mission.chunk[u]
+            self.failure_other[u] = hit[u]
             abandoned += self.mission.fail(int(u))
             flushed = self.deposition.finish([int(u)])  # only the failed UAV's pending material
             self._settle(flushed)
             new = np.concatenate([new, flushed])
-            self.pinned_qpos[u] = np.where(np.isfinite(self.data.qpos[self.index.qpos[u]]),
-                                           self.data.qpos[self.index.qpos[u]], self.pinned_qpos[u])
+            q = self.data.qpos[self.index.qpos[u]]
+            if code[u] != Failure.NAN_STATE and np.all(np.isfinite(q)):
+                self.falling[u] = True  # a wreck: it falls until it comes to rest
+            else:
+                self.pinned_qpos[u] = np.where(np.isfinite(q), q, self.pinned_qpos[u])
             self._pin_version += 1
         nan_uavs = np.flatnonzero(code == Failure.NAN_STATE) if code is not None else _NONE_FAILED
         if not finite or len(nan_uavs):
@@ -476,6 +498,25 @@ class FleetSim:
                 f" (UAV {', '.join(map(str, nan_uavs))})" if len(nan_uavs) else "")
         events = self.mission.update(self.tick, self.time) if not self.nan_reason else []
         return {"beads": new, "failed": failed_now, "abandoned": abandoned, "events": events}
+
+    def _land_wrecks(self) -> None:
+        """Falling wrecks that came down on the ground are laid on it (turned over, where they
+        landed), those that came down on the part stay as they touched it; both are then held."""
+        fall = np.flatnonzero(self.falling)
+        ground, part = wreck_rest(self.shape, self.pos[fall], self.rot[fall], self.nozzle[fall], self.grid)
+        if not (ground.any() or part.any()):
+            return
+        arm = self.config.fleet.arm
+        r_arm = arm_vector(self._tilt, arm.length_to_joint, arm.length_to_nozzle)
+        for k, u in enumerate(fall):
+            if part[k]:
+                self.pinned_qpos[u] = self.data.qpos[self.index.qpos[u]]
+            elif ground[k]:
+                self.pinned_qpos[u] = lying_pose(self.shape, self.pos[u], self.rot[u], r_arm)
+            else:
+                continue
+            self.falling[u] = False
+            self._pin_version += 1
 
     def _settle(self, beads: np.ndarray) -> None:
         """New beads join the part grid (collisions) and settle onto what supports them."""

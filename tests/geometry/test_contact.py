@@ -1,13 +1,14 @@
 import pytest
 
-from aerial_print_env.config import Config, FleetConfig
+from aerial_print_env.config import Config, ExtruderConfig, FleetConfig
 from aerial_print_env.geometry import builtin_mesh, chunk_mesh
 from aerial_print_env.geometry.chunker import resting_area
 from aerial_print_env.geometry.contact import contacts
 
 
 def test_halved_box_rests_on_its_lower_half():
-    plan = chunk_mesh(builtin_mesh("box"), Config(fleet=FleetConfig.uniform(2, 12.5)))
+    foam = ExtruderConfig(material="pu_foam")  # two 12.5 L tanks a UAV can lift
+    plan = chunk_mesh(builtin_mesh("box"), Config(fleet=FleetConfig.uniform(2, 12.5, extruder=foam)))
     assert len(plan.chunks) == 2
     lower, upper = plan.chunks
     found = contacts(plan)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from aerial_print_env.config import Config, FleetConfig, SearchConfig
+from aerial_print_env.config import Config, ExtruderConfig, FleetConfig, SearchConfig
 from aerial_print_env.geometry import (
     InsufficientFleetError,
     SearchBoundError,
@@ -14,6 +14,9 @@ from aerial_print_env.geometry import (
 )
 from aerial_print_env.geometry.chunker import resting_area
 from aerial_print_env.geometry.contact import contacts
+
+#: a light material, so that one UAV may carry a tank this large (the chunker reads only its volume)
+FOAM = ExtruderConfig(material="pu_foam")
 
 
 def _check_plan(plan, mesh):
@@ -100,7 +103,7 @@ def test_time_bound(dome):
 
 
 def test_one_uav_large_enough_needs_no_cut():
-    plan = chunk_mesh(builtin_mesh("box"), Config(fleet=FleetConfig.uniform(1, 30.0)))
+    plan = chunk_mesh(builtin_mesh("box"), Config(fleet=FleetConfig.uniform(1, 30.0, extruder=FOAM)))
     assert len(plan.chunks) == 1 and plan.chunks[0].base_plane is None
     assert plan.tree.is_leaf
 

@@ -19,9 +19,9 @@ def test_distance_formula_rigid_arm() -> None:
     sep = separation(fleet, phi_max=math.radians(40), max_body_tilt_deg=10.0)
     beta = math.radians(10)
     r = 0.25 * math.sin(beta) + 0.20 * math.sin(beta)  # rigid arm held vertical: phi_max plays no part
-    assert sep.half_span == pytest.approx(0.30 + 0.15)
+    assert sep.half_span == pytest.approx(0.30 + 0.19)
     assert sep.arm_reach == pytest.approx(r)
-    assert sep.distance == pytest.approx(2 * (0.45 + r) + 0.2)
+    assert sep.distance == pytest.approx(2 * (0.49 + r) + 0.2)
 
 
 def test_actuated_arm_reaches_to_phi_max() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -190,3 +191,60 @@ def test_compiled_checks_equal_the_numpy_reference(n, seed, with_grid, with_ref)
     got = detect_failures(SHAPE, cfg, pos, rot, nozzle, active, grid, ref)
     want = _reference_codes(SHAPE, cfg, pos, rot, nozzle, active, grid, ref)
     np.testing.assert_array_equal(got, want)
+
+
+def test_docked_and_wrecked_uavs_are_obstacles_named_in_the_hit() -> None:
+    """A flying UAV touching a UAV that is not checked (docked, a wreck) fails with HIT_UAV and names
+    it; the obstacle itself gets no code; two obstacles touching each other flag nothing."""
+    p, r, z = fleet_at([[0, 0, 1.0], [0.5, 0, 1.0], [3, 0, 1.0], [3.4, 0, 1.0]])
+    active = np.array([True, False, False, False])
+    hit = np.empty(4, dtype=np.int64)
+    got = detect_failures(SHAPE, FailureConfig(), p, r, z, active, obstacle=~active, hit=hit)
+    assert [Failure(c) for c in got] == [Failure.HIT_UAV, Failure.NONE, Failure.NONE, Failure.NONE]
+    assert list(hit) == [1, -1, -1, -1]
+    # without obstacles (the default) the same UAV passes, and a UAV clear of all names nobody
+    assert codes([[0, 0, 1.0], [0.5, 0, 1.0]], active=np.array([True, False])) == [Failure.NONE] * 2
+    got = detect_failures(SHAPE, FailureConfig(), p[[0, 2]], r[[0, 2]], z[[0, 2]], np.array([True, False]),
+                          obstacle=np.array([False, True]), hit=hit[:2])
+    assert list(got) == [0, 0] and list(hit[:2]) == [-1, -1]
+
+
+def test_a_non_finite_obstacle_is_not_hit() -> None:
+    p, r, z = fleet_at([[0, 0, 1.0], [0.5, 0, 1.0]])
+    p[1] = np.nan
+    got = detect_failures(SHAPE, FailureConfig(), p, r, z, np.array([True, False]), obstacle=np.array([False, True]))
+    assert list(got) == [0, 0]
+
+
+def test_wreck_rest_on_ground_and_on_part() -> None:
+    from aerial_print_env.sim.failures import wreck_rest
+
+    p, r, z = fleet_at([[0, 0, HANG + 0.05], [2, 0, HANG - 0.01], [0, 2, HANG + 0.3]])
+    ground, part = wreck_rest(SHAPE, p, r, z)
+    assert list(ground) == [False, True, False] and not part.any()
+    grid = PartGrid(np.array([-0.5, 1.5, 0.0]), np.array([0.5, 2.5, 0.5]), 0.02)
+    grid.add(np.array([[0.0, 2.0, HANG + 0.3 - SHAPE.fixed_radius[0] - 0.005]]))  # a bead under UAV 2's hub
+    ground, part = wreck_rest(SHAPE, p, r, z, grid)
+    assert list(ground) == [False, True, False] and list(part) == [False, False, True]
+
+
+@settings(max_examples=30, deadline=None)
+@given(yaw=st.floats(-math.pi, math.pi), tilt=st.floats(0.0, 1.2))
+def test_lying_pose_rests_on_the_ground_upside_down(yaw, tilt) -> None:
+    from aerial_print_env.flight.kinematics import arm_vector
+    from aerial_print_env.sim.failures import _spheres, lying_pose
+
+    rot = small_rotations(np.array([[tilt, 0.0, yaw]]))[0]
+    arm = arm_vector(0.0, FLEET.arm.length_to_joint, FLEET.arm.length_to_nozzle)
+    q = lying_pose(SHAPE, np.array([1.0, -2.0, 0.7]), rot, arm)
+    assert q[:2] == pytest.approx([1.0, -2.0]) and np.linalg.norm(q[3:]) == pytest.approx(1.0)
+    w, x, y, zq = q[3:]
+    rest = np.array([[1 - 2 * (y * y + zq * zq), 2 * (x * y - w * zq), 2 * (x * zq + w * y)],
+                     [2 * (x * y + w * zq), 1 - 2 * (x * x + zq * zq), 2 * (y * zq - w * x)],
+                     [2 * (x * zq - w * y), 2 * (y * zq + w * x), 1 - 2 * (x * x + y * y)]])
+    assert rest[2, 2] == pytest.approx(-1.0)  # turned over
+    nozzle = q[None, :3] + (rest @ arm)[None]
+    centre, radius = _spheres(SHAPE, q[None, :3], rest[None], nozzle)
+    assert (centre[0, :, 2] - radius).min() == pytest.approx(0.0, abs=1e-12)  # lowest point on the ground
+    assert nozzle[0, 2] > q[2]  # the arm points up
+    assert q[2] == pytest.approx(FLEET.uav.rotor_radius)  # on its rotor discs

@@ -80,7 +80,7 @@ def test_tank_mass_falls_by_extruded_volume_times_density():
     qpos = d.qpos.copy()
     used = np.array([0.5e-3, 1.5e-3])
     tank.set(tank.capacity - used)
-    np.testing.assert_allclose(before - m.body_mass[idx.tank_body], used * FLEET.extruder.material_density)
+    np.testing.assert_allclose(before - m.body_mass[idx.tank_body], used * FLEET.extruder.density)
     np.testing.assert_allclose(d.qpos, qpos)  # mj_setConst ran on a scratch MjData
     np.testing.assert_allclose(m.body_subtreemass[idx.body], VehicleParams.from_fleet(
         FLEET, material_m3=tank.capacity - used, n=2).mass)
@@ -97,8 +97,6 @@ def test_rates_modes_and_pads_are_checked():
         fleet_mjcf(FLEET, arm_mode="floppy")
     with pytest.raises(ValueError, match="pad"):
         fleet_mjcf(FLEET, n_uavs=3, pads=[(0, 0, 0)])
-    with pytest.raises(ValueError, match="thrust-to-weight 0.6"):
-        fleet_mjcf(FleetConfig(count=1, capacity_l=(20.0,)))
 
 
 def test_motor_lag_makes_filtered_actuators():

@@ -29,7 +29,7 @@ def test_rigid_arm_tracks_within_3mm_rms(circle_run):
 
 def test_tank_mass_falls_by_the_extruded_volume(circle_run):
     tp = circle(0.2, 0.05, (1.5, 0.0))
-    rho = FLEET.extruder.material_density
+    rho = FLEET.extruder.density
     assert circle_run.material_used_m3 == pytest.approx(tp.total_volume, rel=0.02)
     assert circle_run.tank_mass_start - circle_run.tank_mass_end == pytest.approx(tp.total_volume * rho, rel=0.02)
 

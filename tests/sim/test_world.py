@@ -51,7 +51,7 @@ def test_tank_empties_as_it_prints(plan, tmp_path) -> None:
     full = sim.model.body_mass[tank].copy()
     run_until(sim, lambda: sim.extruded[0] > 5e-6)
     fleet = sim.config.fleet
-    expect = fleet.uav.tank_mass + fleet.extruder.material_density * (sim.capacity - sim.extruded)
+    expect = fleet.uav.tank_mass + fleet.extruder.density * (sim.capacity - sim.extruded)
     np.testing.assert_allclose(sim.model.body_mass[tank], expect, rtol=1e-12)
     assert sim.model.body_mass[tank][0] < full[0]
     assert sim.deposition.total_volume + sim.deposition.pending.sum() == pytest.approx(sim.extruded.sum())
@@ -135,7 +135,7 @@ def test_ideal_beads_follow_the_path(plan, tmp_path) -> None:
 def test_lagged_motors_start_mid_print_in_trim(plan, tmp_path) -> None:
     """A UAV started mid-print holds its reference from the first tick: its lagged motors begin at
     the controller's command, not at the keyframe's pad-hover thrust."""
-    dense = {"extruder": {"material_density": 10000.0}}  # so the printed share changes the weight
+    dense = {"extruder": {"material": "custom", "material_density": 10000.0}}  # so the printed share changes the weight
     cfg = small_config(env={"cache_dir": str(tmp_path)}, scenario={"motor_time_constant": 0.03}, fleet=dense)
     a = build_assets(cfg, plan)
     sim = FleetSim(cfg, a.graph, a.tracks, {c.id: c.mesh for c in plan.chunks})

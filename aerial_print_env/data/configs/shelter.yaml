@@ -10,9 +10,9 @@
 # faster than one at a time). The fleet size is capped at 64, so the wall sets the tank: 64 x 8 L.
 #
 # The airframe is sized to lift its full tank: 3.4 kg frame + 0.5 kg tank + 0.3 kg arm + 8 kg
-# material = 12.2 kg (119.7 N) against four rotors of 60 N (thrust-to-weight 2.0). At the tip speed
-# of a 13.5-inch propeller giving 35 N, thrust grows with the disc area, so 60 N takes a 17.7-inch
-# propeller (radius 0.225 m) on a 0.33 m arm (adjacent discs 0.47 m apart, clear): half span
+# material = 12.2 kg (119.7 N) against four rotors of 60.0 N (thrust-to-weight 2.0): 17.7-inch
+# propellers (radius 0.225 m) at up to 6,250 rpm (tip Mach 0.43) give C_T rho n^2 D^4 = 0.11 x 1.225
+# x 104.2^2 x 0.45^4 = 60.0 N each (fleet.uav docstring), on a 0.33 m arm (adjacent discs 0.47 m apart, clear): half span
 # s = 0.555 m. Inertia scaled from the default airframe by mass x arm^2. The separation is then
 # D = 2 (s + r) + m = 2 (0.555 + 0.078) + 0.2 = 1.47 m (r: the arm's reach with 10 deg body tilt,
 # m: fleet.safety_margin). The 64 home pads stand on a 15 m circle, 1.47 m apart, so parked UAVs
@@ -50,7 +50,7 @@ fleet:
     inertia: [0.10, 0.10, 0.165]
     rotor_arm: 0.33
     rotor_radius: 0.225
-    max_rotor_thrust: 60.0
+    max_rotor_rpm: 6250.0
     tank_mass: 0.5
 search:
   max_rounds: 300
