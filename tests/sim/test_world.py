@@ -220,3 +220,67 @@ def test_the_site_holds_the_pads() -> None:
     widened = site_for_pads(cfg, far)
     assert widened.site_radius == pytest.approx(15.0 + 2 * cfg.fleet.uav.size + 1.0)
     assert widened.ceiling == cfg.scenario.failure.ceiling
+
+
+def _flip_the_holding_uav(sim: FleetSim) -> None:
+    """While UAV 0 prints chunk 0, UAV 1 waits at its cruise altitude over its pad: turn it over there."""
+    run_until(sim, lambda: sim.mission.phase[0] == Phase.PRINT)
+    assert sim.mission.phase[1] == Phase.HOLD and sim.pos[1, 2] > 1.5
+    sim.data.qpos[sim.index.qpos[1][3:7]] = [0.0, 1.0, 0.0, 0.0]
+
+
+def test_a_wreck_falls_and_lies_on_the_ground_while_the_others_print(plan, tmp_path) -> None:
+    from aerial_print_env.sim.failures import _spheres
+
+    sim = make_sim(plan, tmp_path)
+    sim.reset(7)
+    _flip_the_holding_uav(sim)
+    height = float(sim.pos[1, 2])
+    run_until(sim, lambda: sim.failure[1] != Failure.NONE)
+    assert Failure(int(sim.failure[1])) == Failure.FLIP and sim.falling[1]
+    t_fail = sim.time
+    run_until(sim, lambda: sim.mission.phase[0] != Phase.PRINT or not sim.falling[1])
+    assert not sim.falling[1] and sim.mission.phase[0] == Phase.PRINT  # it came down while UAV 0 printed
+    # a free fall from its height, give or take a policy step and the check's period
+    assert sim.time - t_fail == pytest.approx((2 * (height - 0.6) / 9.81) ** 0.5, abs=0.2)
+    for _ in range(25):
+        sim.step()
+    # at rest on the ground, turned over on its rotor discs, where it fell (over its pad)
+    assert np.linalg.norm(sim.vel[1]) < 0.2 and sim.pos[1, :2] == pytest.approx([-1.2, 0.0], abs=0.05)
+    assert sim.rot[1][2, 2] == pytest.approx(-1.0)
+    centre, radius = _spheres(sim.shape, sim.pos[1:2], sim.rot[1:2], sim.nozzle[1:2])
+    assert (centre[0, :, 2] - radius).min() == pytest.approx(0.0, abs=2e-3)
+    run_until(sim, lambda: sim.done, 200.0)
+    assert not sim.nan_reason and sim.failure[0] == Failure.NONE
+    assert sim.mission.log[0].state == ChunkState.DONE and sim.mission.log[1].state == ChunkState.ABANDONED
+    assert sim.mission.phase[0] == Phase.FINISHED
+    assert sim.pos[1] == pytest.approx(sim.pinned_qpos[1][:3], abs=2e-3)  # it stayed where it lay
+
+
+def test_a_wreck_is_reproducible_by_seed(plan, tmp_path) -> None:
+    out = []
+    for _ in range(2):
+        sim = make_sim(plan, tmp_path, scenario={"noise": {"position_std": 0.002, "velocity_std": 0.01}})
+        sim.reset(11)
+        _flip_the_holding_uav(sim)
+        run_until(sim, lambda: sim.mission.phase[0] != Phase.PRINT)
+        out.append((sim.pinned_qpos.copy(), sim.failure_time.copy(), sim.deposition.centre.copy()))
+    for a, b in zip(*out):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_flying_into_a_docked_uav_is_a_collision_naming_it(plan, tmp_path) -> None:
+    """On its way home UAV 1 is steered (a position residual) onto UAV 0's pad, where UAV 0 sits
+    docked, its print done: UAV 1 fails with HIT_UAV naming UAV 0; UAV 0 is untouched."""
+    sim = make_sim(plan, tmp_path)
+    sim.reset(3)
+    res, t0 = np.zeros((2, 3)), None
+    while not sim.done and sim.time < 120.0 and sim.failure[1] == Failure.NONE:
+        if sim.mission.phase[1] == Phase.RETURN:
+            t0 = sim.time if t0 is None else t0
+            res[1, 0] = min(2.4, 2.4 * (sim.time - t0) / 4.0)  # the pads are 2.4 m apart
+        sim.step(residual_pos=res)
+    assert sim.mission.phase[0] == Phase.FINISHED and sim.failure[0] == Failure.NONE
+    assert Failure(int(sim.failure[1])) == Failure.HIT_UAV and sim.failure_other[1] == 0
+    assert np.linalg.norm(sim.pos[1, :2] - sim.mission.docks[0, :2]) < 1.2
+    assert sim.pos[0] == pytest.approx(sim.mission.docks[0], abs=2e-3)
