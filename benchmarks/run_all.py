@@ -24,8 +24,10 @@ RESULTS = HERE / "results"
 
 #: name -> the benchmark's arguments (its script is HERE / the first item)
 BENCHMARKS: dict[str, list[str]] = {
+    "airframe": ["airframe.py"],
     "chunker": ["bench_chunker.py", "--repeat", "1"],
     "schedule": ["bench_schedule.py", "--jobs", "3"],  # its cases in 3 processes (the figures do not change)
+    "schedule_dome": ["bench_schedule.py", "--only", "dome"],  # the dome's row alone (a minute)
     "slicer": ["bench_slicer.py", "--repeat", "3"],
     "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
     "env": ["bench_env.py"],

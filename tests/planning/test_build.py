@@ -15,8 +15,9 @@ from .conftest import assert_valid_schedule, block_row, slab_stack, tower_grid
 
 
 def cfg(count: int, cap_l: float, **schedule: object):
-    return load_config(overrides={"fleet": {"count": count, "capacity_l": [cap_l], "pad_radius": 6.0},
-                                  "schedule": dict(schedule)})
+    """``count`` UAVs of ``cap_l`` litres of foam (a light material: tanks up to ~280 L still fly)."""
+    fleet = {"count": count, "capacity_l": [cap_l], "pad_radius": 6.0, "extruder": {"material": "pu_foam"}}
+    return load_config(overrides={"fleet": fleet, "schedule": dict(schedule)})
 
 
 def test_far_apart_towers_print_in_parallel() -> None:

@@ -109,9 +109,10 @@ def test_a_failed_uav_abandons_what_rests_on_its_chunk(plan, tmp_path) -> None:
     # knock UAV 0 over mid-print
     q = sim.index.qpos[0]
     sim.data.qpos[q[3:7]] = [0.0, 1.0, 0.0, 0.0]
+    failed = []
     for _ in range(sim.failure_every):  # failures are checked at 10 Hz
-        out = sim.step()
-    assert Failure(int(sim.failure[0])) == Failure.FLIP and list(out["failed"]) == [0]
+        failed += list(sim.step()["failed"])
+    assert Failure(int(sim.failure[0])) == Failure.FLIP and failed == [0]
     # the failed UAV's pending material is laid (as a bead of this step, so it is scored); all is conserved
     dep = sim.deposition
     assert dep.pending[0] == 0.0 and not dep.extruding[0]
