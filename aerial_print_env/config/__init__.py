@@ -13,7 +13,7 @@ from .flight import FlightConfig
 from .schema import ConfigError, bounded, flag, from_mapping, merge, nested, read_yaml, to_mapping
 from .search import SearchConfig
 from .slicer import SlicerConfig
-from .scenario import FailureConfig, NoiseConfig, ScenarioConfig, WindConfig
+from .scenario import AeroConfig, FailureConfig, NoiseConfig, ScenarioConfig, WindConfig
 from .env import EnvConfig
 from .schedule import ScheduleConfig
 
@@ -73,6 +73,7 @@ __all__ = [
     "CONFIG_DIR",
     "PLAN_CONFIG",
     "LITRE",
+    "AeroConfig",
     "ArmConfig",
     "Config",
     "ConfigError",

@@ -1,6 +1,6 @@
 """The simulated world's disturbances and failure limits: wind, sensor noise, arm, payload, motors.
 
-A scenario is what changes between a ``nominal``, a ``disturbed`` and a ``noisy`` run of the same
+A scenario is what changes between a ``nominal``, a ``disturbed``, a ``noisy`` and a ``windy`` run of the same
 plan; every random part of it is drawn from the generator seeded by the environment's ``reset(seed)``.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .schema import ConfigError, bounded, choice, nested
+from .schema import ConfigError, bounded, choice, flag, nested
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,8 @@ class WindConfig:
     gust_time_constant: float = bounded(2.0, lo=0.0, lo_open=True, doc="OU correlation time, s")
     gust_length_scale: float = bounded(20.0, lo=0.0, lo_open=True, doc="Dryden turbulence scale L, m")
     gust_shared: float = bounded(0.5, lo=0.0, hi=1.0, doc="share of gust variance common to the fleet")
-    drag_area: float = bounded(0.08, lo=0.0, doc="C_d * A of one UAV with its arm, m^2")
+    drag_area: float = bounded(0.08, lo=0.0, doc="C_d * A of one UAV's body (frame, tank, motors), m^2; the"
+                                                 " arm and extruder are scenario.aero's")
     air_density: float = bounded(1.225, lo=0.0, doc="kg/m^3")
     random_heading: bool = False  # turn the mean about +z by a heading drawn uniformly in [0, 2 pi) per episode
     mean_scale: tuple[float, float] = bounded((1.0, 1.0), lo=0.0, hi=10.0,
@@ -45,6 +46,48 @@ class WindConfig:
         if len(self.mean_scale) != 2 or self.mean_scale[0] > self.mean_scale[1]:
             raise ConfigError(f"config key 'scenario.wind.mean_scale' must be [lo, hi] with lo <= hi,"
                               f" got {list(self.mean_scale)!r}")
+
+
+@dataclass(frozen=True)
+class AeroConfig:
+    """The fleet's shared air (:mod:`aerial_print_env.sim.aero`): rotor downwash, rotor drag, and
+    the wind load on the arm and extruder. Each effect has its own switch; all off is the older
+    model (bluff-body drag of the body alone, ``wind.drag_area``).
+
+    - Downwash: each UAV's wake is an actuator-disc slipstream (momentum theory: v_h = sqrt(T / 2
+      rho A) at the disc, A the total disc area of the 4 rotors, 2 v_h far below), becoming a round
+      turbulent jet (Gaussian profile, half-width ``jet_spread`` times the depth, carrying the
+      thrust as momentum flux) where its centreline speed falls below the slipstream's. Sources:
+      Leishman, Principles of Helicopter Aerodynamics (2006), ch. 2; Pope, Turbulent Flows (2000),
+      sec. 5.1, spreading rate 0.094 of Hussein, Capp & George (1994); the jet model of
+      multirotor downwash as in Jain, Fortmuller & Mueller (2019).
+    - Rotor drag (H-force and blade flapping): per rotor ``rotor_drag_factor`` times the rotor's
+      momentum-theory mass flow rho A_r v_h times the airspeed in the rotor plane; the factor is
+      RotorPy's AscTec Hummingbird k_d / sqrt(k_eta) made dimensionless (Folk et al. 2023).
+    - Arm load: the arm link below the joint (a cylinder, cross-flow drag of the airspeed normal
+      to it, Hoerner 1965) and the extruder head (a bluff body) at their own airspeed.
+    """
+
+    downwash: bool = flag(True, doc="other UAVs' rotor wakes blow on each UAV's body, arm and nozzle")
+    rotor_drag: bool = flag(True, doc="airspeed-proportional rotor drag (H-force, blade flapping)")
+    arm_load: bool = flag(True, doc="wind load on the arm link and the extruder head, on the arm body")
+    jet_spread: float = bounded(0.094, lo=0.0, lo_open=True, hi=1.0,
+                                doc="far-wake jet half-width per metre of depth (Hussein et al. 1994)")
+    jet_edge: float = bounded(3.0, lo=0.5, hi=10.0,
+                              doc="the far jet is cut at this many half-widths from its axis (2^-9 at 3)")
+    rotor_drag_factor: float = bounded(0.36, lo=0.0, hi=5.0,
+                                       doc="rotor drag / (rotor mass flow rho A v_h x in-plane airspeed), -;"
+                                           " 0.36: RotorPy's Hummingbird (k_d 1.19e-4, k_eta 5.57e-6, r 0.1 m)")
+    arm_link_diameter: float = bounded(0.016, lo=0.0, hi=0.5, doc="the arm link's diameter, m")
+    arm_link_cd: float = bounded(1.2, lo=0.0, hi=3.0,
+                                 doc="cross-flow drag coefficient of the link (circular cylinder, subcritical Re)")
+    extruder_drag_area: float = bounded(0.0025, lo=0.0, hi=1.0,
+                                        doc="C_d * A of the extruder head, m^2 (a 6 x 4 cm block, C_d 1.05)")
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any effect is on (off: the simulator keeps the body-drag-only model)."""
+        return self.downwash or self.rotor_drag or self.arm_load
 
 
 @dataclass(frozen=True)
@@ -90,13 +133,14 @@ class SupportConfig:
 @dataclass(frozen=True)
 class ScenarioConfig:
     """Everything that perturbs the nominal print: wind, noise, arm, payload, motor lag, failure limits,
-    and how the material settles (support)."""
+    how the material settles (support), and the aerodynamics of the shared air (aero)."""
 
     name: str = "nominal"
     wind: WindConfig = nested(WindConfig)
     noise: NoiseConfig = nested(NoiseConfig)
     failure: FailureConfig = nested(FailureConfig)
     support: SupportConfig = nested(SupportConfig)
+    aero: AeroConfig = nested(AeroConfig)
     arm_mode: str = choice("fleet", ("fleet", "rigid", "passive", "actuated"),
                            doc="'fleet' keeps fleet.arm.mode; otherwise it overrides it")
     payload_mass_falls: bool = True

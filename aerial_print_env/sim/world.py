@@ -45,6 +45,7 @@ from ..flight.kinematics import tool_axis
 from ..flight.params import VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
+from .aero import POINTS, aero_scalars, aero_tick, arm_bodies
 from .deposition import Deposition, chunk_colors
 from ..slicing.toolpath import Toolpath
 from .disturbances import M_ARM, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
@@ -187,6 +188,11 @@ class FleetSim:
         self.axis_max = np.zeros(self.n)  # deg
         self._zero_residual = np.zeros((self.n, RES_WIDTH))
         self._k_drag = 0.5 * config.scenario.wind.air_density * config.scenario.wind.drag_area
+        # the shared air (sim.aero): downwash, rotor drag, arm load; it takes over the body drag
+        self._aero = config.scenario.aero.enabled
+        self._aero_scalars = aero_scalars(self.config)
+        self._arm_body = arm_bodies(self.model, self.n)
+        self.airspeed = np.zeros((self.n, POINTS, 3))  # the last tick's airspeed at each UAV's points (sim.aero)
         self._qadr = np.ascontiguousarray(self.index.qpos[:, 0], dtype=np.int64)
         self._vadr = np.ascontiguousarray(self.index.qvel[:, 0], dtype=np.int64)
         self._arm_q = np.ascontiguousarray(self.index.arm_qpos, dtype=np.int64)
@@ -360,7 +366,7 @@ class FleetSim:
         mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
         scalars = np.empty(SC_WIDTH)
         scalars[SC_TILT], scalars[SC_DT] = float(self._tilt), self.dt
-        scalars[SC_K_DRAG] = self._k_drag if self._drag else 0.0
+        scalars[SC_K_DRAG] = self._k_drag if self._drag and not self._aero else 0.0
         scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = self._arm_scalars
         gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
@@ -376,6 +382,9 @@ class FleetSim:
             control_tick(pool, mission.track, self.tick, residual,
                          (meas.position, meas.velocity, meas.rotation, meas.angular_velocity), law, out, rows,
                          masks, self._actuators, mj, pins, pin_val, wind, self.vel, self.material, vol, scalars, k)
+            if self._aero:  # the loads of the shared air at this tick's rotor commands
+                aero_tick(self.pos, self.vel, self.rot, self.omega, self.arm_angle, self.arm_rate, wind, d.ctrl,
+                          self._actuators, pinned, self._arm_body, d.xfrc_applied, self._aero_scalars, self.airspeed)
             self.last_rows = rows
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, self.nstep)
