@@ -11,7 +11,7 @@ from ..config.schema import ConfigError, merge
 from ..config.schema import parse_override
 from .config import EvalConfig, load_eval_config
 from .controllers import ControllerSpec, classical_controllers
-from .scenarios import SCENARIOS
+from .scenarios import ALL_SCENARIOS, SCENARIOS
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -38,7 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, default=None,
                    help="evaluation YAML (default: the packaged protocol, baselines/configs/eval.yaml)")
     p.add_argument("--scenario", action="append", default=None, metavar="NAME",
-                   help=f"scenario (configs/NAME.yaml or a YAML path); repeatable; default {', '.join(SCENARIOS)}")
+                   help=f"scenario ({', '.join(ALL_SCENARIOS)}: configs/NAME.yaml, or a YAML path); repeatable;"
+                        f" default {', '.join(SCENARIOS)}")
     p.add_argument("--seeds", type=str, default=None, help="evaluation seeds, e.g. 1000-1009")
     p.add_argument("--policy", action="append", default=[], metavar="PATH",
                    help="a trained residual policy (SB3 .zip with its .vecnormalize.pkl, or a run folder; 'default':"

@@ -8,6 +8,8 @@ from typing import Any
 from ..config import CONFIG_DIR, ConfigError
 
 SCENARIOS: tuple[str, ...] = ("nominal", "disturbed", "noisy")  # what an evaluation runs by default
+#: every shipped scenario (``--scenario NAME``): the defaults and ``windy`` (a 5 m/s gusty breeze)
+ALL_SCENARIOS: tuple[str, ...] = (*SCENARIOS, "windy")
 
 
 def scenario_path(scenario: str) -> Path:

@@ -8,6 +8,7 @@ import pytest
 
 from aerial_print_env.config import CONFIG_DIR, ConfigError, load_config
 from aerial_print_env.config.scenario import ScenarioConfig
+from aerial_print_env.evaluation.scenarios import ALL_SCENARIOS, scenario_path
 
 
 def test_defaults_are_calm() -> None:
@@ -17,7 +18,7 @@ def test_defaults_are_calm() -> None:
     assert cfg.env.control_mode == "classical"
 
 
-@pytest.mark.parametrize("name", ["nominal", "disturbed", "noisy"])
+@pytest.mark.parametrize("name", ALL_SCENARIOS)
 def test_shipped_scenarios_load(name: str) -> None:
     cfg = load_config(CONFIG_DIR / f"{name}.yaml")
     assert cfg.scenario.name == name
@@ -29,6 +30,15 @@ def test_disturbed_scenario_disturbs() -> None:
     assert sc.effective_arm_mode("rigid") == "passive"
     assert sc.effective_motor_time_constant(0.0) == pytest.approx(0.03)
     assert sc.noise.position_std == 0.0  # sensing is exact; configs/noisy.yaml adds the noise
+
+
+def test_windy_scenario_is_nominal_in_a_gusty_5_m_s_breeze_with_the_shared_air() -> None:
+    nominal = load_config(CONFIG_DIR / "nominal.yaml").scenario
+    windy = load_config(scenario_path("windy")).scenario
+    assert sum(x * x for x in windy.wind.mean) ** 0.5 == pytest.approx(5.0)
+    assert windy.wind.gust_model == "dryden" and min(windy.wind.gust_std) > 0
+    assert windy.aero.downwash and windy.aero.rotor_drag and windy.aero.arm_load
+    assert dataclasses.replace(windy, name="nominal", wind=nominal.wind) == nominal
 
 
 def test_noisy_scenario_is_disturbed_plus_noise() -> None:

@@ -7,6 +7,7 @@ import pytest
 
 from aerial_print_env.config import ConfigError
 from aerial_print_env.envs.assets import build_assets
+from aerial_print_env.sim.aero import AE_ROTOR_DRAG
 from aerial_print_env.sim.failures import Failure
 from aerial_print_env.sim.mission import ChunkState, Phase
 from aerial_print_env.sim.world import FleetSim, ideal_beads, rates
@@ -57,16 +58,24 @@ def test_tank_empties_as_it_prints(plan, tmp_path) -> None:
     assert sim.deposition.total_volume + sim.deposition.pending.sum() == pytest.approx(sim.extruded.sum())
 
 
-def test_steady_wind_is_a_drag_force(plan, tmp_path) -> None:
-    sim = make_sim(plan, tmp_path, scenario={"wind": {"mean": [3.0, 0.0, 0.0]}})
+@pytest.mark.parametrize("rotor_drag", [False, True])
+def test_steady_wind_is_a_drag_force(plan, tmp_path, rotor_drag) -> None:
+    sim = make_sim(plan, tmp_path, scenario={"wind": {"mean": [3.0, 0.0, 0.0]}, "aero": {"rotor_drag": rotor_drag}})
     run_until(sim, lambda: sim.mission.phase[0] == Phase.HOLD)
     sim.step()
     body = sim.index.body[0]
     f = sim.data.xfrc_applied[body, :3]
     rel = np.array([3.0, 0, 0]) - sim.vel[0]
     assert f[0] > 0
-    # the force set for the last tick used the velocity read before it
-    assert np.linalg.norm(f) == pytest.approx(0.5 * 1.225 * 0.08 * np.linalg.norm(rel) ** 2, rel=0.05)
+    # the force set for the last tick used the velocity read before it: the bluff-body drag, plus
+    # (sim.aero, on by default) the rotor drag c sum sqrt(T_i) along the airspeed in the rotor plane
+    expect = 0.5 * 1.225 * 0.08 * np.linalg.norm(rel) * rel
+    if rotor_drag:
+        z = sim.rot[0][:, 2]
+        c = sim._aero_scalars[AE_ROTOR_DRAG]
+        expect = expect + c * np.sqrt(sim.data.ctrl[sim.index.ctrl[0]]).sum() * (rel - (rel @ z) * z)
+        assert np.linalg.norm(expect) > 3 * 0.5 * 1.225 * 0.08 * np.linalg.norm(rel) ** 2
+    assert f == pytest.approx(expect, abs=0.05 * np.linalg.norm(expect))
 
 
 @pytest.mark.slow
