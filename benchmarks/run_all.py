@@ -29,6 +29,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "slicer": ["bench_slicer.py", "--repeat", "3"],
     "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
     "env": ["bench_env.py"],
+    "aero": ["bench_aero.py"],
     "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
     "training": ["bench_training.py"],

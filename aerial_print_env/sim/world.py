@@ -7,7 +7,9 @@ chunk meshes drawn faintly) and runs it in three nested rates: physics at
 controller at ``flight.controller_rate_hz`` (one vectorised call for the fleet), and the caller's
 step at ``env.policy_rate_hz``. Per controller tick: read the state of all UAVs from
 ``qpos``/``qvel``, add the sensor noise, look up every UAV's reference in the track pool (one
-gather), add the residual, compute the rotor thrusts, apply the wind drag as an external force,
+gather), add the residual, compute the rotor thrusts, apply the aerodynamic loads as external
+forces (:mod:`aerial_print_env.sim.aero`: the body's drag and rotor drag at the wind plus the other
+UAVs' downwash, the wind load on the arm body; the body drag alone with ``scenario.aero`` off),
 pin the docked and the failed UAVs, and step the physics. Per step: lay the beads of the nozzle
 path (:class:`~aerial_print_env.sim.deposition.Deposition`), empty the tanks, detect failures
 (collision spheres, flips, leaving the site: at 10 Hz; a non-finite state: every step), and let
@@ -15,12 +17,13 @@ the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase
 detected geometrically, so MuJoCo's contact detection is off (``fleet_mjcf(contacts=False)``):
 docked UAVs are held on their pads kinematically and a UAV that hits something is frozen.
 
-Speed: each controller tick is two compiled calls around ``mj_step``
+Speed: each controller tick is three compiled calls around ``mj_step``
 (:mod:`aerial_print_env.sim.tick`): :func:`~aerial_print_env.sim.tick.control_tick` (the
 reference gather with the residuals, the SE(3) law of
 :func:`aerial_print_env.flight.kernel.lee_fleet` with the controller's own parameters and
-integral state, the rotor commands, the drag and the pinning) and
-:func:`~aerial_print_env.sim.fleet_state.read_fleet` (the state read-out); the failure checks, the
+integral state, the rotor commands, the body drag when the shared air is off, and the pinning),
+:func:`~aerial_print_env.sim.aero.aero_tick` (the shared air's loads at this tick's rotor
+commands) and :func:`~aerial_print_env.sim.fleet_state.read_fleet` (the state read-out); the failure checks, the
 observation block and the per-step masks are compiled too. ``SE3Controller.compute`` runs the
 same law; ``tests/sim/test_tick.py`` checks the two paths agree.
 
