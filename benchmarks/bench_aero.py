@@ -7,7 +7,7 @@ process and keeping each one's fastest CPU time (``time.process_time``: the leas
 shared machine). Then the aero kernel alone (``aero_tick``) for 8 UAVs all flying, with every UAV
 in the others' wakes tested, per call. Usage::
 
-    python benchmarks/bench_aero.py [--seconds 30] [--repeat 3]
+    python benchmarks/bench_aero.py [--seconds 30] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -50,12 +50,12 @@ def kernel_cost(n: int = 8, calls: int = 20000) -> float:
     (every UAV in the wakes of those above it: the most downwash work)."""
     cfg = load_config(overrides={"fleet": {"count": n}})
     rng = np.random.default_rng(0)
-    pos = np.c_[rng.normal(0, 0.1, (n, 2)), 1.0 + np.arange(n, dtype=float)]
+    pos = np.c_[rng.normal(0, 0.02, (n, 2)), 1.0 + np.arange(n, dtype=float)]
     vel = rng.normal(0, 0.2, (n, 3))
     rot = np.tile(np.eye(3), (n, 1, 1))
     omega = np.zeros((n, 3))
     arm, rate = np.zeros(n), np.zeros(n)
-    wind = np.array([[3.0, 1.0, 0.0]])
+    wind = np.array([[0.5, 0.2, 0.0]])
     act = np.zeros((n, 6), dtype=np.int64)
     act[:, 0] = np.arange(n)
     act[:, 1:5] = np.arange(4 * n).reshape(n, 4)
@@ -66,7 +66,7 @@ def kernel_cost(n: int = 8, calls: int = 20000) -> float:
     sc = A.aero_scalars(cfg)
     air = np.zeros((n, A.POINTS, 3))
     A.aero_tick(pos, vel, rot, omega, arm, rate, wind, ctrl, act, pinned, arm_body, xfrc, sc, air)
-    assert np.all(air[1:, 0, 2] < -1.0)  # each UAV under the one above is in its wake
+    assert np.all(air[:-1, 0, 2] < -1.0)  # each UAV but the top one is in the wakes of those above it
     c0 = time.process_time()
     for _ in range(calls):
         A.aero_tick(pos, vel, rot, omega, arm, rate, wind, ctrl, act, pinned, arm_body, xfrc, sc, air)
@@ -106,7 +106,7 @@ def model_figures() -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per run")
-    ap.add_argument("--repeat", type=int, default=3, help="off/on pairs per fleet size (fastest kept)")
+    ap.add_argument("--repeat", type=int, default=5, help="off/on pairs per fleet size (fastest kept)")
     args = ap.parse_args()
     for line in model_figures():
         print(line)
