@@ -117,6 +117,8 @@ def add_downwash(points, origin, axis, thrust, blowing, carrier, scalars, air): 
         d1 = far * axis[i, 1] + carrier[i, 1]
         d2 = far * axis[i, 2] + carrier[i, 2]
         norm = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if norm < 1e-9:  # descending into its own wake as fast as it leaves: no wake left behind
+            continue
         d0, d1, d2 = d0 / norm, d1 / norm, d2 / norm
         for j in range(n):
             if j == i:
