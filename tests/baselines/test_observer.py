@@ -12,9 +12,10 @@ from aerial_print_env.evaluation.controllers import OBSERVER_ENV, ControllerSpec
 from aerial_print_env.evaluation.runner import run_episode
 
 
-def env_for(tmp_path, **env) -> gym.Env:
+def env_for(tmp_path, rotor_drag: bool = True, **env) -> gym.Env:
     kw = small_world_kwargs(env={"cache_dir": str(tmp_path), "start": "segment", "max_episode_s": 4.0,
-                                 "policy_rate_hz": 10.0, "residual_position": 0.008, **OBSERVER_ENV, **env})
+                                 "policy_rate_hz": 10.0, "residual_position": 0.008, **OBSERVER_ENV, **env},
+                            scenario={"aero": {"rotor_drag": rotor_drag}})
     return gym.make("AerialPrint-v0", scenario="disturbed", **kw)
 
 
@@ -26,11 +27,25 @@ def test_the_observer_needs_the_filtered_error(tmp_path) -> None:
         ControllerSpec("x", observer=True, policy="p.zip")
 
 
-def test_the_observer_removes_most_of_the_wind_offset(tmp_path) -> None:
+def _rms(env, spec: ControllerSpec) -> tuple[float, float]:
+    actor = make_actor(spec, env.action_space, env.unwrapped.config.env)
+    runs = [run_episode(env, actor, s) for s in (11, 12)]
+    return float(np.mean([r["rms_mm"] for r in runs])), float(np.mean([r["within_1mm"] for r in runs]))
+
+
+def test_the_observer_removes_most_of_a_wind_offset_within_its_reach(tmp_path) -> None:
+    """Without the rotor drag (sim.aero) the disturbed wind shifts the nozzle by ~1.5 mm, well within
+    the observer's 8 mm reach (``residual_position``): it removes most of it."""
+    env = env_for(tmp_path, rotor_drag=False)
+    se3, se3_in = _rms(env, ControllerSpec("se3"))
+    dob, dob_in = _rms(env, ControllerSpec("se3_dob", observer=True))
+    assert dob < 0.8 * se3 and dob_in > se3_in
+
+
+def test_the_observer_saturates_on_the_rotor_drags_larger_offset(tmp_path) -> None:
+    """With the rotor drag (the default) the disturbed wind's offset exceeds the 8 mm reach: the
+    observer still lowers it, by at most that reach."""
     env = env_for(tmp_path)
-    dob = make_actor(ControllerSpec("se3_dob", observer=True), env.action_space, env.unwrapped.config.env)
-    zero = make_actor(ControllerSpec("se3"), env.action_space)
-    se3 = [run_episode(env, zero, s) for s in (11, 12)]
-    obs = [run_episode(env, dob, s) for s in (11, 12)]
-    assert np.mean([r["rms_mm"] for r in obs]) < 0.8 * np.mean([r["rms_mm"] for r in se3])
-    assert np.mean([r["within_1mm"] for r in obs]) > np.mean([r["within_1mm"] for r in se3])
+    se3, _ = _rms(env, ControllerSpec("se3"))
+    dob, _ = _rms(env, ControllerSpec("se3_dob", observer=True))
+    assert se3 > 8.0 and se3 - 8.0 - 1.0 < dob < se3
