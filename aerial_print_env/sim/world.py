@@ -7,7 +7,9 @@ chunk meshes drawn faintly) and runs it in three nested rates: physics at
 controller at ``flight.controller_rate_hz`` (one vectorised call for the fleet), and the caller's
 step at ``env.policy_rate_hz``. Per controller tick: read the state of all UAVs from
 ``qpos``/``qvel``, add the sensor noise, look up every UAV's reference in the track pool (one
-gather), add the residual, compute the rotor thrusts, apply the wind drag as an external force,
+gather), add the residual, compute the rotor thrusts, apply the aerodynamic loads as external
+forces (:mod:`aerial_print_env.sim.aero`: the body's drag and rotor drag at the wind plus the other
+UAVs' downwash, the wind load on the arm body; the body drag alone with ``scenario.aero`` off),
 pin the docked and the failed UAVs, and step the physics. Per step: lay the beads of the nozzle
 path (:class:`~aerial_print_env.sim.deposition.Deposition`), empty the tanks, detect failures
 (collision spheres, flips, leaving the site: at 10 Hz; a non-finite state: every step), and let
@@ -15,12 +17,13 @@ the :class:`~aerial_print_env.sim.mission.Mission` move UAVs to their next phase
 detected geometrically, so MuJoCo's contact detection is off (``fleet_mjcf(contacts=False)``):
 docked UAVs are held on their pads kinematically, and wrecks are held where they came to rest.
 
-Speed: each controller tick is two compiled calls around ``mj_step``
+Speed: each controller tick is three compiled calls around ``mj_step``
 (:mod:`aerial_print_env.sim.tick`): :func:`~aerial_print_env.sim.tick.control_tick` (the
 reference gather with the residuals, the SE(3) law of
 :func:`aerial_print_env.flight.kernel.lee_fleet` with the controller's own parameters and
-integral state, the rotor commands, the drag and the pinning) and
-:func:`~aerial_print_env.sim.fleet_state.read_fleet` (the state read-out); the failure checks, the
+integral state, the rotor commands, the body drag when the shared air is off, and the pinning),
+:func:`~aerial_print_env.sim.aero.aero_tick` (the shared air's loads at this tick's rotor
+commands) and :func:`~aerial_print_env.sim.fleet_state.read_fleet` (the state read-out); the failure checks, the
 observation block and the per-step masks are compiled too. ``SE3Controller.compute`` runs the
 same law; ``tests/sim/test_tick.py`` checks the two paths agree.
 
@@ -53,6 +56,7 @@ from ..flight.kinematics import tool_axis
 from ..flight.params import VehicleParams
 from ..flight.state import FleetState
 from ..planning.taskgraph import TaskGraph
+from .aero import POINTS, aero_scalars, aero_tick, arm_bodies
 from .deposition import Deposition, chunk_colors
 from ..slicing.toolpath import Toolpath
 from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, SensorNoise, Wind
@@ -196,6 +200,11 @@ class FleetSim:
         self.axis_max = np.zeros(self.n)  # deg
         self._zero_residual = np.zeros((self.n, RES_WIDTH))
         self._k_drag = 0.5 * config.scenario.wind.air_density * config.scenario.wind.drag_area
+        # the shared air (sim.aero): downwash, rotor drag, arm load; it takes over the body drag
+        self._aero = config.scenario.aero.enabled
+        self._aero_scalars = aero_scalars(self.config)
+        self._arm_body = arm_bodies(self.model, self.n)
+        self.airspeed = np.zeros((self.n, POINTS, 3))  # the last tick's airspeed at each UAV's points (sim.aero)
         self._qadr = np.ascontiguousarray(self.index.qpos[:, 0], dtype=np.int64)
         self._vadr = np.ascontiguousarray(self.index.qvel[:, 0], dtype=np.int64)
         self._arm_q = np.ascontiguousarray(self.index.arm_qpos, dtype=np.int64)
@@ -374,7 +383,7 @@ class FleetSim:
         mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
         scalars = np.empty(SC_WIDTH)
         scalars[SC_TILT], scalars[SC_DT] = float(self._tilt), self.dt
-        scalars[SC_K_DRAG] = self._k_drag if self._drag else 0.0
+        scalars[SC_K_DRAG] = self._k_drag if self._drag and not self._aero else 0.0
         scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = self._arm_scalars
         gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
@@ -390,6 +399,9 @@ class FleetSim:
             control_tick(pool, mission.track, self.tick, residual,
                          (meas.position, meas.velocity, meas.rotation, meas.angular_velocity), law, out, rows,
                          masks, self._actuators, mj, pins, pin_val, wind, self.vel, self.material, vol, scalars, k)
+            if self._aero:  # the loads of the shared air at this tick's rotor commands
+                aero_tick(self.pos, self.vel, self.rot, self.omega, self.arm_angle, self.arm_rate, wind, d.ctrl,
+                          self._actuators, pinned, self._arm_body, d.xfrc_applied, self._aero_scalars, self.airspeed)
             self.last_rows = rows
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, self.nstep)
