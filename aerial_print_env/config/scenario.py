@@ -52,7 +52,10 @@ class WindConfig:
 class AeroConfig:
     """The fleet's shared air (:mod:`aerial_print_env.sim.aero`): rotor downwash, rotor drag, and
     the wind load on the arm and extruder. Each effect has its own switch; all off is the older
-    model (bluff-body drag of the body alone, ``wind.drag_area``).
+    model (bluff-body drag of the body alone, ``wind.drag_area``). Downwash is on by default; rotor
+    drag and the arm load are on in the ``windy`` scenario and off by default, because the classical
+    controllers do not compensate rotor drag yet (README, Known limits): the published nominal,
+    disturbed and noisy figures are measured without them.
 
     - Downwash: each UAV's wake is an actuator-disc slipstream (momentum theory: v_h = sqrt(T / 2
       rho A) at the disc, A the total disc area of the 4 rotors, 2 v_h far below), becoming a round
@@ -69,8 +72,8 @@ class AeroConfig:
     """
 
     downwash: bool = flag(True, doc="other UAVs' rotor wakes blow on each UAV's body, arm and nozzle")
-    rotor_drag: bool = flag(True, doc="airspeed-proportional rotor drag (H-force, blade flapping)")
-    arm_load: bool = flag(True, doc="wind load on the arm link and the extruder head, on the arm body")
+    rotor_drag: bool = flag(False, doc="airspeed-proportional rotor drag (H-force, blade flapping); on in windy")
+    arm_load: bool = flag(False, doc="wind load on the arm link and the extruder head, on the arm body; on in windy")
     jet_spread: float = bounded(0.094, lo=0.0, lo_open=True, hi=1.0,
                                 doc="far-wake jet half-width per metre of depth (Hussein et al. 1994)")
     jet_edge: float = bounded(3.0, lo=0.5, hi=10.0,

@@ -6,9 +6,10 @@ an :class:`~aerial_print_env.envs.single.AerialPrintEnv` for its bookkeeping (ch
 per episode from its own seed, deposition, material, failures, reference, observation, reward,
 info), while their simulators' physics runs in one :class:`~aerial_print_env.sim.batch.BatchWorld`:
 one compiled control tick and one ``mj_step`` per controller tick for all of them. The sub-envs
-do not see each other (their UAVs fly ``env_spacing`` m apart, each read in its own frame; wind
-gusts and sensor noise come from each sub-env's own generator), so sub-env i's trajectory is the
-single env's for the same seed (``tests/envs/test_vector.py``: to 1e-9).
+do not see each other (contacts are off and no rotor wake crosses sub-envs, so their UAVs may share
+one place, ``env_spacing`` 0 m, the default; each is read in its own frame; wind gusts and sensor
+noise come from each sub-env's own generator), so sub-env i's trajectory is the
+single env's for the same seed (``tests/envs/test_vector.py``: bit for bit; to 1e-9 with a spacing).
 
 Autoreset: ``AutoresetMode.SAME_STEP`` (``metadata["autoreset_mode"]``), as Stable-Baselines3
 expects: a sub-env whose episode ends is reset within the same ``step``; the returned observation
@@ -37,7 +38,7 @@ class AerialPrintVectorEnv(VectorEnv):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25, "autoreset_mode": AutoresetMode.SAME_STEP}
 
-    def __init__(self, num_envs: int = 1, *, render_env: int = 0, env_spacing: float = 1000.0,
+    def __init__(self, num_envs: int = 1, *, render_env: int = 0, env_spacing: float = 0.0,
                  **kwargs: Any) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")

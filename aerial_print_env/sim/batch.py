@@ -11,10 +11,14 @@ masses (and the constants ``mj_setConst`` derives from them).
 
 Independence: contacts are off, and UAV ``i`` flies at ``offsets[i]`` (a horizontal grid
 ``spacing`` m apart) in the world but in its lane's own frame everywhere else (the state is read
-out with the offset removed), so no position-based interaction reaches another lane. The steps
-mirror :meth:`FleetSim.step` line for line (``tests/envs/test_vector.py`` checks each lane's
-trajectory against the single env to 1e-9; the offset changes the rounding of positions at
-1e-13 m). A lane is only ever stepped while its UAV prints (the single env's episode ends as soon
+out with the offset removed), so no position-based interaction reaches another lane; the shared
+air (:mod:`~aerial_print_env.sim.aero`) acts on every lane as in :meth:`FleetSim.step`, but with no
+downwash between lanes (a one-UAV episode has no other wake). The steps mirror
+:meth:`FleetSim.step` line for line (``tests/envs/test_vector.py`` checks each lane's trajectory
+against the single env: bit for bit at the default spacing 0, where every lane flies at the origin
+(nothing couples them there: contacts are off and no wake crosses lanes); a positive spacing, for a
+picture of the whole world, changes the rounding of positions and the trajectories by ~1e-9).
+A lane is only ever stepped while its UAV prints (the single env's episode ends as soon
 as it stops or fails), so no UAV of the world is pinned or asleep. MuJoCo resets the whole data
 when any state goes non-finite, so a non-finite state ends every lane's episode (``nan_reason``).
 """
@@ -29,6 +33,7 @@ import numpy as np
 from ..flight.arm import axis_angle_deg
 from ..flight.kernel import OUT_WIDTH
 from ..flight.kinematics import tool_axis
+from .aero import AE_DOWNWASH, POINTS, aero_scalars, aero_tick, arm_bodies
 from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, MEASURED_WIDTH, noisy_state
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
@@ -46,8 +51,8 @@ _ACT_FIELDS = ("actuator_acc0",)
 
 def grid_offsets(n: int, spacing: float) -> np.ndarray:
     """Horizontal offsets (n, 3) of a square grid ``spacing`` m apart, lane 0 at the origin."""
-    if not (math.isfinite(spacing) and spacing > 0):
-        raise ValueError(f"the lanes' spacing must be a positive number of metres, got {spacing!r}")
+    if not (math.isfinite(spacing) and spacing >= 0):
+        raise ValueError(f"the lanes' spacing must be a non-negative number of metres, got {spacing!r}")
     cols = max(1, math.ceil(math.sqrt(n)))
     i = np.arange(n)
     out = np.zeros((n, 3))
@@ -62,7 +67,7 @@ def _uav_bodies(model: mujoco.MjModel, root: int) -> np.ndarray:
 class BatchWorld:
     """N lanes (one-UAV FleetSims of the same config) flown as N UAVs of one MuJoCo model."""
 
-    def __init__(self, template: FleetSim, n: int, tracks: dict[int, Track], spacing: float = 1000.0) -> None:
+    def __init__(self, template: FleetSim, n: int, tracks: dict[int, Track], spacing: float = 0.0) -> None:
         if template.n != 1:
             raise ValueError(f"a lane holds one UAV, the template has {template.n}")
         if n < 1:
@@ -102,6 +107,13 @@ class BatchWorld:
         self._actuators[:, ACT_BODY] = idx.body
         self._actuators[:, ACT_ROTOR:ACT_ROTOR + 4] = idx.ctrl
         self._actuators[:, ACT_ARM] = idx.arm_ctrl if template._follow else -1
+        # the shared air (sim.aero) as FleetSim applies it, but with no downwash between lanes: each
+        # lane is a one-UAV episode, whose single env has no other wake either
+        self._aero = template._aero
+        self._aero_scalars = aero_scalars(template.config)
+        self._aero_scalars[AE_DOWNWASH] = 0.0
+        self._arm_body = arm_bodies(self.model, n)
+        self.airspeed = np.zeros((n, POINTS, 3))
         self._qadr = np.ascontiguousarray(idx.qpos[:, 0], dtype=np.int64)
         self._vadr = np.ascontiguousarray(idx.qvel[:, 0], dtype=np.int64)
         self._arm_q = np.ascontiguousarray(idx.arm_qpos, dtype=np.int64)
@@ -204,7 +216,7 @@ class BatchWorld:
         scalars = np.empty(SC_WIDTH)
         scalars[SC_TILT], scalars[SC_DT] = float(s0._tilt), dt
         # a lane without drag has a calm wind and no drag area, so its k_drag is 0 as well
-        scalars[SC_K_DRAG] = s0._k_drag
+        scalars[SC_K_DRAG] = s0._k_drag if not self._aero else 0.0  # with the shared air, aero_tick applies it
         scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = s0._arm_scalars
         gusty = [i for i, s in enumerate(sims) if s._drag and s.wind.enabled_gusts]
         wind = np.concatenate([s.wind.field() for s in sims])
@@ -213,6 +225,11 @@ class BatchWorld:
         measured = (np.concatenate([x.position for x in meas]), np.concatenate([x.velocity for x in meas]),
                     np.concatenate([x.rotation for x in meas]), np.concatenate([x.angular_velocity for x in meas]))
         true_vel = np.concatenate([s.vel for s in sims])
+        if self._aero:  # the true state (world frame) that the shared air acts on
+            air_pos = np.concatenate([s.pos for s in sims]) + self.offsets
+            air_rot, air_omega = np.concatenate([s.rot for s in sims]), np.concatenate([s.omega for s in sims])
+            air_arm = np.concatenate([s.arm_angle for s in sims])
+            air_arm_rate = np.concatenate([s.arm_rate for s in sims])
         noisy = s0.noise.enabled
         arm_cfg = s0.config.fleet.arm
         pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
@@ -228,6 +245,9 @@ class BatchWorld:
                     wind[i] = sims[i].wind.field()[0]
             control_tick(pool, track, self.tick, residual, measured, law, out, rows, masks, self._actuators, mj,
                          pins, pin_val, wind, true_vel, material, vol, scalars, k)
+            if self._aero:
+                aero_tick(air_pos, true_vel, air_rot, air_omega, air_arm, air_arm_rate, wind, d.ctrl, self._actuators,
+                          masks[MASK_PINNED], self._arm_body, d.xfrc_applied, self._aero_scalars, self.airspeed)
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, s0.nstep)
             self.tick += 1
@@ -238,6 +258,9 @@ class BatchWorld:
             st[:, S_NOZZLE] -= self.offsets
             rot = st[:, S_ROT].reshape(n, 3, 3)
             true_vel = st[:, S_VEL]
+            if self._aero:
+                air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
+                air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
             nozzles[k + 1] = st[:, S_NOZZLE]
             if noisy:
                 z = np.concatenate([s.noise.draw() for s in sims])

@@ -12,7 +12,7 @@ from aerial_print_env.evaluation.controllers import OBSERVER_ENV, ControllerSpec
 from aerial_print_env.evaluation.runner import run_episode
 
 
-def env_for(tmp_path, rotor_drag: bool = True, **env) -> gym.Env:
+def env_for(tmp_path, rotor_drag: bool = False, **env) -> gym.Env:
     kw = small_world_kwargs(env={"cache_dir": str(tmp_path), "start": "segment", "max_episode_s": 4.0,
                                  "policy_rate_hz": 10.0, "residual_position": 0.008, **OBSERVER_ENV, **env},
                             scenario={"aero": {"rotor_drag": rotor_drag}})
@@ -43,9 +43,9 @@ def test_the_observer_removes_most_of_a_wind_offset_within_its_reach(tmp_path) -
 
 
 def test_the_observer_saturates_on_the_rotor_drags_larger_offset(tmp_path) -> None:
-    """With the rotor drag (the default) the disturbed wind's offset exceeds the 8 mm reach: the
-    observer still lowers it, by at most that reach."""
-    env = env_for(tmp_path)
+    """With the rotor drag (``scenario.aero.rotor_drag``, on in windy) the disturbed wind's offset
+    exceeds the 8 mm reach: the observer still lowers it, by at most that reach."""
+    env = env_for(tmp_path, rotor_drag=True)
     se3, _ = _rms(env, ControllerSpec("se3"))
     dob, _ = _rms(env, ControllerSpec("se3_dob", observer=True))
     assert se3 > 8.0 and se3 - 8.0 - 1.0 < dob < se3

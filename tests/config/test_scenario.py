@@ -38,7 +38,8 @@ def test_windy_scenario_is_nominal_in_a_gusty_5_m_s_breeze_with_the_shared_air()
     assert sum(x * x for x in windy.wind.mean) ** 0.5 == pytest.approx(5.0)
     assert windy.wind.gust_model == "dryden" and min(windy.wind.gust_std) > 0
     assert windy.aero.downwash and windy.aero.rotor_drag and windy.aero.arm_load
-    assert dataclasses.replace(windy, name="nominal", wind=nominal.wind) == nominal
+    assert not nominal.aero.rotor_drag and not nominal.aero.arm_load and nominal.aero.downwash
+    assert dataclasses.replace(windy, name="nominal", wind=nominal.wind, aero=nominal.aero) == nominal
 
 
 def test_noisy_scenario_is_disturbed_plus_noise() -> None:

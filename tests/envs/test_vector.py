@@ -35,10 +35,14 @@ def test_make_vec_gives_the_batched_env(kwargs) -> None:
     obs, info = venv.reset(seed=3)
     assert obs.shape == venv.observation_space.shape and obs.dtype == np.float32
     assert info["_chunk"].all()
-    # the UAVs fly far apart in the shared world, each read in its own frame
+    # the UAVs share one place in the world by default (nothing couples them), or fly a grid apart
     world = venv.world
-    gaps = [np.linalg.norm(world.uav_position(i)[:2] - world.uav_position(j)[:2]) for i in range(N) for j in range(i)]
-    assert min(gaps) > 100.0
+    assert all(np.allclose(world.uav_position(i), world.uav_position(0)) for i in range(N))
+    spaced = make_vec(kwargs, spacing=100.0)
+    spaced.reset(seed=3)
+    w = spaced.unwrapped.world if hasattr(spaced, "unwrapped") else spaced.world
+    gaps = [np.linalg.norm(w.uav_position(i)[:2] - w.uav_position(j)[:2]) for i in range(N) for j in range(i)]
+    assert min(gaps) >= 100.0 - 1e-9
 
 
 def _run(kwargs, scenario: str, steps: int, spacing: float | None = None) -> tuple[float, float, int, float]:
@@ -81,18 +85,19 @@ def _excess(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a.astype(np.float64) - b) - OBS_RTOL * np.abs(b))) - 1e-9
 
 
-@pytest.mark.parametrize("scenario", ["nominal", "noisy", "disturbed"])
+@pytest.mark.parametrize("scenario", ["nominal", "noisy", "disturbed", "windy"])
 def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
-    obs_excess, state_diff, ends, _ = _run(kwargs, scenario, 150)
+    """At the default spacing (every lane at the origin) each sub-env is the single env bit for bit."""
+    _, state_diff, ends, obs_diff = _run(kwargs, scenario, 150)
     assert ends >= N  # every sub-env went through at least one autoreset
-    assert obs_excess <= 0.0
-    assert state_diff <= 1e-9
+    assert state_diff == 0.0 and obs_diff == 0.0
 
 
-def test_without_offsets_the_trajectories_are_bitwise_equal(kwargs) -> None:
-    """With the lanes' offsets negligible the positions round as the single env's: no difference at all."""
-    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, spacing=1e-300)
-    assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
+def test_spaced_lanes_are_the_single_env_to_1e_9(kwargs) -> None:
+    """Lanes on a 100 m grid: the offsets round the positions differently, within 1e-9 (observations
+    within one float32 step)."""
+    obs_excess, state_diff, ends, _ = _run(kwargs, "disturbed", 150, spacing=100.0)
+    assert ends >= N and obs_excess <= 0.0 and state_diff <= 1e-9
 
 
 def test_seeds_actions_and_render(kwargs) -> None:
@@ -113,3 +118,4 @@ def test_seeds_actions_and_render(kwargs) -> None:
     img = venv.render()
     assert img.shape == (64, 96, 3) and img.std() > 0
     assert venv.envs[0].render() is None  # only the chosen sub-env renders
+

@@ -119,7 +119,7 @@ def test_a_uav_below_another_is_blown_down_its_own_wake_and_docked_ones_excluded
 
 
 def test_rotor_drag_opposes_the_in_plane_airspeed_in_proportion() -> None:
-    cfg = small_config()
+    cfg = small_config(scenario={"aero": {"rotor_drag": True}})
     c = A.aero_scalars(cfg)[A.AE_ROTOR_DRAG]
     z = np.array([0.0, 0.0, 1.0])
     thrusts = np.full(4, T_HOVER / 4)
@@ -146,7 +146,7 @@ def test_the_default_rotor_drag_factor_is_rotorpys_hummingbird() -> None:
 
 
 def test_the_wind_load_on_a_passive_arm_is_a_joint_torque() -> None:
-    cfg = small_config(fleet={"arm": {"mode": "passive"}})
+    cfg = small_config(fleet={"arm": {"mode": "passive"}}, scenario={"aero": {"arm_load": True}})
     model = mujoco.MjModel.from_xml_string(fleet_mjcf(cfg.fleet, n_uavs=1, contacts=False))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -255,7 +255,7 @@ def test_the_fleet_simulator_with_the_aero_switches_off_is_the_old_body_drag_exa
     # the aero path with every effect but the body drag zeroed: the same body drag rule, bit for bit
     same = small_config(**base, scenario={"wind": wind, "aero": {"downwash": True, "rotor_drag_factor": 0.0,
                                                                  "arm_link_cd": 0.0, "extruder_drag_area": 0.0}})
-    on = small_config(**base, scenario={"wind": wind})
+    on = small_config(**base, scenario={"wind": wind, "aero": {"rotor_drag": True, "arm_load": True}})
     a, sim_off = _run(off, plan, 150)
     b, _ = _run(same, plan, 150)
     c, sim_on = _run(on, plan, 150)
