@@ -24,11 +24,12 @@ from aerial_print_env.envs.parallel import AerialPrintParallelEnv
 from aerial_print_env.sim import aero as A
 
 OFF = {"downwash": False, "rotor_drag": False, "arm_load": False}
+ON = {"downwash": True, "rotor_drag": True, "arm_load": True}  # every effect (windy's setting)
 
 
 def run(n_uavs: int, seconds: float, plan, aero_on: bool) -> tuple[float, float, int]:
     """CPU seconds of ``env.step`` over ``seconds`` simulated, the simulated time, UAVs flying at the end."""
-    over: dict = {"fleet": {"count": n_uavs}, "scenario": {"aero": {} if aero_on else OFF}}
+    over: dict = {"fleet": {"count": n_uavs}, "scenario": {"aero": ON if aero_on else OFF}}
     if n_uavs == 1:
         plan = one_chunk(plan)
     env = AerialPrintParallelEnv(plan=plan, overrides=over, control_mode="residual")
@@ -79,7 +80,7 @@ def model_figures() -> list[str]:
 
     from aerial_print_env.flight.params import GRAVITY, VehicleParams
 
-    cfg = load_config()
+    cfg = load_config(None, {"scenario": {"aero": ON}})
     sc = A.aero_scalars(cfg)
     thrust = float(VehicleParams.from_fleet(cfg.fleet, n=1).mass[0]) * GRAVITY
     rho, area = sc[A.AE_RHO], sc[A.AE_DISC_AREA]
