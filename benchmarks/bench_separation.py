@@ -8,10 +8,12 @@ slabs (``--size`` m wide, ``--height`` m high) on the ground, their footprints `
 each printed by its own UAV **at the same time** (``schedule.ignore_separation``, both UAVs
 started on the first row of their chunk's track), for ``--seconds`` simulated seconds, classical
 control (SE(3)), at distances from ``0.5 D`` to ``2 D``, in ``nominal`` and ``disturbed``, over
-``--seeds`` seeds (not tuned on). Beside each distance, the same slab printed by one UAV alone
-(no neighbour) in the same scenario and seed is the reference: ``excess`` is how much the
-neighbour adds to the nozzle RMS. A UAV that fails (a collision of the two airframes, say) is
-counted in ``failed``, and the RMS is over the runs without a failure (NaN where every run failed).
+``--seeds`` seeds (not tuned on). The reference is the same pair printing ``--far`` D apart (5 D:
+out of each other's air) with the same seeds, so the same wind and gust draws (a two-UAV fleet
+draws its gusts differently from a one-UAV fleet): ``excess`` is how much the neighbour's nearness
+adds to the nozzle RMS. One UAV alone is printed too, for scale. A UAV that fails (a collision of
+the two airframes, say) is counted in ``failed``, and the RMS is over the runs without a failure
+(NaN where every run failed).
 
     python benchmarks/bench_separation.py [--seconds 60] [--seeds 1000 1001 1002]
         [--factors 0.5 0.6 0.7 0.8 0.9 1 1.25 1.5 2] [--json benchmarks/results/separation.json]
@@ -100,6 +102,7 @@ def main() -> None:
     ap.add_argument("--size", type=float, default=0.3, help="slab width, m")
     ap.add_argument("--height", type=float, default=0.04, help="slab height, m")
     ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS))
+    ap.add_argument("--far", type=float, default=5.0, help="the reference pair's distance, multiples of D")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--figure", type=Path, default=None)
     args = ap.parse_args()
@@ -114,6 +117,9 @@ def main() -> None:
             base = float(np.mean([a["rms_mm"][0] for a in alone]))
             pair_cfg = scenario_config(scenario, 2, cache)
             dist = fly(pair_cfg, pair_plan(4.0, args.size, args.height), args.seeds[0], 0.2)["separation_m"]
+            far_runs = [fly(pair_cfg, pair_plan(args.far * dist, args.size, args.height), s, args.seconds)
+                        for s in args.seeds]
+            far = float(np.mean([r["rms_mm"] for r in far_runs]))
             rows = []
             for f in args.factors:
                 gap = f * dist
@@ -121,12 +127,14 @@ def main() -> None:
                 ok = [r["rms_mm"] for r in runs if not r["failed"]]  # a failed run's beads stop early
                 rms = np.array(ok) if ok else np.full((1, 2), np.nan)
                 rows.append({"factor": f, "gap_m": gap, "rms_mm": float(rms.mean()), "rms_std_mm": float(rms.std()),
-                             "rms_max_mm": float(rms.max()), "excess_mm": float(rms.mean() - base),
+                             "rms_max_mm": float(rms.max()), "excess_mm": float(rms.mean() - far),
                              "failed": int(sum(r["failed"] for r in runs)),
                              "reasons": sorted({e["reason"] for r in runs for e in r["crash_events"]})})
-            out["scenarios"][scenario] = {"separation_m": dist, "alone_rms_mm": base, "rows": rows}
-            print(f"{scenario}: D = {dist:.3f} m; one UAV alone: nozzle RMS {base:.3f} mm "
-                  f"(mean over seeds {', '.join(map(str, args.seeds))}; {args.seconds:g} s of printing, 2 UAVs below)")
+            out["scenarios"][scenario] = {"separation_m": dist, "alone_rms_mm": base, "far_rms_mm": far,
+                                          "far_factor": args.far, "rows": rows}
+            print(f"{scenario}: D = {dist:.3f} m; nozzle RMS of the pair {args.far:g} D apart {far:.3f} mm (the"
+                  f" reference of 'excess'), of one UAV alone {base:.3f} mm (mean over seeds"
+                  f" {', '.join(map(str, args.seeds))}; {args.seconds:g} s of printing; 2 UAVs below)")
             print(f"  {'d/D':>5} {'d m':>6} {'RMS mm':>7} {'± sd':>6} {'max mm':>7} {'excess':>7} failed")
             for r in rows:
                 why = f" ({', '.join(r['reasons'])})" if r["reasons"] else ""
@@ -146,7 +154,8 @@ def main() -> None:
         for scenario, res in out["scenarios"].items():
             x = [r["factor"] for r in res["rows"]]
             line = ax.plot(x, [r["rms_mm"] for r in res["rows"]], "o-", label=f"{scenario}: two UAVs")[0]
-            ax.axhline(res["alone_rms_mm"], color=line.get_color(), ls=":", label=f"{scenario}: one alone")
+            ax.axhline(res["far_rms_mm"], color=line.get_color(), ls=":",
+                       label=f"{scenario}: the pair {res['far_factor']:g} D apart")
             for r in res["rows"]:
                 if r["failed"]:
                     ax.annotate("failed", (r["factor"], r["rms_mm"]), textcoords="offset points", xytext=(4, 4),

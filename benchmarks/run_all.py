@@ -34,6 +34,8 @@ BENCHMARKS: dict[str, list[str]] = {
     "concurrent": ["bench_concurrent.py", "--seconds", "300"],
     "vector": ["bench_vector.py"],
     "aero": ["bench_aero.py"],
+    "separation": ["bench_separation.py", "--json", str(RESULTS / "separation.json"),
+                   "--figure", str(HERE.parent / "docs" / "img" / "separation.png")],
     "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
     "training": ["bench_training.py"],
