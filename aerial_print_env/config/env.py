@@ -4,7 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .schema import bounded, choice
+from .schema import ConfigError, bounded, choice
+
+#: the procedural structure families ``env.structures`` may name as ``family:<name>``
+#: (built by :mod:`aerial_print_env.geometry.families`, which documents their size ranges)
+STRUCTURE_FAMILIES = ("dome", "wall", "tower")
+FAMILY_PREFIX = "family:"
 
 
 @dataclass(frozen=True)
@@ -68,3 +73,25 @@ class EnvConfig:
                                                          " (0: any free one)")
     render_width: int = bounded(640, lo=16, hi=4096)
     render_height: int = bounded(480, lo=16, hi=4096)
+    structures: tuple[str, ...] = bounded((), doc="single-UAV env: structures drawn per reset, each a built-in mesh"
+                                                  " name, a mesh file (STL/OBJ/PLY, in mesh_units) or a family"
+                                                  " 'family:dome', 'family:wall', 'family:tower' (random size);"
+                                                  " empty: the config's mesh (or plan) alone")
+    structure_pool: int = bounded(8, lo=1, hi=4096, doc="built structures' assets kept in memory (least recently"
+                                                        " used evicted; the disk cache keeps more)")
+    structure_variants: int = bounded(0, lo=0, hi=10**9,
+                                      doc="distinct structures per family, drawn by index so that they repeat and"
+                                          " the caches serve them (0: new dimensions every reset)")
+
+    def __post_init__(self) -> None:
+        seen: set[str] = set()
+        for i, entry in enumerate(self.structures):
+            key = f"config key 'env.structures[{i}]'"
+            if not isinstance(entry, str) or not entry.strip():
+                raise ConfigError(f"{key} must be a built-in name, a mesh file or 'family:<name>', got {entry!r}")
+            if entry.startswith(FAMILY_PREFIX) and entry[len(FAMILY_PREFIX):] not in STRUCTURE_FAMILIES:
+                raise ConfigError(f"{key} = {entry!r} names no structure family (known:"
+                                  f" {', '.join(FAMILY_PREFIX + f for f in STRUCTURE_FAMILIES)})")
+            if entry in seen:
+                raise ConfigError(f"{key} = {entry!r} is listed twice")
+            seen.add(entry)

@@ -49,6 +49,24 @@ class WorldAssets:
         return {cid: PathDistance(tp, bead_width) for cid, tp in self.toolpaths.items()}
 
 
+class LazyTracks(dict):
+    """Print tracks built on first use, one chunk at a time (a per-episode structure's single-UAV
+    episode needs only its drawn chunk's); built ones stay, and pickle with the assets."""
+
+    def __init__(self, toolpaths: dict[int, Toolpath], config: Config, dt: float) -> None:
+        super().__init__()
+        self.toolpaths, self.config, self.dt = toolpaths, config, dt
+
+    def __missing__(self, cid: int) -> Track:
+        if cid not in self.toolpaths:
+            raise KeyError(f"no toolpath for chunk {cid} (chunks: {sorted(self.toolpaths)})")
+        track = self[cid] = print_track(self.toolpaths[cid], self.config, self.dt, chunk=cid)
+        return track
+
+    def __reduce__(self) -> tuple:
+        return (LazyTracks, (self.toolpaths, self.config, self.dt), None, None, iter(self.items()))
+
+
 def cache_dir(config: Config) -> Path:
     """Where cached assets live."""
     if config.env.cache_dir:
@@ -216,4 +234,4 @@ def load_plan_dir(directory: str | Path, config: Config) -> tuple[ChunkPlan, dic
     return plan, toolpaths, graph
 
 
-__all__ = ["WorldAssets", "assets_key", "build_assets", "cache_dir", "load_plan_dir", "plan_digest"]
+__all__ = ["LazyTracks", "WorldAssets", "assets_key", "build_assets", "cache_dir", "load_plan_dir", "plan_digest"]

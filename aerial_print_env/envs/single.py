@@ -16,6 +16,12 @@ memory fields (``env.error_filter_s``: the filtered nozzle error; ``env.observe_
 ``residual`` unless set; with ``classical`` the action is ignored. ``info`` holds the phase, the
 chunk, the failure reason, and on the last step ``metrics``: the episode's beads against the
 stretch of G-code its reference covered.
+
+With ``env.structures`` (built-ins, mesh files or families such as ``family:dome``) each reset
+first draws a structure from its seed, then a chunk and a start as above; the structure's plan,
+G-code, schedule and print track come from a pool built by the full pipeline and cached by content
+hash (:mod:`aerial_print_env.envs.structures`), and ``info["structure"]`` names it (entry, family,
+parameters, key). The same seed gives the same structure, chunk and start.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..config import Config
+from ..config import Config, ConfigError
 from ..config.schema import from_mapping, merge, to_mapping
 from ..planning.taskgraph import Schedule, Slot, TaskGraph
 from ..sim.failures import Failure
@@ -38,7 +44,9 @@ from ..sim.world import FleetSim
 from . import common
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
 from .observation import ObservationMemory, obs_dim, observations
+from .assets import WorldAssets
 from .reward import RewardTracker
+from .structures import Structure, StructurePool, check_structures, draw_structure
 from .parallel import make_assets
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode", "assets")
@@ -74,11 +82,26 @@ class AerialPrintEnv(gym.Env):
                              f" got {self.render_mode!r}")
         self._viewer = None
         self.config = cfg
-        # ``assets=``: built ones shared (the batched vector env's copies of this env share one set)
-        self.assets = extra["assets"] if extra.get("assets") is not None else make_assets(cfg, extra)
-        self.chunk_ids = [t.id for t in self.assets.graph.tasks]
-        if cfg.env.chunk >= 0 and cfg.env.chunk not in self.chunk_ids:
-            raise ValueError(f"env.chunk={cfg.env.chunk} is not a chunk of the plan (ids: {self.chunk_ids})")
+        self.pool: StructurePool | None = None
+        self.structure: Structure | None = None
+        if cfg.env.structures:  # a structure drawn per reset: its assets come from the pool
+            given = sorted(k for k in ("plan", "toolpaths", "graph", "assets") if extra.get(k) is not None)
+            if given:
+                raise ConfigError(f"env.structures draws each episode's structure; the keyword {given[0]!r}"
+                                  " gives one plan: use one or the other")
+            if cfg.env.chunk >= 0:
+                raise ConfigError(f"env.chunk={cfg.env.chunk} names a chunk of one plan; with env.structures"
+                                  " each structure has its own chunks: leave env.chunk at -1")
+            check_structures(cfg)
+            self.pool = StructurePool(cfg)
+            self.assets: WorldAssets | None = None
+            self.chunk_ids: list[int] = []
+        else:
+            # ``assets=``: built ones shared (the batched vector env's copies of this env share one set)
+            self.assets = extra["assets"] if extra.get("assets") is not None else make_assets(cfg, extra)
+            self.chunk_ids = [t.id for t in self.assets.graph.tasks]
+            if cfg.env.chunk >= 0 and cfg.env.chunk not in self.chunk_ids:
+                raise ValueError(f"env.chunk={cfg.env.chunk} is not a chunk of the plan (ids: {self.chunk_ids})")
         self.observation_space = spaces.Box(-np.inf, np.inf, (obs_dim(cfg.env),), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
         self._sims: dict[int, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] = {}
@@ -88,7 +111,8 @@ class AerialPrintEnv(gym.Env):
         self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
 
     def _sim_for(self, cid: int) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
-        if cid not in self._sims:
+        key = (self.assets.key, cid) if self.pool is not None else cid
+        if key not in self._sims:
             graph, uav = single_chunk_graph(self.assets.graph, cid)
             cap_l = graph.capacities_m3[0] * 1e3
             fleet = to_mapping(self.config.fleet)
@@ -97,8 +121,19 @@ class AerialPrintEnv(gym.Env):
             meshes = {c.id: c.mesh for c in self.assets.plan.chunks}
             sim = FleetSim(cfg, graph, {cid: self.assets.tracks[cid]}, meshes)
             paths = {cid: PathDistance(self.assets.toolpaths[cid], cfg.slicer.bead_width)}
-            self._sims[cid] = (sim, paths, RewardTracker(sim, paths, cfg.env))
-        return self._sims[cid]
+            self._sims[key] = (sim, paths, RewardTracker(sim, paths, cfg.env))
+        return self._sims[key]
+
+    def _draw_structure(self, rng: np.random.Generator) -> None:
+        """Draw this episode's structure and take its assets from the pool (built when new); the
+        simulators of structures the pool has evicted are closed."""
+        self.structure = draw_structure(self.config, rng)
+        self.assets = self.pool.get(self.structure)
+        self.chunk_ids = [t.id for t in self.assets.graph.tasks]
+        for key in [k for k in self._sims if k[0] not in self.pool]:
+            if self.sim is self._sims[key][0]:
+                self.sim = None
+            self._sims.pop(key)[0].close()
 
     def _start_row(self, cid: int, rng: np.random.Generator) -> int:
         """The track row where the episode starts (per ``env.start``)."""
@@ -121,6 +156,8 @@ class AerialPrintEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         options = options or {}
+        if self.pool is not None:
+            self._draw_structure(rng)
         cid = int(options.get("chunk", self.config.env.chunk))
         if cid < 0:
             cid = int(rng.choice(self.chunk_ids))
@@ -140,6 +177,8 @@ class AerialPrintEnv(gym.Env):
         self._t0 = sim.time
         self._s0 = max(float(sim.reference_rows()[0, PATH_S]), 0.0)
         self.memory.reset()
+        if self.pool is not None:
+            self.pool.save(self.assets)  # with the track just built, if it was
         return self._obs(), self._info()
 
     def _below(self, cid: int) -> list[int]:
@@ -155,7 +194,8 @@ class AerialPrintEnv(gym.Env):
         code = Failure(int(sim.failure[0]))
         return {"phase": Phase(int(sim.mission.phase[0])).name.lower(), "chunk": self.cid,
                 "failure": code.reason if code != Failure.NONE else "", "time_s": sim.time,
-                "segment": int(sim.segment()[0])}
+                "segment": int(sim.segment()[0]),
+                **({"structure": self.structure.to_info(self.assets.key)} if self.structure is not None else {})}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         a = self.checked_action(action)

@@ -27,6 +27,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..config import ConfigError
 from ..sim.batch import BatchWorld
 from ..sim.tick import RES_ACC, RES_POS, RES_WIDTH
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
@@ -48,6 +49,10 @@ class AerialPrintVectorEnv(VectorEnv):
         self.render_mode = kwargs.pop("render_mode", None)
         self.render_env = int(render_env)
         first = AerialPrintEnv(**kwargs, render_mode=self.render_mode if render_env == 0 else None)
+        if first.config.env.structures:
+            first.close()
+            raise ConfigError("the batched vector env flies one plan's tracks in one world; env.structures"
+                              f" ({list(first.config.env.structures)}) is supported by the single env only")
         kwargs["assets"] = first.assets
         self.envs = [first] + [AerialPrintEnv(**kwargs, render_mode=self.render_mode if i == render_env else None)
                                for i in range(1, int(num_envs))]
