@@ -33,6 +33,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "env": ["bench_env.py", "--seconds", "60"],  # each case's window: 60 simulated s
     "concurrent": ["bench_concurrent.py", "--seconds", "300"],
     "vector": ["bench_vector.py"],
+    "structures": ["bench_structures.py", "--new", "10", "--cached", "100"],
     "aero": ["bench_aero.py"],
     "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],

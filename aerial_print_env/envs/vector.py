@@ -51,6 +51,7 @@ class AerialPrintVectorEnv(VectorEnv):
         first = AerialPrintEnv(**kwargs, render_mode=self.render_mode if render_env == 0 else None)
         if first.config.env.structures:
             first.close()
+            self.envs = []  # nothing left for close() when the refused env is collected
             raise ConfigError("the batched vector env flies one plan's tracks in one world; env.structures"
                               f" ({list(first.config.env.structures)}) is supported by the single env only")
         kwargs["assets"] = first.assets
