@@ -137,3 +137,21 @@ def test_gymnasium_env_checker_with_structures(tmp_path) -> None:
     from gymnasium.utils.env_checker import check_env
 
     check_env(make(tmp_path, start="segment"), skip_render_check=True)
+
+
+def test_only_the_drawn_chunks_tracks_are_built(tmp_path) -> None:
+    # small tanks cut a structure into several chunks; an episode needs its own chunk's track alone
+    env = AerialPrintEnv(overrides={**LIGHT, "fleet": {"count": 8, "capacity_l": [0.12]}},
+                         structures=["family:wall"], structure_variants=1, cache_dir=str(tmp_path),
+                         max_episode_s=0.3, start="layer")
+    _, info = env.reset(seed=4)
+    chunks = {c.id for c in env.assets.plan.chunks}
+    assert len(chunks) > 1 and set(env.assets.tracks) == {info["chunk"]}
+    while not any(env.step(np.zeros(6))[2:4]):
+        pass
+    seen = {info["chunk"]}
+    for seed in range(5, 12):  # one variant: the same structure, other chunks
+        _, info = env.reset(seed=seed)
+        seen.add(info["chunk"])
+        assert set(env.assets.tracks) == seen and env.pool.builds == 1
+    assert len(seen) > 1
