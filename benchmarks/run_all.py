@@ -33,6 +33,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "env": ["bench_env.py", "--seconds", "60"],  # each case's window: 60 simulated s
     "concurrent": ["bench_concurrent.py", "--seconds", "300"],
     "vector": ["bench_vector.py"],
+    "structures": ["bench_structures.py", "--new", "10", "--cached", "100"],
     "aero": ["bench_aero.py"],
     "separation": ["bench_separation.py", "--json", str(RESULTS / "separation.json"),
                    "--figure", str(HERE.parent / "docs" / "img" / "separation.png")],
