@@ -31,7 +31,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "slicer": ["bench_slicer.py", "--repeat", "3"],
     "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
     "env": ["bench_env.py", "--seconds", "60"],  # each case's window: 60 simulated s
-    "concurrent": ["bench_concurrent.py", "--seconds", "300"],
+    "concurrent": ["bench_concurrent.py"],  # the whole ring print in nominal, disturbed and windy
     "vector": ["bench_vector.py"],
     "structures": ["bench_structures.py", "--new", "10", "--cached", "100"],
     "aero": ["bench_aero.py"],
