@@ -24,12 +24,19 @@ RESULTS = HERE / "results"
 
 #: name -> the benchmark's arguments (its script is HERE / the first item)
 BENCHMARKS: dict[str, list[str]] = {
+    "airframe": ["airframe.py"],
     "chunker": ["bench_chunker.py", "--repeat", "1"],
     "schedule": ["bench_schedule.py", "--jobs", "3"],  # its cases in 3 processes (the figures do not change)
+    "schedule_dome": ["bench_schedule.py", "--only", "dome"],  # the dome's row alone (a minute)
     "slicer": ["bench_slicer.py", "--repeat", "3"],
     "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
     "env": ["bench_env.py", "--seconds", "60"],  # each case's window: 60 simulated s
-    "concurrent": ["bench_concurrent.py", "--seconds", "300"],
+    "concurrent": ["bench_concurrent.py"],  # the whole ring print in nominal, disturbed and windy
+    "vector": ["bench_vector.py"],
+    "structures": ["bench_structures.py", "--new", "10", "--cached", "100"],
+    "aero": ["bench_aero.py"],
+    "separation": ["bench_separation.py", "--json", str(RESULTS / "separation.json"),
+                   "--figure", str(HERE.parent / "docs" / "img" / "separation.png")],
     "deposition": ["bench_deposition.py", "--label", "current", "--out", str(RESULTS / "bench_deposition.json")],
     "print_quality_offsets": ["print_quality_offsets.py", "--out", str(RESULTS / "print_quality_offsets.md")],
     "training": ["bench_training.py"],

@@ -48,18 +48,18 @@ def bead_terms(uav, dist, vol, bead_area, w, acc):  # noqa: ANN001, ANN201
         acc[3, u] += vol[k] * d / w
 
 
-@njit("void(float64[:], float64[:], int64[:], int64[:], float64[:, :], float64[:, :], int64, float64, float64,"
-      " float64[:])", cache=True, nogil=True)
-def tracking_term(s_now, s_before, chunk_now, chunk_before, nozzle, rows, c_nozzle, coefficient, w, out):  # noqa: ANN001, ANN201
+@njit("void(float64[:], float64[:], int64[:], int64[:], boolean[:], float64[:, :], float64[:, :], int64, float64,"
+      " float64, float64[:])", cache=True, nogil=True)
+def tracking_term(s_now, s_before, chunk_now, chunk_before, alive, nozzle, rows, c_nozzle, coefficient, w, out):  # noqa: ANN001, ANN201
     """Per UAV into ``out`` (N,): the tracking term ``coefficient * (ds / w) * (e / w)`` (coefficient:
-    -reward_tracking) of a UAV whose reference advanced along the same chunk's path (ds > 0 from a
-    known position), e the distance of its true ``nozzle`` from the reference row's (columns
+    -reward_tracking) of a live UAV whose reference advanced along the same chunk's path (ds > 0
+    from a known position), e the distance of its true ``nozzle`` from the reference row's (columns
     ``c_nozzle:c_nozzle+3``); 0 for the others and for a non-finite e. The numpy formulation's
     arithmetic, operation for operation (the squared distance summed as ``np.einsum`` sums it)."""
     for i in range(out.shape[0]):
         advance = s_now[i] - s_before[i]
         out[i] = 0.0
-        if advance > 0 and chunk_now[i] == chunk_before[i] and s_before[i] >= 0:
+        if advance > 0 and chunk_now[i] == chunk_before[i] and s_before[i] >= 0 and alive[i]:
             d0 = nozzle[i, 0] - rows[i, c_nozzle]
             d1 = nozzle[i, 1] - rows[i, c_nozzle + 1]
             d2 = nozzle[i, 2] - rows[i, c_nozzle + 2]
@@ -111,8 +111,8 @@ class RewardTracker:
         # tracking: the true nozzle against its reference, per path length the reference advanced
         rows = sim.reference_rows()
         s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
-        tracking_term(s_now, self._s, chunk_now, self._chunk, sim.nozzle, rows, NOZZLE.start, -cfg.reward_tracking, w,
-                      terms["tracking"])
+        tracking_term(s_now, self._s, chunk_now, self._chunk, sim.alive, sim.nozzle, rows, NOZZLE.start,
+                      -cfg.reward_tracking, w, terms["tracking"])  # a wreck (not alive) tracks nothing
         self._s, self._chunk = s_now, chunk_now.copy()
         if failed.any():
             terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
@@ -143,7 +143,7 @@ def episode_metrics(sim: FleetSim, paths: dict[int, PathDistance], chunks: list[
     states = sim.chunk_states()
     crashes = [
         {"uav": int(u), "reason": Failure(int(sim.failure[u])).reason, "time_s": float(sim.failure_time[u]),
-         "chunk": int(sim.failure_chunk[u])}
+         "chunk": int(sim.failure_chunk[u]), "hit": int(sim.failure_other[u])}
         for u in np.flatnonzero(sim.failure != Failure.NONE)
     ]
     whole = {

@@ -75,7 +75,7 @@ def test_a_step_without_beads_is_not_free(kwargs) -> None:
 
 def test_the_compiled_tracking_term_equals_the_numpy_formula() -> None:
     """``tracking_term`` against the numpy expression it replaced, to the bit, with the cases it
-    must leave at 0: no advance, a chunk change, an unknown start, a non-finite nozzle."""
+    must leave at 0: no advance, a chunk change, an unknown start, a wreck, a non-finite nozzle."""
     from aerial_print_env.envs.reward import tracking_term
     from aerial_print_env.sim.references import NOZZLE, WIDTH
 
@@ -88,10 +88,11 @@ def test_the_compiled_tracking_term_equals_the_numpy_formula() -> None:
     rows = rng.normal(size=(n, WIDTH))
     nozzle = rows[:, NOZZLE] + rng.normal(0.0, 0.01, (n, 3))
     nozzle[rng.random(n) < 0.05, 1] = np.nan
+    alive = rng.random(n) < 0.9
     fast = np.empty(n)
-    tracking_term(s_now, s_before, chunk_now, chunk_before, nozzle, rows, NOZZLE.start, -k, w, fast)
+    tracking_term(s_now, s_before, chunk_now, chunk_before, alive, nozzle, rows, NOZZLE.start, -k, w, fast)
     advance = s_now - s_before
-    moving = (advance > 0) & (chunk_now == chunk_before) & (s_before >= 0)
+    moving = (advance > 0) & (chunk_now == chunk_before) & (s_before >= 0) & alive
     diff = nozzle - rows[:, NOZZLE]
     err = np.sqrt(np.einsum("ij,ij->i", diff, diff))
     with np.errstate(invalid="ignore"):
