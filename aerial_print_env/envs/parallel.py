@@ -192,8 +192,9 @@ class AerialPrintParallelEnv(ParallelEnv):
             stacked = np.asarray([actions[k] for k in names], dtype=np.float64)
         except (ValueError, TypeError):
             stacked = None
-        big = float(np.abs(stacked).max()) if stacked is not None and stacked.shape == (len(names), ACTION_DIM) \
-            else math.nan  # NaN also when an action holds a NaN
+        big = max(float(stacked.max()), -float(stacked.min())) \
+            if stacked is not None and stacked.shape == (len(names), ACTION_DIM) and stacked.size \
+            else math.nan  # the largest |value|; NaN also when an action holds a NaN (max() and min() pass it on)
         if big <= 1.0 or (math.isfinite(big) and env.action_out_of_bounds == "clip"):
             a[self._rows(names)] = stacked if big <= 1.0 else np.clip(stacked, -1.0, 1.0)
         else:  # something is wrong: find and name it

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from ..config.env import EnvConfig
-from ..sim.metrics import PathDistance, bead_deviations
+from ..sim.metrics import PathDistance, PathSet
 from ..sim.references import NOZZLE, PATH_S
 from ..sim.world import FleetSim
 
@@ -80,6 +80,7 @@ class RewardTracker:
 
     def __init__(self, sim: FleetSim, paths: dict[int, PathDistance], cfg: EnvConfig) -> None:
         self.sim, self.paths, self.cfg = sim, paths, cfg
+        self._paths = PathSet(paths)  # every chunk's path, for one compiled call per step
         self.w = sim.bead_width
         self.bead_area = sim.bead_width * sim.config.slicer.layer_height  # cross-section of a planned bead
         self.reset()
@@ -101,7 +102,7 @@ class RewardTracker:
             dep = sim.deposition
             centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
             vol, ref = dep.volume[new_beads], dep.ref[new_beads]
-            dist = bead_deviations(self.paths, centre, chunk, ref)
+            dist = self._paths.deviations(centre, chunk, ref)  # bead_deviations' numbers
             acc = np.zeros((4, n))  # deviation-scored length, progress length, material, material x deviation
             bead_terms(uav.astype(np.int64), dist, vol, self.bead_area, w, acc)
             has = acc[2] > 0

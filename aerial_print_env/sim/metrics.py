@@ -267,6 +267,65 @@ def bead_deviations(paths: Mapping[int, PathDistance], centre: np.ndarray, chunk
     return out
 
 
+@njit("void(float64[:, :], float64[:, :], float64[:], float64[:], int64[:], int64[:], float64[:], int64[:],"
+      " float64[:, :], float64[:], float64[:])", cache=True, nogil=True)
+def grouped_corresponding(a, b, arc_start, length, first, count, slack, group, points, s, out):  # noqa: ANN001, ANN201
+    """:func:`corresponding_distance` of each point against its own path: paths laid end to end
+    (path g: moves ``first[g]`` to ``first[g] + count[g]``, slack ``slack[g]``), point i's path
+    ``group[i]`` (the caller gives every point a path and a finite ``s``), into ``out``."""
+    for i in range(points.shape[0]):
+        g = group[i]
+        o, e = first[g], first[g] + count[g]
+        corresponding_distance(a[o:e], b[o:e], arc_start[o:e], length[o:e], points[i:i + 1], s[i:i + 1], slack[g],
+                               out[i:i + 1])
+
+
+class PathSet:
+    """The extrusion paths of many chunks (id -> :class:`PathDistance`) laid end to end, so that
+    :meth:`deviations` scores the beads of every chunk in one compiled call (the reward does it at
+    every step that lays beads)."""
+
+    def __init__(self, paths: Mapping[int, PathDistance]) -> None:
+        self.paths = dict(paths)
+        ids = list(self.paths)
+        self._group = {cid: g for g, cid in enumerate(ids)}
+        parts = [self.paths[c] for c in ids]
+        self.count = np.array([len(p.a) for p in parts], dtype=np.int64)
+        self.first = np.concatenate([[0], np.cumsum(self.count)[:-1]]).astype(np.int64)
+        self.slack = np.array([0.25 * p.bead_width for p in parts], dtype=np.float64)
+
+        def stack(name: str, shape: tuple[int, ...]) -> np.ndarray:
+            return np.ascontiguousarray(np.concatenate([getattr(p, name) for p in parts]) if parts else np.zeros(shape),
+                                        dtype=np.float64)
+
+        self.a, self.b = stack("a", (0, 3)), stack("b", (0, 3))
+        self.arc_start, self.length = stack("arc_start", (0,)), stack("length", (0,))
+
+    def deviations(self, centre: np.ndarray, chunk: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """:func:`bead_deviations` of these paths, the same numbers: one compiled call for the beads
+        with a known reference on a chunk with a path (and at least one move), the others as it does."""
+        centre = np.ascontiguousarray(centre, dtype=np.float64).reshape(-1, 3)
+        ref = np.ascontiguousarray(ref, dtype=np.float64).reshape(-1)
+        chunk = np.asarray(chunk).tolist()
+        group = np.array([self._group.get(c, -1) for c in chunk], dtype=np.int64)
+        fast = (group >= 0) & np.isfinite(ref)
+        if len(group):
+            fast &= self.count[np.maximum(group, 0)] > 0
+        out = np.full(len(group), np.nan)
+        if fast.all():
+            grouped_corresponding(self.a, self.b, self.arc_start, self.length, self.first, self.count, self.slack,
+                                  group, centre, ref, out)
+            return out
+        if fast.any():
+            d = np.empty(int(fast.sum()))
+            grouped_corresponding(self.a, self.b, self.arc_start, self.length, self.first, self.count, self.slack,
+                                  group[fast], np.ascontiguousarray(centre[fast]), np.ascontiguousarray(ref[fast]), d)
+            out[fast] = d
+        rest = ~fast
+        out[rest] = bead_deviations(self.paths, centre[rest], np.asarray(chunk)[rest], ref[rest])
+        return out
+
+
 def chunk_quality(path: PathDistance, centre: np.ndarray, volume: np.ndarray, time: np.ndarray,
                   ref: np.ndarray | None = None, unsupported: np.ndarray | None = None,
                   spacing: float | None = None, coverage_mm: float = DEFAULT_COVERAGE_MM) -> ChunkQuality:

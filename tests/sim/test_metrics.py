@@ -214,3 +214,27 @@ def test_within_tolerances_are_configurable_and_named_by_their_value() -> None:
     _, m = print_metrics({0: PathDistance(tp, W)}, beads, np.full(len(beads), 1e-9), np.zeros(len(beads)),
                          np.zeros(len(beads), int), W, within_mm=(0.25, 0.5))
     assert m.to_json()["within_0p25mm"] == 0.0 and m.to_json()["within_0p5mm"] == 1.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1))
+def test_a_path_set_scores_beads_as_bead_deviations(seed: int) -> None:
+    """``PathSet.deviations`` (one compiled call for every chunk's beads) gives ``bead_deviations``'
+    numbers to the bit, beads with an unknown reference or on a chunk without a path included."""
+    from aerial_print_env.sim.metrics import PathSet, bead_deviations
+
+    rng = np.random.default_rng(seed)
+    paths = {}
+    for cid in range(int(rng.integers(1, 5))):
+        pts = np.cumsum(rng.normal(0.0, 0.05, (int(rng.integers(2, 12)), 3)), axis=0)
+        paths[10 + cid] = PathDistance(toolpath(pts), W)
+    m = int(rng.integers(0, 40))
+    chunk = rng.choice([*paths, 99], m)  # 99: no path
+    centre = rng.normal(0.0, 0.1, (m, 3))
+    ref = rng.uniform(-0.05, 0.5, m)
+    ref[rng.random(m) < 0.15] = np.nan
+    np.testing.assert_array_equal(PathSet(paths).deviations(centre, chunk, ref),
+                                  bead_deviations(paths, centre, chunk, ref))
+    known = (chunk != 99) & np.isfinite(ref)
+    np.testing.assert_array_equal(PathSet(paths).deviations(centre[known], chunk[known], ref[known]),
+                                  bead_deviations(paths, centre[known], chunk[known], ref[known]))
