@@ -105,7 +105,11 @@ def main() -> None:
     ap.add_argument("--far", type=float, default=5.0, help="the reference pair's distance, multiples of D")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--figure", type=Path, default=None)
+    ap.add_argument("--replot", type=Path, default=None, help="only draw --figure from this JSON of an earlier run")
     args = ap.parse_args()
+    if args.replot:
+        figure(json.loads(args.replot.read_text()), args.figure)
+        return
     t_all = time.perf_counter()
     out: dict = {"seconds": args.seconds, "seeds": args.seeds, "size_m": args.size, "height_m": args.height,
                  "scenarios": {}}
@@ -145,30 +149,37 @@ def main() -> None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=1) + "\n")
     if args.figure:
-        import matplotlib
+        figure(out, args.figure)
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(6.4, 3.6))
-        for scenario, res in out["scenarios"].items():
-            x = [r["factor"] for r in res["rows"]]
-            line = ax.plot(x, [r["rms_mm"] for r in res["rows"]], "o-", label=f"{scenario}: two UAVs")[0]
-            ax.axhline(res["far_rms_mm"], color=line.get_color(), ls=":",
-                       label=f"{scenario}: the pair {res['far_factor']:g} D apart")
-            for r in res["rows"]:
-                if r["failed"]:
-                    ax.annotate("failed", (r["factor"], r["rms_mm"]), textcoords="offset points", xytext=(4, 4),
-                                fontsize=8, color="red")
-        ax.axvline(1.0, color="0.5", lw=0.8)
-        ax.set_xlabel("footprint distance d / D (geometric separation)")
-        ax.set_ylabel("nozzle RMS, mm")
-        ax.set_title("two UAVs printing side by side", fontsize=10)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        args.figure.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(args.figure, dpi=120)
+def figure(out: dict, path: Path) -> None:
+    """Nozzle RMS against d / D per scenario, the far pair as a dotted line, collisions as red crosses."""
+    import matplotlib
 
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    crashed = False
+    for scenario, res in out["scenarios"].items():
+        rows = res["rows"]
+        x = [r["factor"] for r in rows]
+        line = ax.plot(x, [r["rms_mm"] for r in rows], "o-", label=f"{scenario}: two UAVs")[0]
+        ax.axhline(res["far_rms_mm"], color=line.get_color(), ls=":",
+                   label=f"{scenario}: the pair {res['far_factor']:g} D apart")
+        for r in rows:
+            if r["failed"]:
+                ax.plot(r["factor"], res["far_rms_mm"], "x", color="red", ms=9, mew=2,
+                        label=None if crashed else "airframes collide")
+                crashed = True
+    ax.axvline(1.0, color="0.5", lw=0.8)
+    ax.set_xlabel("footprint distance d / D (geometric separation)")
+    ax.set_ylabel("nozzle RMS, mm")
+    ax.set_title(f"two UAVs printing side by side ({out['seconds']:g} s, {len(out['seeds'])} seeds)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
 
 if __name__ == "__main__":
     main()
