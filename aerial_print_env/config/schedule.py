@@ -1,4 +1,10 @@
-"""Settings of the fleet scheduler: parallel or the paper's sequential order, transits, tolerances."""
+"""Settings of the fleet scheduler: parallel or the paper's sequential order, transits, tolerances.
+
+Every search here is bounded by work, not by time, so that a schedule never depends on the machine's
+speed: branch-and-bound nodes for the bin packing, evaluated schedules for the searches. Wall-clock
+caps (``pack_time_limit_s``, ``search_time_limit_s``) are explicit opt-ins only (0, the default, is off),
+as ``search.time_limit_s`` is for the chunker.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +35,16 @@ class ScheduleConfig:
                                    " (at least 1e-6 of the part's size)")
     contact_area_tol: float = bounded(1e-6, lo=0.0,
                                       doc="two chunks rest on each other when their cut faces overlap by more, m^2")
-    pack_time_limit_s: float = bounded(10.0, lo=0.0, lo_open=True, doc="time limit of the exact bin packing")
+    pack_node_limit: int = bounded(1_000_000, lo=1, hi=10**9,
+                                   doc="branch-and-bound nodes of the exact bin packing that finds a first"
+                                       " assignment (undecided past it: an error naming the count)")
+    check_node_limit: int = bounded(20_000, lo=1, hi=10**9,
+                                    doc="branch-and-bound nodes of each check, while the list scheduler picks"
+                                        " UAVs, that the chunks left still fit the tanks (undecided: no)")
+    pack_time_limit_s: float = bounded(0.0, lo=0.0,
+                                       doc="opt-in wall-clock bound on each bin packing, s, instead of the node"
+                                           " limits; 0: off (the default). With it on, the schedule depends on"
+                                           " the machine's speed")
     search_evaluations: int = bounded(3000, lo=0, hi=10_000_000,
                                       doc="schedules the assignment local search may evaluate (0: no search)")
     priority_passes: int = bounded(200, lo=0, hi=1_000_000,
@@ -51,6 +66,7 @@ class ScheduleConfig:
                                   doc="order searches one after another, each from the best schedule so far"
                                       " (seeds seed, seed + 1, ...; with annealing, each one reheats)")
     seed: int = bounded(0, lo=0, doc="seed of the priority perturbations and of the order search")
-    search_time_limit_s: float = bounded(60.0, lo=0.0, lo_open=True,
-                                         doc="safety cap on the local search; reaching it makes results"
-                                             " speed-dependent")
+    search_time_limit_s: float = bounded(0.0, lo=0.0,
+                                         doc="opt-in wall-clock cap on the assignment search, s; 0: off (the"
+                                             " default: search_evaluations bounds it). Reaching it makes the"
+                                             " schedule depend on the machine's speed")

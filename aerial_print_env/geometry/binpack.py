@@ -7,11 +7,11 @@ small (tens of items, up to 64 bins), so we answer it exactly:
 * :func:`first_fit_decreasing` is the fast first try (items largest first, each into the first
   UAV, largest first, with room for it);
 * :func:`pack` tries it, then runs an exact depth-first branch and bound (items largest first,
-  symmetric bins tried once, failed states memoised, a capacity bound pruning), and, should that
-  run out of its time budget, a MILP through scipy's HiGHS with the time that is left. With
-  ``node_limit`` the branch and bound is bounded by a count of search nodes instead and no MILP
-  follows, so whether an instance is decided never depends on the machine's speed (the chunker's
-  search uses this).
+  symmetric bins tried once, failed states memoised, a capacity bound pruning) bounded by a count
+  of search nodes (``node_limit``, default :data:`DEFAULT_NODE_LIMIT`), so whether an instance is
+  decided never depends on the machine's speed. A wall-clock budget ``time_limit_s`` is an explicit
+  opt-in (0, the default, is off): with it, the branch and bound also stops at the deadline and a
+  MILP through scipy's HiGHS gets the time that is left.
 
 Both return the UAV index of every item (in the caller's item order), or ``None`` when no
 assignment exists. An item fits when its size is at most the remaining capacity plus ``tol``
@@ -26,9 +26,10 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["BinPackingTimeout", "first_fit_decreasing", "pack", "lower_bound_bins"]
+__all__ = ["BinPackingTimeout", "DEFAULT_NODE_LIMIT", "first_fit_decreasing", "pack", "lower_bound_bins"]
 
 _REL_TOL = 1e-9
+DEFAULT_NODE_LIMIT = 1_000_000  # branch-and-bound nodes of pack() when no limit is given: a count, not seconds
 
 
 class BinPackingTimeout(ValueError):
@@ -80,15 +81,16 @@ def pack(
     sizes: Sequence[float],
     capacities: Sequence[float],
     *,
-    time_limit_s: float = 5.0,
+    time_limit_s: float = 0.0,
     tol: float | None = None,
     node_limit: int | None = None,
 ) -> tuple[int, ...] | None:
     """Exact: the UAV index of every item so that no UAV exceeds its capacity, or None if impossible.
 
-    Raises :class:`BinPackingTimeout` if the instance is still undecided after ``time_limit_s``, or,
-    when ``node_limit`` is given, after that many branch-and-bound nodes (no time limit, no MILP:
-    a deterministic answer).
+    Raises :class:`BinPackingTimeout` if the instance is still undecided after ``node_limit``
+    branch-and-bound nodes (default :data:`DEFAULT_NODE_LIMIT`; no MILP: a deterministic answer),
+    or, with the opt-in ``time_limit_s`` > 0 and no ``node_limit``, after that many seconds of branch
+    and bound and then MILP (the answer then depends on the machine's speed).
     """
     s, c = _check(sizes, capacities)
     eps = _REL_TOL * float(c.max()) if tol is None else tol
@@ -99,6 +101,10 @@ def pack(
     ffd = first_fit_decreasing(s, c, tol=eps)
     if ffd is not None:
         return ffd
+    if time_limit_s < 0:
+        raise ValueError(f"bin packing: time_limit_s must be >= 0 (0: off), got {time_limit_s!r}")
+    if node_limit is None and time_limit_s == 0:
+        node_limit = DEFAULT_NODE_LIMIT
     if node_limit is not None:
         if node_limit < 1:
             raise ValueError(f"bin packing: node_limit must be >= 1, got {node_limit!r}")

@@ -5,12 +5,15 @@ of the chunker's bin packer, the chunker's own assignment, and a greedy one made
 scheduling (each chunk to the UAV that can start it first, as long as the chunks left still
 pack); then moves (one chunk to another UAV with room) and swaps (two chunks trade UAVs) that
 keep every UAV within its material are tried, keeping any that shortens the schedule. The
-search is deterministic: it is bounded by a number of evaluations, not by time.
+search is deterministic: it is bounded by a number of evaluations, and the bin packings by a number
+of branch-and-bound nodes, not by time (a wall-clock cap is an explicit opt-in, see
+:class:`PackLimit` and :func:`improve`).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
@@ -23,10 +26,25 @@ Score = tuple[float, float]
 Objective = Callable[[tuple[int, ...]], Score]
 
 
-def exact_assignment(problem: Problem, time_limit_s: float) -> tuple[int, ...]:
+@dataclass(frozen=True)
+class PackLimit:
+    """How far one exact bin packing may search: ``nodes`` branch-and-bound nodes (deterministic), or,
+    with the opt-in ``seconds`` > 0, that wall-clock budget instead (speed-dependent)."""
+
+    nodes: int
+    seconds: float = 0.0
+
+    def pack(self, sizes: np.ndarray, capacities: np.ndarray) -> tuple[int, ...] | None:
+        """:func:`geometry.binpack.pack` within this limit."""
+        if self.seconds > 0:
+            return pack(sizes, capacities, time_limit_s=self.seconds)
+        return pack(sizes, capacities, node_limit=self.nodes)
+
+
+def exact_assignment(problem: Problem, limit: PackLimit) -> tuple[int, ...]:
     """A material-feasible assignment from the exact bin packer, or :class:`PlanningError`."""
     try:
-        result = pack(problem.material_m3, problem.capacities_m3, time_limit_s=time_limit_s)
+        result = limit.pack(problem.material_m3, problem.capacities_m3)
     except BinPackingTimeout as exc:
         raise PlanningError(f"cannot share the chunks among the UAVs: {exc}") from exc
     if result is None:
@@ -37,28 +55,29 @@ def exact_assignment(problem: Problem, time_limit_s: float) -> tuple[int, ...]:
     return tuple(int(q) for q in result)
 
 
-def packable(problem: Problem, time_limit_s: float) -> Callable[[list[int], np.ndarray], bool]:
-    """A test: do chunks ``rest`` still fit in the material ``left`` of each UAV (exact, time-limited)?"""
+def packable(problem: Problem, limit: PackLimit) -> Callable[[list[int], np.ndarray], bool]:
+    """A test: do chunks ``rest`` still fit in the material ``left`` of each UAV (exact within ``limit``;
+    undecided counts as no)?"""
 
     def check(rest: list[int], left: np.ndarray) -> bool:
         sizes = problem.material_m3[rest]
         if sizes.sum() > left.sum() * (1 + 1e-9):
             return False
         try:
-            return pack(sizes, np.maximum(left, 0.0), time_limit_s=time_limit_s) is not None
+            return limit.pack(sizes, np.maximum(left, 0.0)) is not None
         except BinPackingTimeout:
             return False
 
     return check
 
 
-def quick_packable(problem: Problem, time_limit_s: float) -> Callable[[list[int], np.ndarray], bool]:
+def quick_packable(problem: Problem, limit: PackLimit) -> Callable[[list[int], np.ndarray], bool]:
     """:func:`packable` with a sufficient test first: each UAV takes at least floor(left / largest chunk
     left) of any of the chunks left, so when those counts add up to the chunks left they pack without
-    a search. Only when that test fails is the exact (time-limited) packing asked, so a list schedule
-    that picks its own UAVs stays fast, and its result independent of the machine's speed, whenever
-    the tanks have room to spare (the shelter: three chunks fit any tank)."""
-    exact = packable(problem, time_limit_s)
+    a search. Only when that test fails is the exact (node-bounded) packing asked, so a list schedule
+    that picks its own UAVs stays fast whenever the tanks have room to spare (the shelter: three
+    chunks fit any tank)."""
+    exact = packable(problem, limit)
 
     def check(rest: list[int], left: np.ndarray) -> bool:
         sizes = problem.material_m3[rest]
@@ -100,13 +119,17 @@ def improve(
     objective: Objective,
     starts: Sequence[tuple[int, ...]],
     max_evaluations: int,
-    time_limit_s: float,
+    time_limit_s: float = 0.0,
 ) -> tuple[tuple[int, ...], Score, int]:
     """Best of the feasible ``starts``, then first-improvement local search over moves and swaps.
 
+    Bounded by ``max_evaluations`` distinct assignments scored; ``time_limit_s`` > 0 is an opt-in
+    wall-clock cap besides (0: off), which makes the result depend on the machine's speed.
     Returns the assignment, its score and the number of evaluations spent.
     """
-    deadline = time.monotonic() + time_limit_s
+    if time_limit_s < 0:
+        raise PlanningError(f"the assignment search's time_limit_s must be >= 0 (0: off), got {time_limit_s!r}")
+    deadline = time.monotonic() + time_limit_s if time_limit_s > 0 else float("inf")
     seen: dict[tuple[int, ...], Score] = {}
 
     def score(a: tuple[int, ...]) -> Score:

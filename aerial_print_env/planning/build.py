@@ -12,7 +12,7 @@ from tqdm.auto import tqdm
 from ..config import Config, ScheduleConfig
 from ..geometry.plan import ChunkPlan
 from ..slicing.toolpath import Toolpath
-from .assignment import exact_assignment, improve, packable, quick_packable
+from .assignment import PackLimit, exact_assignment, improve, packable, quick_packable
 from .dependencies import build_dependency_graph, check_print_order, print_order
 from .durations import approach_point, estimate_print_time, print_time_flown, print_time_from_toolpath, transit_times
 from .errors import PlanningError
@@ -80,14 +80,19 @@ def _prepare(plan: ChunkPlan, cfg: Config, toolpaths: Mapping[int, Toolpath] | N
     return _Prepared(ids, graph, problem, approach, pads, pairs, sep)
 
 
+def _check_limit(sc: ScheduleConfig) -> PackLimit:
+    """The bound on each "do the chunks left still fit" check: nodes, or the opt-in seconds (at most 1 s)."""
+    return PackLimit(sc.check_node_limit, min(sc.pack_time_limit_s, 1.0))
+
+
 def _assign(problem: Problem, own: tuple[int, ...], mode: str, sc: ScheduleConfig,
             on_eval: Callable[[], None]) -> tuple[tuple[int, ...], int]:
     """The assignment with the shortest schedule found, and the number of schedules evaluated."""
-    starts = [exact_assignment(problem, sc.pack_time_limit_s)]
+    starts = [exact_assignment(problem, PackLimit(sc.pack_node_limit, sc.pack_time_limit_s))]
     if all(0 <= q < problem.k for q in own):
         starts.append(own)
     if mode == "parallel":
-        check = packable(problem, min(sc.pack_time_limit_s, 1.0))
+        check = packable(problem, _check_limit(sc))
         try:
             starts.append(tuple(int(q) for q in list_schedule(problem, packable=check).uav))
         except ValueError:
@@ -138,7 +143,7 @@ def build_task_graph(
             chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1),
                                         bases=(conflict_priority(problem),))
             fixed = best if sc.order_uavs == "fixed" else None
-            check = quick_packable(problem, min(sc.pack_time_limit_s, 1.0))
+            check = quick_packable(problem, _check_limit(sc))
             for r in range(sc.order_restarts):  # each search goes on from the best schedule so far
                 found = order_search(problem, fixed, chosen, sc.order_evaluations, sc.seed + r,
                                      on_eval=lambda: bar.update(1), packable=check,

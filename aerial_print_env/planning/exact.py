@@ -27,10 +27,15 @@ class ExactResult:
     start: tuple[float, ...]
 
 
-def exact_makespan(problem: Problem, time_limit_s: float = 30.0,
-                   assignment: tuple[int, ...] | None = None) -> ExactResult | None:
+def exact_makespan(problem: Problem, node_limit: int = 100_000,
+                   assignment: tuple[int, ...] | None = None, time_limit_s: float = 0.0) -> ExactResult | None:
     """The least makespan of ``problem`` (over all assignments, or for a fixed ``assignment``),
-    or None when no feasible solution was found within ``time_limit_s``."""
+    or None when no feasible solution was found within ``node_limit`` branch-and-bound nodes of
+    HiGHS (a count, so the answer does not depend on the machine's speed; ``optimal`` says whether
+    it was proven). ``time_limit_s`` > 0 adds an opt-in wall-clock cap (0: off)."""
+    if node_limit < 1 or time_limit_s < 0:
+        raise ValueError(f"exact_makespan: node_limit must be >= 1 and time_limit_s >= 0 (0: off),"
+                         f" got {node_limit!r} and {time_limit_s!r}")
     n, k = problem.n, problem.k
     P, T, m = problem.print_s, problem.transit_s, problem.material_m3
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
@@ -80,8 +85,11 @@ def exact_makespan(problem: Problem, time_limit_s: float = 30.0,
     integrality[Y:] = 1
     cost = np.zeros(nv)
     cost[CM] = 1.0
+    options: dict[str, float] = {"node_limit": node_limit}
+    if time_limit_s > 0:
+        options["time_limit"] = time_limit_s
     res = milp(cost, constraints=LinearConstraint(a.tocsr(), lo, hi), integrality=integrality,
-               bounds=Bounds(lb, ub), options={"time_limit": time_limit_s})
+               bounds=Bounds(lb, ub), options=options)
     if res.x is None:
         return None
     xs = res.x[X:CM].reshape(n, k)

@@ -79,3 +79,16 @@ def test_node_limit_is_a_count_not_seconds():
         pack(sizes, caps, node_limit=1)  # first fit decreasing fails here, so the exact search must run
     with pytest.raises(ValueError, match="node_limit must be >= 1"):
         pack(sizes, caps, node_limit=0)
+
+
+def test_default_bound_is_nodes_and_time_is_opt_in(monkeypatch):
+    """With no limit given the exact search counts nodes: a clock that leaps an hour per reading changes
+    nothing. A negative opt-in time_limit_s is refused by name."""
+    sizes, caps = [4, 3, 3, 2, 2, 2], [8, 8]
+    expected = pack(sizes, caps)
+    clock = iter(range(0, 10**9, 3600))
+    monkeypatch.setattr(binpack.time, "monotonic", lambda: float(next(clock)))
+    assert pack(sizes, caps) == expected
+    assert binpack.DEFAULT_NODE_LIMIT > 0
+    with pytest.raises(ValueError, match=r"time_limit_s must be >= 0 \(0: off\)"):
+        pack(sizes, caps, time_limit_s=-1.0)

@@ -95,7 +95,7 @@ _GAP_CASE = Problem(np.array([16.0, 9.0, 17.0, 9.0]), np.array([[1.0, 1.0], [3.0
 def test_every_bound_is_below_the_exact_optimum(p: Problem) -> None:
     """Each bound (and the fractional one in particular) never exceeds the MILP's proven optimum, and
     no heuristic schedule beats that optimum."""
-    exact = exact_makespan(p, time_limit_s=20.0)
+    exact = exact_makespan(p, node_limit=20_000)
     assume(exact is not None and exact.optimal)
     lb = lower_bound(p)
     for name, value in lb.to_json().items():

@@ -100,6 +100,26 @@ def test_same_input_same_schedule() -> None:
     assert a.to_json() == b.to_json()
 
 
+def test_a_slow_machine_gets_the_same_schedule(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every default bound is a count: with the clock made to leap an hour at each reading (a machine
+    slower than any real one), the same plan gets the identical schedule, tight tanks (exact packing
+    and its checks while the UAVs are picked) and the order search with free UAVs included."""
+    import time
+
+    plan = tower_grid(3, 2, 2, spacing=1.2)
+    need = sum(c.volume_m3 for c in plan.chunks) * 1e3
+    config = cfg(3, need / 3 * 1.02, search_evaluations=60, priority_passes=10, order_evaluations=60,
+                 order_uavs="free")
+    normal = build_task_graph(plan, config)
+    for name in ("monotonic", "perf_counter", "time"):
+        real = getattr(time, name)
+        leaps = iter(range(1, 10**9))
+        monkeypatch.setattr(time, name, lambda real=real, leaps=leaps: real() + 3600.0 * next(leaps))
+    slowed = build_task_graph(plan, config)
+    assert slowed.to_json() == normal.to_json()
+    assert normal.evaluations > 1  # the assignment search ran past its first schedule
+
+
 @settings(max_examples=10, deadline=None)
 @given(st.integers(1, 3), st.integers(1, 3), st.integers(1, 3), st.floats(0.3, 3.0), st.integers(1, 6))
 def test_random_tower_grids_keep_every_rule(nx_: int, ny: int, levels: int, spacing: float, uavs: int) -> None:

@@ -62,14 +62,13 @@ schedule:
   mode: parallel
   transit_speed: 0.5
   # 64 UAVs for 156 chunks: which UAV takes a chunk changes only its 27 s flights, so a short
-  # assignment search (bounded by evaluations, well inside its time cap: results do not depend on the
+  # assignment search (bounded by evaluations, as every search here: results do not depend on the
   # machine's speed). The order search picks the UAVs as it decodes (order_uavs: free) and anneals:
   # the last 3 h print one chunk at a time (the cap, every pair closer than D), and a plain descent
   # stalls where the walls' chains must trade places to let the cap start earlier. Moves of at most
   # 10 places, an initial temperature of 100 s (a fifth of a chunk's print), four searches of 3000
   # schedules each, each going on from the best so far: 12 000 schedules, seeded.
   search_evaluations: 300
-  search_time_limit_s: 3600.0  # a safety cap that never binds: the 300 evaluations bound the search
   order_uavs: free
   order_evaluations: 3000
   order_restarts: 4
