@@ -49,6 +49,10 @@ class ScheduleConfig:
                                       doc="schedules the assignment local search may evaluate (0: no search)")
     priority_passes: int = bounded(200, lo=0, hi=1_000_000,
                                    doc="seeded random perturbations of the critical-path priority tried (0: none)")
+    parallel_passes: int = bounded(100, lo=0, hi=1_000_000,
+                                   doc="schedules of the parallel scheme tried (at each event, a heaviest set of"
+                                       " ready chunks that may print together starts; seeded random weights)"
+                                       " besides the list schedules (0: none)")
     order_evaluations: int = bounded(3000, lo=0, hi=10_000_000,
                                      doc="schedules the local search over the priority order may evaluate"
                                          " (0: none)")

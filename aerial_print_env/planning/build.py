@@ -18,6 +18,7 @@ from .durations import approach_point, estimate_print_time, print_time_flown, pr
 from .errors import PlanningError
 from .problem import Problem
 from .bounds import conflict_priority, lower_bound
+from .parallel_sgs import randomised_parallel
 from .schedule import Timing, list_schedule, order_search, perturbed_schedule, sequential_schedule
 from ..geometry.separation import Separation, conflict_pairs, footprint, footprint_distances, separation
 from .taskgraph import ChunkTask, Schedule, Slot, TaskGraph
@@ -131,6 +132,7 @@ def build_task_graph(
     prep = _prepare(plan, cfg, toolpaths)
     problem, ids = prep.problem, prep.ids
     passes = sc.priority_passes if mode == "parallel" else 0
+    passes += sc.parallel_passes if mode == "parallel" else 0
     orders = sc.order_evaluations * sc.order_restarts if mode == "parallel" else 0
     with tqdm(total=sc.search_evaluations + passes + orders, desc="scheduling", unit="schedule",
               disable=not progress, leave=False) as bar:
@@ -140,10 +142,15 @@ def build_task_graph(
         sequential = sequential_schedule(problem, best)
         chosen = sequential
         if mode == "parallel":
-            chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1),
-                                        bases=(conflict_priority(problem),))
-            fixed = best if sc.order_uavs == "fixed" else None
+            priority = conflict_priority(problem)
+            chosen = perturbed_schedule(problem, best, sc.priority_passes, sc.seed, on_pass=lambda: bar.update(1),
+                                        bases=(priority,))
             check = quick_packable(problem, _check_limit(sc))
+            scheme = randomised_parallel(problem, priority, sc.parallel_passes, sc.seed, packable=check,
+                                         on_pass=lambda: bar.update(1))
+            if scheme is not None and scheme.makespan < chosen.makespan:
+                chosen = scheme  # the order search below goes on from its order
+            fixed = best if sc.order_uavs == "fixed" else None
             for r in range(sc.order_restarts):  # each search goes on from the best schedule so far
                 found = order_search(problem, fixed, chosen, sc.order_evaluations, sc.seed + r,
                                      on_eval=lambda: bar.update(1), packable=check,

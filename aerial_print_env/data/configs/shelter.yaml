@@ -69,6 +69,7 @@ schedule:
   # 10 places, an initial temperature of 100 s (a fifth of a chunk's print), four searches of 3000
   # schedules each, each going on from the best so far: 12 000 schedules, seeded.
   search_evaluations: 300
+  parallel_passes: 300      # the parallel scheme (heaviest compatible set at each event), seeded weights
   order_uavs: free
   order_evaluations: 3000
   order_restarts: 4
