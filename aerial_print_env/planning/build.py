@@ -12,12 +12,13 @@ from tqdm.auto import tqdm
 from ..config import Config, ScheduleConfig
 from ..geometry.plan import ChunkPlan
 from ..slicing.toolpath import Toolpath
-from .assignment import exact_assignment, improve, packable, quick_packable
+from .assignment import PackLimit, exact_assignment, improve, packable, quick_packable
 from .dependencies import build_dependency_graph, check_print_order, print_order
 from .durations import approach_point, estimate_print_time, print_time_flown, print_time_from_toolpath, transit_times
 from .errors import PlanningError
 from .problem import Problem
 from .bounds import conflict_priority, lower_bound
+from .parallel_sgs import randomised_parallel
 from .schedule import Timing, list_schedule, order_search, perturbed_schedule, sequential_schedule
 from ..geometry.separation import Separation, conflict_pairs, footprint, footprint_distances, separation
 from .taskgraph import ChunkTask, Schedule, Slot, TaskGraph
@@ -80,14 +81,19 @@ def _prepare(plan: ChunkPlan, cfg: Config, toolpaths: Mapping[int, Toolpath] | N
     return _Prepared(ids, graph, problem, approach, pads, pairs, sep)
 
 
+def _check_limit(sc: ScheduleConfig) -> PackLimit:
+    """The bound on each "do the chunks left still fit" check: nodes, or the opt-in seconds (at most 1 s)."""
+    return PackLimit(sc.check_node_limit, min(sc.pack_time_limit_s, 1.0))
+
+
 def _assign(problem: Problem, own: tuple[int, ...], mode: str, sc: ScheduleConfig,
             on_eval: Callable[[], None]) -> tuple[tuple[int, ...], int]:
     """The assignment with the shortest schedule found, and the number of schedules evaluated."""
-    starts = [exact_assignment(problem, sc.pack_time_limit_s)]
+    starts = [exact_assignment(problem, PackLimit(sc.pack_node_limit, sc.pack_time_limit_s))]
     if all(0 <= q < problem.k for q in own):
         starts.append(own)
     if mode == "parallel":
-        check = packable(problem, min(sc.pack_time_limit_s, 1.0))
+        check = packable(problem, _check_limit(sc))
         try:
             starts.append(tuple(int(q) for q in list_schedule(problem, packable=check).uav))
         except ValueError:
@@ -126,6 +132,7 @@ def build_task_graph(
     prep = _prepare(plan, cfg, toolpaths)
     problem, ids = prep.problem, prep.ids
     passes = sc.priority_passes if mode == "parallel" else 0
+    passes += sc.parallel_passes if mode == "parallel" else 0
     orders = sc.order_evaluations * sc.order_restarts if mode == "parallel" else 0
     with tqdm(total=sc.search_evaluations + passes + orders, desc="scheduling", unit="schedule",
               disable=not progress, leave=False) as bar:
@@ -135,10 +142,15 @@ def build_task_graph(
         sequential = sequential_schedule(problem, best)
         chosen = sequential
         if mode == "parallel":
-            chosen = perturbed_schedule(problem, best, passes, sc.seed, on_pass=lambda: bar.update(1),
-                                        bases=(conflict_priority(problem),))
+            priority = conflict_priority(problem)
+            chosen = perturbed_schedule(problem, best, sc.priority_passes, sc.seed, on_pass=lambda: bar.update(1),
+                                        bases=(priority,))
+            check = quick_packable(problem, _check_limit(sc))
+            scheme = randomised_parallel(problem, priority, sc.parallel_passes, sc.seed, packable=check,
+                                         on_pass=lambda: bar.update(1))
+            if scheme is not None and scheme.makespan < chosen.makespan:
+                chosen = scheme  # the order search below goes on from its order
             fixed = best if sc.order_uavs == "fixed" else None
-            check = quick_packable(problem, min(sc.pack_time_limit_s, 1.0))
             for r in range(sc.order_restarts):  # each search goes on from the best schedule so far
                 found = order_search(problem, fixed, chosen, sc.order_evaluations, sc.seed + r,
                                      on_eval=lambda: bar.update(1), packable=check,
