@@ -49,6 +49,10 @@ class SearchConfig:
     count_cv_goal: float = bounded(1e-3, lo=0.0,
                                    doc="a finished tree with CV at most this ends the trial of further"
                                        " chunk counts")
+    balance_iterations: int = bounded(8, lo=0, hi=1000,
+                                      doc="lookahead: when a finished tree's CV is above count_cv_goal, slide each"
+                                          " cut along its normal to even out the chunks (same normals, as many"
+                                          " pieces on each side), trying at most this many offsets per cut; 0: off")
     weight_chunks: float = bounded(0.0, lo=0.0, doc="weight of the number of chunks in the cost")
     weight_cut_area: float = bounded(0.0, lo=0.0, doc="weight of the total cut area (m^2) in the cost")
     weight_concurrency: float = bounded(0.0, lo=0.0,

@@ -54,6 +54,7 @@ import numpy as np
 
 from ..config import FleetConfig, SearchConfig
 from ..config.slicer import SlicerConfig
+from .balance import balance_tree
 from .binpack import BinPackingTimeout, pack
 from .concurrency import ConcurrencyModel
 from .cost import CostModel, coefficient_of_variation, fewest_equal_chunks, leaf_counts
@@ -62,13 +63,11 @@ from .normals import plane_offsets, sample_normals
 from .overhang_term import OverhangModel
 from .plan import Plane
 from .sweep import Sweep
+from .tree import Tree, TreeNode
 
 __all__ = [
     "SearchBoundError", "InsufficientFleetError", "SearchResult", "Tree", "TreeNode", "beam_search", "chunk_counts",
 ]
-
-Path = tuple[tuple[int, int], ...]  # (side: 0 negative / 1 positive, index among that side's pieces)
-
 
 class SearchBoundError(ValueError):
     """The search reached its round, evaluation or (opt-in) time bound without a feasible tree."""
@@ -76,48 +75,6 @@ class SearchBoundError(ValueError):
 
 class InsufficientFleetError(ValueError):
     """The fleet carries less material than the mesh needs (the paper's primal condition)."""
-
-
-@dataclass(frozen=True, eq=False)
-class TreeNode:
-    """A persistent BSP node: a cut plane with its two sides' subtrees, or a leaf holding a piece."""
-
-    plane: Plane | None = None
-    negative: tuple["TreeNode", ...] = ()
-    positive: tuple["TreeNode", ...] = ()
-    piece: Piece | None = None
-
-    def replaced(self, path: Path, subtree: "TreeNode") -> "TreeNode":
-        """This tree with the node at ``path`` replaced by ``subtree`` (path copying)."""
-        if not path:
-            return subtree
-        (side, index), rest = path[0], path[1:]
-        children = list(self.positive if side else self.negative)
-        children[index] = children[index].replaced(rest, subtree)
-        if side:
-            return TreeNode(self.plane, self.negative, tuple(children))
-        return TreeNode(self.plane, tuple(children), self.positive)
-
-
-@dataclass(frozen=True, eq=False)
-class Tree:
-    """A search state: the root, its leaves in print order (with paths), the cuts' total area, its cost."""
-
-    root: TreeNode
-    leaves: tuple[tuple[Path, Piece], ...]
-    cut_area: float
-    cost: float
-    cuts: int = 0
-    concurrent: int = 0  # leaves printable at once (the concurrency term's count; 0 when it is off)
-    overhang: float = 0.0  # the leaves' least unsupported overhang, m^2 (the overhang term's; 0 when it is off)
-
-    @property
-    def volumes(self) -> np.ndarray:
-        return np.array([p.volume for _, p in self.leaves])
-
-    def describe(self) -> str:
-        vols = ", ".join(f"{v / 1e-3:.3f}" for v in sorted(self.volumes, reverse=True))
-        return f"{len(self.leaves)} chunks after {self.cuts} cuts, cost {self.cost:.4g}, volumes [{vols}] L"
 
 
 @dataclass(frozen=True)
@@ -527,6 +484,35 @@ def _final_score(ctx: _Context, tree: Tree) -> float:
             + ctx.overhang_term(tree.overhang))
 
 
+def _balanced(ctx: _Context, solid: manifold3d.Manifold, result: SearchResult) -> SearchResult:
+    """The finished tree with its cuts slid along their normals for equal chunks (see
+    :mod:`aerial_print_env.geometry.balance`), when its CV is above ``count_cv_goal`` and the
+    balanced tree is feasible and scores better; otherwise ``result`` unchanged."""
+    cfg, tree = ctx.config, result.tree
+    if (ctx.cost.kind != "lookahead" or ctx.paper or cfg.balance_iterations == 0 or len(tree.leaves) < 2
+            or coefficient_of_variation(tree.volumes) <= cfg.count_cv_goal):
+        return result
+    root_piece = tree.leaves[0][1] if tree.root.piece is not None else Piece.of(solid)
+    balanced = balance_tree(tree, root_piece, cfg.min_piece_volume, cfg.balance_iterations)
+    if balanced is None:
+        return result
+    ctx.cuts_made += balanced.cuts_made
+    pieces = [p for _, p in balanced.leaves]
+    concurrent = ctx.concurrency.concurrent(pieces) if ctx.concurrency is not None else 0
+    overhang = 0.0
+    if ctx.overhang is not None:
+        for p, bounds in zip(pieces, balanced.bounds):
+            ctx.overhang.register(p, bounds)
+        overhang = ctx.overhang.total(pieces)
+    cost = (ctx.cost.score([p.volume for p in pieces], balanced.cut_area) + ctx.schedule_term(concurrent)
+            + ctx.overhang_term(overhang))
+    new = Tree(balanced.root, balanced.leaves, balanced.cut_area, cost, tree.cuts, concurrent, overhang)
+    assign = _feasible(ctx, new)
+    if assign is None or _final_score(ctx, new) >= _final_score(ctx, tree) - max(cfg.tie_tolerance, 1e-15):
+        return result
+    return replace(result, tree=new, assignment=assign)
+
+
 def beam_search(
     solid: manifold3d.Manifold,
     fleet: FleetConfig,
@@ -580,6 +566,7 @@ def beam_search(
             if time.monotonic() > deadline:
                 break
             continue
+        result = _balanced(ctx, solid, result)
         cuts += ctx.cuts_made
         score = _final_score(ctx, result.tree)
         if best is None or score < best[0] - max(config.tie_tolerance, 1e-15):

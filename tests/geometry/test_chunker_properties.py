@@ -13,6 +13,8 @@ Runtime: about 60 examples of a few hundred triangles each, some 20-40 s on one 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
@@ -69,13 +71,21 @@ def test_chunks_are_closed_fit_and_equal_with_a_tank_to_spare(shape, a, b, k, fi
         assert plan.cv <= 0.01, f"{len(plan.chunks)} chunks of {np.round(plan.volumes_m3 / LITRE, 3)} L"
 
 
-@pytest.mark.xfail(strict=True, reason="known limit: aiming at 8, 9 and 16 chunks all leave unequal pieces")
 def test_ring_filling_eight_of_nine_tanks():
-    """A 64 L ring with a doorway in 9 x 8 L tanks: K = 8 ends with 9 chunks of 7.0-7.2 L (CV 0.012), and
-    aiming at 9 or 16 chunks a cut leaves a side in two unequal pieces (CV 0.22, 0.28). Passing here
-    means the search got better: drop the xfail."""
+    """A 64 L ring with a doorway in 9 x 8 L tanks: aiming at K = 8 the search ends with 9 chunks of
+    7.0-7.2 L (CV 0.012), and aiming at 9 or 16 a cut leaves a side in two unequal pieces (CV 0.22,
+    0.28); sliding each cut along its normal (the balancing pass) evens the 9 chunks out."""
     mesh = procedural_mesh("ring", 64 * LITRE, 0.5, 0.8)
     fleet = FleetConfig.uniform(9, 8.0)
     plan = chunk_mesh(mesh, Config(fleet=fleet))
     _check_plan(plan, mesh, fleet.capacities_m3)
+    assert len(plan.chunks) == 9
     assert plan.cv <= 0.01
+
+
+def test_balancing_is_what_evens_the_ring_out():
+    """Without the balancing pass the same ring stays unequal (the pass is what the test above needs)."""
+    mesh = procedural_mesh("ring", 64 * LITRE, 0.5, 0.8)
+    config = Config(fleet=FleetConfig.uniform(9, 8.0))
+    plan = chunk_mesh(mesh, replace(config, search=replace(config.search, balance_iterations=0)))
+    assert plan.cv > 0.01

@@ -195,14 +195,22 @@ def test_chunk_counts_are_those_the_tanks_allow():
 
 def test_a_later_chunk_count_wins_when_k_leaves_unequal_chunks():
     """64 L room with a door and windows in 12 x 8 L tanks: aiming at 8 chunks leaves 9 unequal ones
-    (CV 0.18); the search moves on to 9 equal chunks."""
+    (CV 0.18); the search moves on to 9 equal chunks (with balancing off), and balancing alone evens
+    out the 9 chunks found aiming at 8."""
     from aerial_print_env.geometry.procedural import procedural_mesh
 
     mesh = procedural_mesh("room", 64e-3)
-    plan = chunk_mesh(mesh, Config(fleet=FleetConfig.uniform(12, 8.0)))
+    fleet = FleetConfig.uniform(12, 8.0)
+    plan = chunk_mesh(mesh, Config(fleet=fleet))
     _check_plan(plan, mesh)
     assert len(plan.chunks) == 9 and plan.cv <= 1e-3
-    only_k = chunk_mesh(mesh, Config(fleet=FleetConfig.uniform(12, 8.0), search=SearchConfig(extra_chunk_counts=0)))
+    counts = chunk_mesh(mesh, Config(fleet=fleet, search=SearchConfig(balance_iterations=0)))
+    _check_plan(counts, mesh)
+    assert len(counts.chunks) == 9 and counts.cv <= 1e-3
+    balanced = chunk_mesh(mesh, Config(fleet=fleet, search=SearchConfig(extra_chunk_counts=0)))
+    _check_plan(balanced, mesh)
+    assert len(balanced.chunks) == 9 and balanced.cv <= 1e-3
+    only_k = chunk_mesh(mesh, Config(fleet=fleet, search=SearchConfig(extra_chunk_counts=0, balance_iterations=0)))
     assert only_k.cv > 0.1  # the old behaviour, for contrast
 
 
