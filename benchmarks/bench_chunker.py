@@ -5,9 +5,12 @@ The dome with 8 UAVs of 4 L is the paper's case; it is run with the default look
 for comparison, with the plain CV cost (``cv``: this search's candidates and pruning) and with the
 paper's search as written (``paper``: plain CV, every vertex projection an offset, no thinning or
 pruning, the paper's stopping rule). ``room 12x8`` is a procedural 64 L room with a door and
-windows for 12 tanks of 8 L: the mesh fills the fewest tanks (8) exactly, so the search moves on to
-9 chunks. Times are wall-clock (best of --repeat) and process CPU time on this machine; other load
-on the machine inflates them. The search itself is bounded by rounds and evaluations, not time.
+windows for 12 tanks of 8 L: the mesh fills the fewest tanks (8) exactly, and aiming at 8 chunks a
+cut leaves a side in two pieces, so the search ends with 9; the balancing pass (sliding each cut
+along its normal) evens them out. ``ring 9x8`` is a 64 L ring with a doorway for 9 tanks of 8 L,
+with the balancing pass and without it (``search.balance_iterations: 0``). Times are wall-clock
+(best of --repeat) and process CPU time on this machine; other load on the machine inflates them. The search
+itself is bounded by rounds and evaluations, not time.
 """
 
 from __future__ import annotations
@@ -34,23 +37,26 @@ CASES = [
     ("shelter", "shelter", 12, 80.0, "lookahead"),
     ("shelter 64x8", "shelter", 64, 8.0, "lookahead"),
     ("room 12x8", "room:64", 12, 8.0, "lookahead"),
+    ("ring 9x8", "ring:64:0.5:0.8", 9, 8.0, "lookahead"),
+    ("ring 9x8 (unbal)", "ring:64:0.5:0.8", 9, 8.0, "lookahead", {"balance_iterations": 0}),
 ]
 
 
 def _mesh(name: str):
-    """A built-in mesh by name, or ``shape:litres`` for a procedural one (geometry/procedural.py)."""
+    """A built-in mesh by name, or ``shape:litres[:a:b]`` for a procedural one (geometry/procedural.py)."""
     if ":" in name:
-        shape, litres = name.split(":")
-        return procedural_mesh(shape, float(litres) * 1e-3)
+        shape, litres, *ab = name.split(":")
+        return procedural_mesh(shape, float(litres) * 1e-3, *map(float, ab))
     return builtin_mesh(name)
 
 
-def run_case(mesh_name: str, count: int, litres: float, cost: str, repeat: int) -> dict:
-    """Chunk one case ``repeat`` times; the best wall time and the plan's figures."""
+def run_case(mesh_name: str, count: int, litres: float, cost: str, repeat: int, search: dict | None = None) -> dict:
+    """Chunk one case ``repeat`` times (``search``: settings besides the cost); the best wall time and
+    the plan's figures."""
     mesh = _mesh(mesh_name)
     # the chunker reads only the tanks' volumes; foam, so that a fleet of 80 L tanks is one that flies
     fleet = FleetConfig.uniform(count, litres, extruder=ExtruderConfig(material="pu_foam"))
-    cfg = Config(fleet=fleet, search=replace(SearchConfig(), cost=cost))
+    cfg = Config(fleet=fleet, search=replace(SearchConfig(), cost=cost, **(search or {})))
     k = fewest_equal_chunks(mesh.volume, cfg.fleet.capacities_m3)
     best_wall, best_cpu, plan, error = float("inf"), float("inf"), None, ""
     for _ in range(repeat):
@@ -78,10 +84,10 @@ def main() -> None:
              f"{'chunks':>6} {'fewest':>6} {'CV':>9} {'min [L]':>8} {'max [L]':>8}"
     print(header)
     print("-" * len(header))
-    for name, mesh, count, litres, cost in CASES:
+    for name, mesh, count, litres, cost, *search in CASES:
         if args.only and name not in args.only and name.split()[0] not in args.only:
             continue
-        r = run_case(mesh, count, litres, cost, args.repeat)
+        r = run_case(mesh, count, litres, cost, args.repeat, *search)
         fleet = f"{count}x{litres:g}"
         if "chunks" in r:
             print(f"{name:<16} {r['volume_l']:>8.2f} {fleet:>7} {cost:>9} {r['wall_s']:>8.2f} {r['cpu_s']:>7.2f} "

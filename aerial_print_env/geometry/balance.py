@@ -15,7 +15,7 @@ connected piece. The work is bounded by a count of cuts per plane, not by time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -25,18 +25,15 @@ from .tree import Path, Tree, TreeNode
 
 __all__ = ["Balanced", "balance_tree"]
 
-Bounds = tuple[tuple[tuple[float, float, float], float, int], ...]  # (unit normal, offset, side -1/+1), root first
-
 _REL_TOL = 1e-9  # a cut is solved when its volume below is within this share of its piece's volume
 
 
 @dataclass(frozen=True)
 class Balanced:
-    """The rebuilt tree: root, leaves in print order with their paths, each leaf's cut planes, cut area."""
+    """The rebuilt tree: root, leaves in print order with their paths, total cut area, cuts made."""
 
     root: TreeNode
     leaves: tuple[tuple[Path, Piece], ...]
-    bounds: tuple[Bounds, ...]
     cut_area: float
     cuts_made: int
 
@@ -52,10 +49,10 @@ def balance_tree(tree: Tree, root_piece: Piece, min_piece_volume: float, iterati
         raise ValueError(f"balancing needs at least 1 cut per plane, got iterations={iterations!r}")
     state = _State(min_piece_volume, iterations)
     try:
-        root = state.rebuild(tree.root, root_piece, (), ())
+        root = state.rebuild(tree.root, root_piece, ())
     except _ShapeChanged:
         return None
-    return Balanced(root, tuple(state.leaves), tuple(state.bounds), state.cut_area, state.cuts)
+    return Balanced(root, tuple(state.leaves), state.cut_area, state.cuts)
 
 
 def _leaf_count(node: TreeNode) -> int:
@@ -97,29 +94,24 @@ class _State:
     iterations: int
     cuts: int = 0
     cut_area: float = 0.0
-    leaves: list = None  # type: ignore[assignment]
-    bounds: list = None  # type: ignore[assignment]
+    leaves: list = field(default_factory=list)
 
-    def __post_init__(self) -> None:
-        self.leaves, self.bounds = [], []
-
-    def rebuild(self, node: TreeNode, piece: Piece, path: Path, bounds: Bounds) -> TreeNode:
+    def rebuild(self, node: TreeNode, piece: Piece, path: Path) -> TreeNode:
         """The subtree ``node`` rebuilt on ``piece`` (its leaves appended in print order)."""
         if node.piece is not None:
             self.leaves.append((path, piece))
-            self.bounds.append(bounds)
             return TreeNode(piece=piece)
         assert node.plane is not None
-        n = node.plane.n / np.linalg.norm(node.plane.n)
+        length = float(np.linalg.norm(node.plane.n))
+        n = node.plane.n / length
         below = sum(_leaf_count(c) for c in node.negative)
         want = piece.volume * below / _leaf_count(node)
-        offset, cut = self._solve(piece, n, node.plane.offset, want, len(node.negative), len(node.positive))
+        offset, cut = self._solve(piece, n, node.plane.offset / length, want, len(node.negative), len(node.positive))
         self.cut_area += cut.cut_area
-        unit = tuple(map(float, n))
         sides = []
         for side, subtrees, pieces in ((0, node.negative, cut.negative), (1, node.positive, cut.positive)):
             sides.append(tuple(
-                self.rebuild(sub, p, path + ((side, j),), bounds + ((unit, float(offset), 2 * side - 1),))
+                self.rebuild(sub, p, path + ((side, j),))
                 for j, (sub, p) in enumerate(zip(subtrees, _match(subtrees, pieces)))
             ))
         plane = Plane(tuple(map(float, node.plane.normal)), tuple(map(float, offset * n)))

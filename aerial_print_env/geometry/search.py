@@ -20,7 +20,11 @@ search is rerun aiming at the next larger counts the fleet's tanks allow (at mos
 the configured chunk-count, cut-area and concurrency terms (the one cost that is comparable across
 counts; on a finished tree of k chunks aimed at k it equals the look-ahead cost), the fewer chunks
 winning a tie within ``tie_tolerance``. A tree of K chunks is never replaced, so configurations
-whose weighted terms trade CV for fewer cuts or more concurrency keep their plan.
+whose weighted terms trade CV for fewer cuts or more concurrency keep their plan. Before it is
+scored, a finished tree whose CV is above ``count_cv_goal`` is balanced (each cut slid along its
+normal for equal chunks, :mod:`aerial_print_env.geometry.balance`; ``balance_iterations`` cuts per
+plane at most), unless the overhang or concurrency term is on; the balanced tree is kept when it is
+feasible and scores better, and when its CV reaches the goal no further count is tried.
 
 ``cost: paper`` runs the paper's search as written: plain CV, every vertex projection as an offset
 (no thinning, no aimed offsets), every leaf a candidate, no cap on the cuts per tree and no
@@ -487,9 +491,12 @@ def _final_score(ctx: _Context, tree: Tree) -> float:
 def _balanced(ctx: _Context, solid: manifold3d.Manifold, result: SearchResult) -> SearchResult:
     """The finished tree with its cuts slid along their normals for equal chunks (see
     :mod:`aerial_print_env.geometry.balance`), when its CV is above ``count_cv_goal`` and the
-    balanced tree is feasible and scores better; otherwise ``result`` unchanged."""
+    balanced tree is feasible and scores better; otherwise ``result`` unchanged. The pass evens
+    volumes only, so with the overhang or concurrency term on (whose trade-off against CV the search
+    made) it is skipped."""
     cfg, tree = ctx.config, result.tree
     if (ctx.cost.kind != "lookahead" or ctx.paper or cfg.balance_iterations == 0 or len(tree.leaves) < 2
+            or ctx.overhang is not None or ctx.concurrency is not None
             or coefficient_of_variation(tree.volumes) <= cfg.count_cv_goal):
         return result
     root_piece = tree.leaves[0][1] if tree.root.piece is not None else Piece.of(solid)
@@ -497,16 +504,8 @@ def _balanced(ctx: _Context, solid: manifold3d.Manifold, result: SearchResult) -
     if balanced is None:
         return result
     ctx.cuts_made += balanced.cuts_made
-    pieces = [p for _, p in balanced.leaves]
-    concurrent = ctx.concurrency.concurrent(pieces) if ctx.concurrency is not None else 0
-    overhang = 0.0
-    if ctx.overhang is not None:
-        for p, bounds in zip(pieces, balanced.bounds):
-            ctx.overhang.register(p, bounds)
-        overhang = ctx.overhang.total(pieces)
-    cost = (ctx.cost.score([p.volume for p in pieces], balanced.cut_area) + ctx.schedule_term(concurrent)
-            + ctx.overhang_term(overhang))
-    new = Tree(balanced.root, balanced.leaves, balanced.cut_area, cost, tree.cuts, concurrent, overhang)
+    cost = ctx.cost.score([p.volume for _, p in balanced.leaves], balanced.cut_area)
+    new = Tree(balanced.root, balanced.leaves, balanced.cut_area, cost, tree.cuts)
     assign = _feasible(ctx, new)
     if assign is None or _final_score(ctx, new) >= _final_score(ctx, tree) - max(cfg.tie_tolerance, 1e-15):
         return result
