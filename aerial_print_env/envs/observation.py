@@ -27,7 +27,7 @@ from numba import njit
 from ..config import ConfigError
 from ..config.env import EnvConfig
 from ..sim.references import BODY, BODY_VEL, EXTRUDING, NOZZLE
-from ..sim.world import FleetSim
+from ..sim.world import FleetSim, Measured
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
 
 #: every field of the observation in order: name, width (``"3L"``: 3 per lookahead point;
@@ -161,8 +161,15 @@ class ObservationMemory:
 
     def update(self, sim: FleetSim, action: np.ndarray | None) -> None:
         """Fold in the state after one policy step and the action (N, 6) that led to it (None: zero)."""
+        self.fold(sim.measured.nozzle if self.alpha > 0 else None,
+                  sim.reference_rows()[:, NOZZLE] if self.alpha > 0 else None, action)
+
+    def fold(self, nozzle: np.ndarray | None, reference: np.ndarray | None, action: np.ndarray | None) -> None:
+        """:meth:`update` from the measured nozzles (N, 3) and their reference nozzles (N, 3) (both
+        unused, may be None, without the error filter): the batched vector env folds all its lanes
+        in at once."""
         if self.alpha > 0:
-            e = sim.measured.nozzle - sim.reference_rows()[:, NOZZLE]
+            e = nozzle - reference
             if self.commanded and action is not None:
                 shift = action * self.shift
                 e = e - shift[:, ACTION_ACC] - shift[:, ACTION_POS]
@@ -183,21 +190,28 @@ def observations(sim: FleetSim, cfg: EnvConfig, uavs: np.ndarray | slice,
                  memory: ObservationMemory | None = None) -> np.ndarray:
     """Observations (len(uavs), obs_dim) float32 of the given UAVs (indices, or a slice such as
     ``slice(None)``: every UAV), laid out as :data:`FIELDS`."""
-    remember = needs_memory(cfg)
-    if memory is None and remember:
+    if memory is None and needs_memory(cfg):
         raise ConfigError(f"env.error_filter_s={cfg.error_filter_s!r} / env.observe_previous_action="
                           f"{cfg.observe_previous_action!r} need an ObservationMemory, which this environment"
                           " does not keep (supported by AerialPrint-v0)")
-    meas = sim.measured
-    rows = sim.reference_rows()
     L = cfg.lookahead_points
     ahead = sim.reference_nozzle(lookahead_ticks(L, cfg.lookahead_dt, sim.dt)) if L else np.zeros((sim.n, 0, 3))
-    out = np.empty((sim.n, BASE_WIDTH + 3 * L))  # the whole fleet in one compiled call, then the asked-for rows
+    return observations_of(sim.measured, sim.reference_rows(), ahead, float(sim.config.fleet.arm.tilt), sim.material,
+                           sim.capacity, cfg, uavs, memory)
+
+
+def observations_of(meas: Measured, rows: np.ndarray, ahead: np.ndarray, tilt: float, material: np.ndarray,
+                    capacity: np.ndarray, cfg: EnvConfig, uavs: np.ndarray | slice,
+                    memory: ObservationMemory | None = None) -> np.ndarray:
+    """:func:`observations` from the measured state, reference rows (N, width), lookahead nozzles
+    (N, L, 3), tank material and capacity (N,) of N UAVs (the batched vector env passes all its
+    lanes' at once): the whole block in one compiled call, then the asked-for rows."""
+    out = np.empty((len(rows), BASE_WIDTH + 3 * ahead.shape[1]))
     observation_block(meas.nozzle, meas.position, meas.velocity, meas.rotation, meas.angular_velocity,
                       meas.arm_angle, meas.arm_rate, rows, NOZZLE.start, BODY.start, BODY_VEL.start, EXTRUDING,
-                      ahead, float(sim.config.fleet.arm.tilt), sim.material, sim.capacity, out)
+                      ahead, tilt, material, capacity, out)
     out = out[uavs]
-    if memory is not None and remember:
+    if memory is not None and needs_memory(cfg):
         out = np.concatenate([out, memory.features(np.swapaxes(meas.rotation[uavs], 1, 2), uavs)], axis=1)
     return out.astype(np.float32)
 

@@ -93,32 +93,49 @@ class RewardTracker:
     def step(self, new_beads: np.ndarray, failed: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Rewards (N,), the volume-weighted mean correspondence deviation / w of the beads laid
         (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step."""
-        n, w, cfg, sim = self.sim.n, self.w, self.cfg, self.sim
-        block = np.zeros((len(REWARD_TERMS) + 1, n))  # the terms, and the mean deviation
-        terms = dict(zip(REWARD_TERMS, block))
-        mean_dev = block[-1]
-        mean_dev.fill(np.nan)
+        sim = self.sim
+        beads = None
         if len(new_beads):
             dep = sim.deposition
-            centre, chunk, uav = dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads]
-            vol, ref = dep.volume[new_beads], dep.ref[new_beads]
-            dist = self._paths.deviations(centre, chunk, ref)  # bead_deviations' numbers
-            acc = np.zeros((4, n))  # deviation-scored length, progress length, material, material x deviation
-            bead_terms(uav.astype(np.int64), dist, vol, self.bead_area, w, acc)
-            has = acc[2] > 0
-            mean_dev[has] = acc[3][has] / acc[2][has]
-            terms["deposition"] = -cfg.reward_deviation * acc[0]
-            terms["progress"] = cfg.reward_progress * acc[1] / w
+            beads = (dep.centre[new_beads], dep.chunk[new_beads], dep.uav[new_beads].astype(np.int64),
+                     dep.volume[new_beads], dep.ref[new_beads])
         # tracking: the true nozzle against its reference, per path length the reference advanced
         rows = sim.reference_rows()
-        s_now, chunk_now = rows[:, PATH_S], sim.mission.chunk
-        tracking_term(s_now, self._s, chunk_now, self._chunk, sim.alive, sim.nozzle, rows, NOZZLE.start,
-                      -cfg.reward_tracking, w, terms["tracking"])  # a wreck (not alive) tracks nothing
-        self._s, self._chunk = s_now, chunk_now.copy()
-        if failed.any():
-            terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
-        reward = terms["deposition"] + terms["tracking"] + terms["progress"] + terms["failure"]
-        return reward, mean_dev, terms
+        chunk_now = sim.mission.chunk
+        out = step_rewards(self.cfg, self.w, self.bead_area, self._paths, beads, rows, self._s, chunk_now,
+                           self._chunk, sim.alive, sim.nozzle, failed)  # a wreck (not alive) tracks nothing
+        self._s, self._chunk = rows[:, PATH_S], chunk_now.copy()
+        return out
+
+
+def step_rewards(cfg: EnvConfig, w: float, bead_area: float, paths: PathSet,
+                 beads: tuple[np.ndarray, ...] | None, rows: np.ndarray, s_before: np.ndarray, chunk_now: np.ndarray,
+                 chunk_before: np.ndarray, alive: np.ndarray, nozzle: np.ndarray, failed: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """:meth:`RewardTracker.step` of N UAVs from the step's beads (centre, chunk, owner (the UAV's
+    index, < 0: none), volume, ref; None: no bead), the reference rows (N, width) after the step and
+    the path positions and chunks before it, the true nozzles, liveness and failures (N,): the
+    batched vector env scores all its lanes with one call."""
+    n = len(rows)
+    block = np.zeros((len(REWARD_TERMS) + 1, n))  # the terms, and the mean deviation
+    terms = dict(zip(REWARD_TERMS, block))
+    mean_dev = block[-1]
+    mean_dev.fill(np.nan)
+    if beads is not None:
+        centre, chunk, owner, vol, ref = beads
+        dist = paths.deviations(centre, chunk, ref)  # bead_deviations' numbers
+        acc = np.zeros((4, n))  # deviation-scored length, progress length, material, material x deviation
+        bead_terms(owner, dist, vol, bead_area, w, acc)
+        has = acc[2] > 0
+        mean_dev[has] = acc[3][has] / acc[2][has]
+        terms["deposition"] = -cfg.reward_deviation * acc[0]
+        terms["progress"] = cfg.reward_progress * acc[1] / w
+    tracking_term(rows[:, PATH_S], s_before, chunk_now, chunk_before, alive, nozzle, rows, NOZZLE.start,
+                  -cfg.reward_tracking, w, terms["tracking"])
+    if failed.any():
+        terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
+    reward = terms["deposition"] + terms["tracking"] + terms["progress"] + terms["failure"]
+    return reward, mean_dev, terms
 
 
 def tool_axis_metrics(sim: FleetSim) -> dict:

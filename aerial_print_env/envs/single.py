@@ -223,17 +223,25 @@ class AerialPrintEnv(gym.Env):
         sim = self.sim
         terminated = bool(failed[0] or sim.nan_reason or sim.mission.phase[0] != Phase.PRINT)
         truncated = bool(not terminated and sim.time - self._t0 >= self.time_limit - 1e-9)
-        info = self._info()
-        info["deviation"] = float(dev[0]) if np.isfinite(dev[0]) else 0.0
-        for name, value in terms.items():
-            info["reward_" + name] = float(value[0])
-        if sim.nan_reason:
-            info["failure"], info["nan_reason"] = "nan_state", sim.nan_reason
-        if terminated or truncated:
-            info["metrics"] = self.metrics()
+        info = self.step_info(float(dev[0]), {name: float(value[0]) for name, value in terms.items()},
+                              terminated or truncated)
         if self.render_mode == "human":
             self.render()
         return self._obs(), float(reward[0]), terminated, truncated, info
+
+    def step_info(self, deviation: float, terms: dict[str, float], ended: bool) -> dict:
+        """A step's ``info`` from its mean bead deviation (NaN: no bead) and reward terms; with the
+        episode's ``metrics`` when it ``ended`` (the batched vector env builds its ended lanes' so)."""
+        sim = self.sim
+        info = self._info()
+        info["deviation"] = deviation if np.isfinite(deviation) else 0.0
+        for name, value in terms.items():
+            info["reward_" + name] = value
+        if sim.nan_reason:
+            info["failure"], info["nan_reason"] = "nan_state", sim.nan_reason
+        if ended:
+            info["metrics"] = self.metrics()
+        return info
 
     def metrics(self) -> dict:
         """The episode's beads against the G-code moves its reference went through."""

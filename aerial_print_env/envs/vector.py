@@ -29,9 +29,19 @@ from gymnasium.vector.utils import batch_space
 
 from ..config import ConfigError
 from ..sim.batch import BatchWorld
+from ..sim.failures import Failure
+from ..sim.fleet_state import S_NOZZLE
+from ..sim.metrics import PathDistance, PathSet
+from ..sim.mission import Phase
+from ..sim.references import NOZZLE, PATH_S, segment_from_rows
 from ..sim.tick import RES_ACC, RES_POS, RES_WIDTH
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
+from .observation import ObservationMemory, lookahead_ticks, observations_of
+from .reward import REWARD_TERMS, step_rewards
 from .single import AerialPrintEnv
+
+_PRINT, _NONE = int(Phase.PRINT), int(Failure.NONE)
+_PHASE_NAMES = {int(p): p.name.lower() for p in Phase}
 
 
 class AerialPrintVectorEnv(VectorEnv):
@@ -41,6 +51,7 @@ class AerialPrintVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, *, render_env: int = 0, env_spacing: float = 0.0,
                  **kwargs: Any) -> None:
+        self.envs: list[AerialPrintEnv] = []  # nothing for close() if the checks below refuse
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if not 0 <= render_env < num_envs:
@@ -51,7 +62,6 @@ class AerialPrintVectorEnv(VectorEnv):
         first = AerialPrintEnv(**kwargs, render_mode=self.render_mode if render_env == 0 else None)
         if first.config.env.structures:
             first.close()
-            self.envs = []  # nothing left for close() when the refused env is collected
             raise ConfigError("the batched vector env flies one plan's tracks in one world; env.structures"
                               f" ({list(first.config.env.structures)}) is supported by the single env only")
         kwargs["assets"] = first.assets
@@ -66,12 +76,31 @@ class AerialPrintVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.world: BatchWorld | None = None
         self._residual = np.zeros((self.num_envs, RES_WIDTH))
+        # the lanes' reward state (path position and chunk before the step) and episode start times;
+        # their observation memory, whose rows the sub-envs' memories view
+        n = self.num_envs
+        self._s, self._chunk, self._t0 = np.zeros(n), np.zeros(n, np.int64), np.zeros(n)
+        self._time_limit = first.time_limit
+        self.memory = ObservationMemory(n, self.config.env, first.dt, self.config.flight.kx)
+        for i, env in enumerate(self.envs):
+            env.memory.error, env.memory.action = self.memory.error[i:i + 1], self.memory.action[i:i + 1]
+        # every chunk's extrusion path, to score all lanes' beads in one call
+        w = self.config.slicer.bead_width
+        self._paths = PathSet({c: PathDistance(first.assets.toolpaths[c], w) for c in first.chunk_ids})
+        self._step_keys = ("deviation", *("reward_" + t for t in REWARD_TERMS))
 
     def _load(self, i: int) -> None:
-        sim = self.envs[i].sim
+        """Fly sub-env ``i``'s freshly reset simulator in the world; take over its reward state."""
+        env = self.envs[i]
+        sim = env.sim
         if self.world is None:
             self.world = BatchWorld(sim, self.num_envs, self.envs[0].assets.tracks, self.env_spacing)
+            self._w, self._bead_area = env.tracker.w, env.tracker.bead_area
+            self._tilt = float(sim.config.fleet.arm.tilt)
+            self._capacity = np.ones(self.num_envs)
         self.world.load(i, sim)
+        self._s[i], self._chunk[i] = env.tracker._s[0], env.tracker._chunk[0]
+        self._t0[i], self._capacity[i] = env._t0, sim.capacity[0]
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -103,7 +132,11 @@ class AerialPrintVectorEnv(VectorEnv):
         return a
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        """One policy step of every sub-env; ended episodes reset in the same step (SAME_STEP)."""
+        """One policy step of every sub-env; ended episodes reset in the same step (SAME_STEP).
+
+        What each sub-env's ``after_sim_step`` does, for all lanes at once: one memory fold, one
+        reward call, one observation block, the infos built as arrays; only the lanes whose episode
+        ends go through their sub-env (final observation and info, metrics, reset)."""
         if self.world is None:
             raise RuntimeError("step() called before reset()")
         a = self._actions(actions)
@@ -113,22 +146,74 @@ class AerialPrintVectorEnv(VectorEnv):
             residual = self._residual
             residual[:, RES_ACC] = a[:, ACTION_ACC] * env.residual_acceleration
             residual[:, RES_POS] = a[:, ACTION_POS] * env.residual_position
-        reports = self.world.step(residual)
-        n = self.num_envs
-        obs = np.empty((n, *self.single_observation_space.shape), np.float32)
-        rewards = np.empty(n)
-        terminated, truncated = np.zeros(n, bool), np.zeros(n, bool)
-        infos: dict = {}
-        for i, (env, report) in enumerate(zip(self.envs, reports)):
-            o, r, te, tr, info = env.after_sim_step(None if a is None else a[i:i + 1], report)
-            rewards[i], terminated[i], truncated[i] = r, te, tr
-            if te or tr:
-                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, i)
-                o, info = env.reset()
-                self._load(i)
+        world = self.world
+        reports = world.step(residual)
+        n, envs, sims = self.num_envs, self.envs, world.sims
+        failed = np.array([len(r["failed"]) > 0 for r in reports])
+        nan = np.array([bool(s.nan_reason) for s in sims])
+        phase = np.concatenate([s.mission.phase for s in sims])
+        terminated = failed | nan | (phase != _PRINT)
+        time_s = np.array([s.time for s in sims])
+        truncated = ~terminated & (time_s - self._t0 >= self._time_limit - 1e-9)
+        ended = np.flatnonzero(terminated | truncated)
+        rows = world.reference_rows()
+        for i in ended:  # a print that ended has moved its lane on to another track
+            rows[i] = sims[i].reference_rows()[0]
+        meas = world.measured
+        self.memory.fold(meas.nozzle, rows[:, NOZZLE], a)
+        beads = [(i, r["beads"]) for i, r in enumerate(reports) if len(r["beads"])]
+        block = None
+        if beads:
+            parts = []
+            for i, b in beads:
+                dep = sims[i].deposition
+                parts.append((dep.centre[b], dep.chunk[b], np.where(dep.uav[b] >= 0, i, -1), dep.volume[b], dep.ref[b]))
+            block = tuple(np.concatenate(p) for p in zip(*parts))
+        chunk = np.concatenate([s.mission.chunk for s in sims])
+        alive = np.concatenate([s.failure for s in sims]) == _NONE
+        st = world.state
+        rewards, dev, terms = step_rewards(self.config.env, self._w, self._bead_area, self._paths, block, rows,
+                                           self._s, chunk, self._chunk, alive, st[:, S_NOZZLE], failed)
+        self._s, self._chunk = rows[:, PATH_S], chunk
+        cfg = self.config.env
+        L = cfg.lookahead_points
+        ahead = world.reference_nozzle(lookahead_ticks(L, cfg.lookahead_dt, sims[0].dt)) if L else np.zeros((n, 0, 3))
+        material = np.concatenate([s.material for s in sims])
+        obs = observations_of(meas, rows, ahead, self._tilt, material, self._capacity, cfg, slice(None), self.memory)
+        infos = self._step_infos(phase, time_s, rows, dev, terms)
+        for i in ended:
+            env = envs[i]
+            final = env.step_info(float(dev[i]), {k: float(v[i]) for k, v in terms.items()}, True)
+            infos = self._add_info(infos, {"final_obs": env._obs(), "final_info": final}, i)
+            o, info = env.reset()
+            self._load(i)
             obs[i] = o
-            infos = self._add_info(infos, info, i)
+            for key, value in info.items():
+                infos[key][i] = value
+            for key in self._step_keys:
+                infos["_" + key][i] = False
+        if self.render_mode == "human":
+            envs[self.render_env].render()
         return obs, rewards, terminated, truncated, infos
+
+    def _step_infos(self, phase: np.ndarray, time_s: np.ndarray, rows: np.ndarray, dev: np.ndarray,
+                    terms: dict[str, np.ndarray]) -> dict:
+        """The step's infos as Gymnasium's ``_add_info`` would merge each sub-env's (a lane still printing:
+        the single env's keys), built as arrays directly."""
+        n = self.num_envs
+        every = np.ones(n, bool)
+        names = np.empty(n, object)
+        names[:] = [_PHASE_NAMES[p] for p in phase.tolist()]
+        failure = np.empty(n, object)
+        failure[:] = ""  # a lane that failed ends, and its info comes from the reset
+        infos = {"phase": names, "chunk": np.array([e.cid for e in self.envs], np.int64), "failure": failure,
+                 "time_s": time_s, "segment": segment_from_rows(rows),
+                 "deviation": np.where(np.isfinite(dev), dev, 0.0)}
+        for name, value in terms.items():
+            infos["reward_" + name] = np.array(value, np.float64)
+        for key in list(infos):
+            infos["_" + key] = every.copy()
+        return infos
 
     def render(self) -> np.ndarray | None:
         """Sub-env ``render_env``'s frame (its ``render_mode``)."""

@@ -38,9 +38,10 @@ from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .mjcf import FleetIndex, fleet_mjcf
-from .references import EXTRUDING, PATH_S, TOOL_AXIS, Track, TrackPool
+from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
-                   SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, control_tick, step_masks)
+                   SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, control_tick, gather_columns_ahead,
+                   gather_rows, step_masks)
 from .world import _BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_PIN, _PRINT, FleetSim, Measured
 
 #: model fields ``mj_setConst`` derives from the masses, copied with them: per body, per dof, per actuator
@@ -103,6 +104,7 @@ class BatchWorld:
         self._lbody = _uav_bodies(lm, int(li.body[0]))
         self._bbody = np.array([_uav_bodies(self.model, int(idx.body[i])) for i in range(n)], np.int64)
         self._tank = int(li.tank_body[0])
+        self._world_tank = idx.tank_body.astype(np.int64)  # lane i's tank body in the world
         self._actuators = np.empty((n, ACT_WIDTH), dtype=np.int64)
         self._actuators[:, ACT_BODY] = idx.body
         self._actuators[:, ACT_ROTOR:ACT_ROTOR + 4] = idx.ctrl
@@ -129,6 +131,12 @@ class BatchWorld:
         self.origin = np.zeros(n, dtype=np.int64)
         self.sims: list[FleetSim | None] = [None] * n
         self._tank_mass = np.full(n, np.nan)
+        self._constants: list[np.ndarray | None] = [None] * n  # the lane's tank masses at its last mj_setConst
+        # after each step, every lane's at once: the true state block (N, STATE_WIDTH), the measured
+        # state, and the print tracks (N, TRACK_WIDTH) in the world's pool and tick
+        self.state = np.zeros((n, STATE_WIDTH))
+        self.measured: Measured | None = None
+        self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
 
     def _bad_count(self) -> int:
         a, b, c = self._warnings
@@ -160,6 +168,7 @@ class BatchWorld:
         for f in _ACT_FIELDS:
             getattr(m, f)[self._bu[i]] = getattr(lm, f)[self._lu]
         self._tank_mass[i] = lm.body_mass[self._tank]
+        self._constants[i] = sim.tank._last
 
     def _track_block(self, sims: list[FleetSim]) -> np.ndarray:
         """The lanes' mission track rows (N, TRACK_WIDTH) moved into the world's pool and tick."""
@@ -197,7 +206,7 @@ class BatchWorld:
             raise RuntimeError(f"lanes {np.flatnonzero(masks[MASK_PINNED]).tolist()} are docked, finished or"
                                " failed: the batch flies printing UAVs only")
         printing = masks[MASK_PRINTING]
-        track = self._track_block(sims)
+        self.track = track = self._track_block(sims)
         nozzles = np.empty((k_ticks + 1, n, 3))
         nozzles[0] = np.concatenate([s.nozzle for s in sims])
         vol = np.zeros((k_ticks, n))
@@ -304,9 +313,34 @@ class BatchWorld:
             reports.append(s._after_step(np.ascontiguousarray(nozzles[:, lane]), np.ascontiguousarray(vol[:, lane]),
                                          np.ascontiguousarray(chunk[:, lane]), t0[i], bool(printing[i]),
                                          np.ascontiguousarray(ref_s[:, lane])))
-            if s.model.body_mass[self._tank] != self._tank_mass[i]:  # the payload changed its tank
+            lm = s.model
+            if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
                 self._copy_masses(i, s)
+            elif lm.body_mass[self._tank] != self._tank_mass[i]:  # the payload changed its tank
+                wt = self._world_tank[i]
+                m.body_mass[wt] = self._tank_mass[i] = lm.body_mass[self._tank]
+                m.body_inertia[wt] = lm.body_inertia[self._tank]
+        self.state = st
+        if mo is None:
+            self.measured = Measured(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE],
+                                     st[:, S_NOZZLE])
+        else:
+            self.measured = Measured(mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA],
+                                     mo[:, M_ARM], mo[:, M_ARM_RATE], mo[:, M_NOZZLE])
         return reports
+
+    def reference_rows(self) -> np.ndarray:
+        """Every lane's reference row (N, width) now on the print track it flew this step, one gather
+        (a lane whose step ended its print has moved on: ask its own simulator)."""
+        rows = np.empty((self.n, self.pool.data.shape[1]))
+        gather_rows(self.pool.data, self.track, self.tick, rows)
+        return rows
+
+    def reference_nozzle(self, ahead: np.ndarray) -> np.ndarray:
+        """Every lane's reference nozzle ``ahead`` ticks ahead (N, L, 3) on that track, one gather."""
+        out = np.empty((self.n, len(ahead), 3))
+        gather_columns_ahead(self.pool.data, self.track, self.tick, ahead, NOZZLE.start, out)
+        return out
 
     def _score_axis(self, printing: np.ndarray, rows: np.ndarray, rot: np.ndarray, arm: np.ndarray) -> None:
         """:meth:`FleetSim._score_axis` of every lane at once (the same per-UAV arithmetic)."""
