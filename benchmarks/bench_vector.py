@@ -3,6 +3,9 @@
 The tiny two-chunk slab of the env tests (``envs.small_world``), residual mode with zero
 actions, episodes of ``--episode-s`` simulated seconds started at a random segment (so resets are
 part of the timing, as in training), in the ``--scenario``. A batched step counts N env steps.
+Before timing, every (sub-)env is reset once on each chunk (``options={"chunk": c}``), so the
+timing holds no one-time building of a sub-env's simulator for a chunk (as in a long training run,
+where that cost is spent in the first episodes), then warmed up for a few steps.
 Timings per wall second and per CPU second of the process (``time.process_time``; less inflated
 on a shared machine); the ratio is to the single env's, per CPU second. Usage::
 
@@ -26,8 +29,16 @@ def kwargs(args: argparse.Namespace) -> dict:
     return dict(small_world_kwargs(env={"max_episode_s": args.episode_s, "start": "segment"}), scenario=args.scenario)
 
 
+def build_every_chunk(env: AerialPrintEnv | AerialPrintVectorEnv) -> None:
+    """Reset on each chunk once: every (sub-)env's simulator for it is built before the timing."""
+    chunks = env.envs[0].chunk_ids if isinstance(env, AerialPrintVectorEnv) else env.chunk_ids
+    for c in chunks:
+        env.reset(seed=0, options={"chunk": c})
+
+
 def time_single(args: argparse.Namespace) -> tuple[int, float, float]:
     env = AerialPrintEnv(**kwargs(args))
+    build_every_chunk(env)
     env.reset(seed=0)
     zero = np.zeros(6, np.float32)
     for _ in range(50):  # warm-up (compiled kernels loaded)
@@ -42,6 +53,7 @@ def time_single(args: argparse.Namespace) -> tuple[int, float, float]:
 
 def time_batched(args: argparse.Namespace, n: int) -> tuple[int, float, float]:
     env = AerialPrintVectorEnv(n, **kwargs(args))
+    build_every_chunk(env)
     env.reset(seed=0)
     zero = np.zeros((n, 6), np.float32)
     for _ in range(20):

@@ -158,6 +158,7 @@ class AerialPrintVectorEnv(VectorEnv):
         ended = np.flatnonzero(terminated | truncated)
         rows = world.reference_rows()
         for i in ended:  # a print that ended has moved its lane on to another track
+            world.sync(i)
             rows[i] = sims[i].reference_rows()[0]
         meas = world.measured
         self.memory.fold(meas.nozzle, rows[:, NOZZLE], a)
@@ -178,8 +179,8 @@ class AerialPrintVectorEnv(VectorEnv):
         cfg = self.config.env
         L = cfg.lookahead_points
         ahead = world.reference_nozzle(lookahead_ticks(L, cfg.lookahead_dt, sims[0].dt)) if L else np.zeros((n, 0, 3))
-        material = np.concatenate([s.material for s in sims])
-        obs = observations_of(meas, rows, ahead, self._tilt, material, self._capacity, cfg, slice(None), self.memory)
+        obs = observations_of(meas, rows, ahead, self._tilt, world.material, self._capacity, cfg, slice(None),
+                              self.memory)
         infos = self._step_infos(phase, time_s, rows, dev, terms)
         for i in ended:
             env = envs[i]
@@ -193,7 +194,7 @@ class AerialPrintVectorEnv(VectorEnv):
             for key in self._step_keys:
                 infos["_" + key][i] = False
         if self.render_mode == "human":
-            envs[self.render_env].render()
+            self.render()
         return obs, rewards, terminated, truncated, infos
 
     def _step_infos(self, phase: np.ndarray, time_s: np.ndarray, rows: np.ndarray, dev: np.ndarray,
@@ -216,7 +217,9 @@ class AerialPrintVectorEnv(VectorEnv):
         return infos
 
     def render(self) -> np.ndarray | None:
-        """Sub-env ``render_env``'s frame (its ``render_mode``)."""
+        """Sub-env ``render_env``'s frame (its ``render_mode``), its simulator synced first."""
+        if self.world is not None:
+            self.world.sync(self.render_env)
         return self.envs[self.render_env].render()
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:

@@ -29,19 +29,20 @@ import math
 
 import mujoco
 import numpy as np
+from numba import njit
 
-from ..flight.arm import axis_angle_deg
 from ..flight.kernel import OUT_WIDTH
-from ..flight.kinematics import tool_axis
 from .aero import AE_DOWNWASH, POINTS, aero_scalars, aero_tick, arm_bodies
 from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, MEASURED_WIDTH, noisy_state
+from .axis_score import score_axis
+from .deposition import extrusion_state, lay_beads
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
-from .mjcf import FleetIndex, fleet_mjcf
+from .mjcf import FleetIndex, fleet_mjcf, tank_masses
 from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
-                   SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, control_tick, gather_columns_ahead,
-                   gather_rows, step_masks)
+                   SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
+                   gather_columns_ahead, gather_rows, step_masks)
 from .world import _BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_PIN, _PRINT, FleetSim, Measured
 
 #: model fields ``mj_setConst`` derives from the masses, copied with them: per body, per dof, per actuator
@@ -130,13 +131,37 @@ class BatchWorld:
         self.tick = 0  # the world's tick count; lane i's own is tick - origin[i]
         self.origin = np.zeros(n, dtype=np.int64)
         self.sims: list[FleetSim | None] = [None] * n
-        self._tank_mass = np.full(n, np.nan)
-        self._constants: list[np.ndarray | None] = [None] * n  # the lane's tank masses at its last mj_setConst
-        # after each step, every lane's at once: the true state block (N, STATE_WIDTH), the measured
-        # state, and the print tracks (N, TRACK_WIDTH) in the world's pool and tick
+        # the lanes' state between steps, every lane's at once (the source of truth; a lane's own
+        # simulator holds it once synced, see ``sync``): the true state (N, STATE_WIDTH), the measured
+        # state, the print tracks (N, TRACK_WIDTH) in the world's pool and tick, the wind, the chunk
         self.state = np.zeros((n, STATE_WIDTH))
-        self.measured: Measured | None = None
+        self.measured = Measured(*(np.zeros(sh) for sh in ((n, 3), (n, 3), (n, 3, 3), (n, 3), n, n, (n, 3))))
         self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
+        self._wind = np.zeros((n, 3))
+        self._gusty = np.zeros(n, bool)
+        self._chunk = np.zeros(n, dtype=np.int64)
+        self._t_step = np.zeros(n)
+        # the arrays the lanes' own objects view (rows of these): the controllers' packed parameters
+        # (copied when replaced), integral and saturation state; material and extruded volume;
+        # the depositions' per-UAV state; the tool-axis sums
+        template_law = template.controller.kernel_arguments()
+        self._P = np.zeros((n, template_law[0].shape[1]))
+        self._P_source: list[np.ndarray | None] = [None] * n
+        self._gains = template_law[1]  # from the shared flight config
+        self._integral = np.zeros((n, 3))
+        self._saturated = np.zeros(n, bool)
+        self.material = np.zeros(n)
+        self.extruded = np.zeros(n)
+        self._dep = {f: np.zeros((n, *sh), dt) for f, sh, dt in _DEP_STATE}
+        self._axis = (np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n))
+        # the tanks as TankMass keeps them, per lane (its mass at its last mj_setConst, its inertia per kg)
+        self._tank_last = np.zeros(n)
+        self._tank_ipk = np.zeros((n, 3))
+        self._capacity = np.zeros(n)
+        self._constants: list[np.ndarray | None] = [None] * n  # the lane's tank masses at its last mj_setConst
+        self._dirty = set(range(n))  # lanes whose track, state or wind must be taken from their simulator
+        self._last: tuple | None = None  # the last step's arrays, for ``sync``
+        self._synced = np.ones(n, bool)
 
     def _bad_count(self) -> int:
         a, b, c = self._warnings
@@ -144,7 +169,8 @@ class BatchWorld:
 
     def load(self, i: int, sim: FleetSim) -> None:
         """Put lane ``i``'s freshly reset simulator ``sim`` into the world (its UAV's state, commands,
-        motor states and masses); from now on the world flies it."""
+        motor states and masses); from now on the world flies it, and its controller's integral state,
+        material, deposition state and tool-axis sums are rows of the world's arrays."""
         if sim.model.nq != len(self._lq) or sim.n != 1:
             raise ValueError(f"lane {i}: the simulator must hold one UAV laid out as the world's")
         ld, d = sim.data, self.data
@@ -158,6 +184,24 @@ class BatchWorld:
         self._copy_masses(i, sim)
         self.origin[i] = self.tick - sim.tick
         self.sims[i] = sim
+        sl = slice(i, i + 1)
+        ctrl = sim.controller
+        self._integral[i], self._saturated[i] = ctrl.integral[0], ctrl._last_saturated[0]
+        ctrl.integral, ctrl._last_saturated = self._integral[sl], self._saturated[sl]
+        self.material[i], self.extruded[i] = sim.material[0], sim.extruded[0]
+        sim.material, sim.extruded = self.material[sl], self.extruded[sl]
+        dep = sim.deposition
+        for f, view in self._dep.items():
+            view[i] = getattr(dep, f)[0]
+            setattr(dep, f, view[sl])
+        for view, name in zip(self._axis, ("axis_sq", "axis_count", "axis_max")):
+            view[i] = getattr(sim, name)[0]
+            setattr(sim, name, view[sl])
+        tank = sim.tank
+        self._tank_last[i], self._tank_ipk[i], self._capacity[i] = tank._last[0], tank._inertia_per_kg[0], \
+            tank.capacity[0]
+        self._dirty.add(i)
+        self._synced[i] = True
 
     def _copy_masses(self, i: int, sim: FleetSim) -> None:
         lm, m = sim.model, self.model
@@ -167,24 +211,55 @@ class BatchWorld:
             getattr(m, f)[self._bv[i]] = getattr(lm, f)[self._lv]
         for f in _ACT_FIELDS:
             getattr(m, f)[self._bu[i]] = getattr(lm, f)[self._lu]
-        self._tank_mass[i] = lm.body_mass[self._tank]
         self._constants[i] = sim.tank._last
+        self._tank_last[i] = sim.tank._last[0]
 
-    def _track_block(self, sims: list[FleetSim]) -> np.ndarray:
-        """The lanes' mission track rows (N, TRACK_WIDTH) moved into the world's pool and tick."""
-        out = np.empty((self.n, TRACK_WIDTH), dtype=np.int64)
-        for i, s in enumerate(sims):
-            ms = s.mission
-            cid = int(ms.chunk[0])
-            row = ms.track[0]
-            rel = int(row[TRACK_OFFSET]) - ms.print_offset.get(cid, -1)
-            if cid not in self._pool_offset or rel < 0 or rel + int(row[TRACK_LENGTH]) > self._track_len[cid]:
-                raise RuntimeError(f"lane {i} is not on a print track (chunk {cid}): the batch flies printing"
-                                   " UAVs only")
-            out[i, TRACK_OFFSET] = self._pool_offset[cid] + rel
-            out[i, TRACK_START] = row[TRACK_START] + self.origin[i]
-            out[i, TRACK_LENGTH] = row[TRACK_LENGTH]
-        return out
+    def _take_lane(self, i: int, s: FleetSim) -> None:
+        """Lane ``i``'s state, measured state, wind, chunk and print track from its simulator (after a
+        load, or after its simulator's own code has run for a step)."""
+        ms = s.mission
+        cid = int(ms.chunk[0])
+        row = ms.track[0]
+        rel = int(row[TRACK_OFFSET]) - ms.print_offset.get(cid, -1)
+        if cid not in self._pool_offset or rel < 0 or rel + int(row[TRACK_LENGTH]) > self._track_len[cid]:
+            raise RuntimeError(f"lane {i} is not on a print track (chunk {cid}): the batch flies printing UAVs only")
+        self.track[i, TRACK_OFFSET] = self._pool_offset[cid] + rel
+        self.track[i, TRACK_START] = row[TRACK_START] + self.origin[i]
+        self.track[i, TRACK_LENGTH] = row[TRACK_LENGTH]
+        st = self.state[i]
+        st[S_POS], st[S_VEL], st[S_OMEGA], st[S_QUAT] = s.pos[0], s.vel[0], s.omega[0], s.quat[0]
+        st[S_ROT], st[S_ARM], st[S_ARM_RATE], st[S_NOZZLE] = s.rot[0].ravel(), s.arm_angle[0], s.arm_rate[0], \
+            s.nozzle[0]
+        for mine, lane in zip(self.measured, s.measured):
+            mine[i] = lane[0]
+        self._wind[i] = s.wind.field()[0]
+        self._gusty[i] = bool(s._drag and s.wind.enabled_gusts)
+        self._chunk[i] = cid
+
+    def sync(self, i: int) -> None:
+        """Give lane ``i``'s simulator the flown state of the last step (its state and measured state,
+        reference rows, and its MuJoCo mirror's ``qpos``/``qvel``, NaN where MuJoCo reset the world):
+        done for the lanes whose step runs their simulator's own code, and for the others on demand
+        (the end of an episode, rendering)."""
+        if self._synced[i] or self._last is None:
+            return
+        st, rot, mo, rows, bad = self._last
+        s, sl = self.sims[i], slice(i, i + 1)
+        s.pos, s.vel, s.omega, s.quat = st[sl, S_POS], st[sl, S_VEL], st[sl, S_OMEGA], st[sl, S_QUAT]
+        s.rot = rot[sl]
+        s.arm_angle, s.arm_rate, s.nozzle = st[sl, S_ARM], st[sl, S_ARM_RATE], st[sl, S_NOZZLE]
+        if mo is None:
+            s.measured = Measured(s.pos, s.vel, s.rot, s.omega, s.arm_angle, s.arm_rate, s.nozzle)
+        else:
+            s.measured = Measured(mo[sl, M_POS], mo[sl, M_VEL], mo[sl, M_ROT].reshape(1, 3, 3), mo[sl, M_OMEGA],
+                                  mo[sl, M_ARM], mo[sl, M_ARM_RATE], mo[sl, M_NOZZLE])
+        s.last_rows = rows[sl]
+        if bad:  # MuJoCo has reset the whole data: no lane's state is its own any more
+            s.data.qpos[self._lq] = np.nan
+        else:
+            s.data.qpos[self._lq] = self.data.qpos[self._bq[i]] - self._q_off[i]
+        s.data.qvel[self._lv] = self.data.qvel[self._bv[i]]
+        self._synced[i] = True
 
     def step(self, residual: np.ndarray | None) -> list[dict]:
         """Advance every lane one policy step with the residual block (N, RES_WIDTH) (None: zero), as
@@ -205,45 +280,50 @@ class BatchWorld:
         if masks[MASK_PINNED].any():
             raise RuntimeError(f"lanes {np.flatnonzero(masks[MASK_PINNED]).tolist()} are docked, finished or"
                                " failed: the batch flies printing UAVs only")
+        for i in sorted(self._dirty):
+            self._take_lane(i, sims[i])
+        self._dirty.clear()
         printing = masks[MASK_PRINTING]
-        self.track = track = self._track_block(sims)
+        track = self.track
+        st = self.state
         nozzles = np.empty((k_ticks + 1, n, 3))
-        nozzles[0] = np.concatenate([s.nozzle for s in sims])
+        nozzles[0] = st[:, S_NOZZLE]
         vol = np.zeros((k_ticks, n))
         chunk = np.empty((k_ticks, n), dtype=np.int64)
-        chunk[:] = np.concatenate([s.mission.chunk for s in sims])
+        chunk[:] = self._chunk
         ref_s = np.empty((k_ticks, n))
-        t0 = [s.time for s in sims]
+        t_step = self._t_step
+        P, sources = self._P, self._P_source
+        for i, s in enumerate(sims):
+            t_step[i] = s.time
+            packed = s.controller._packed
+            if packed is not sources[i]:  # new vehicle parameters (the payload's mass model)
+                P[i], sources[i] = packed[0], packed
         if residual is None:
             residual = np.zeros((n, RES_WIDTH))
-        laws = [s.controller.kernel_arguments() for s in sims]
-        P = np.concatenate([a[0] for a in laws])
-        integral = np.concatenate([a[2] for a in laws])
-        saturated = np.concatenate([a[3] for a in laws])
-        law = (P, laws[0][1], integral, saturated)  # the gains come from the shared flight config
+        law = (P, self._gains, self._integral, self._saturated)
         mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
         scalars = np.empty(SC_WIDTH)
         scalars[SC_TILT], scalars[SC_DT] = float(s0._tilt), dt
         # a lane without drag has a calm wind and no drag area, so its k_drag is 0 as well
         scalars[SC_K_DRAG] = s0._k_drag if not self._aero else 0.0  # with the shared air, aero_tick applies it
         scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = s0._arm_scalars
-        gusty = [i for i, s in enumerate(sims) if s._drag and s.wind.enabled_gusts]
-        wind = np.concatenate([s.wind.field() for s in sims])
-        material = np.concatenate([s.material for s in sims])
-        meas = [s.measured for s in sims]
-        measured = (np.concatenate([x.position for x in meas]), np.concatenate([x.velocity for x in meas]),
-                    np.concatenate([x.rotation for x in meas]), np.concatenate([x.angular_velocity for x in meas]))
-        true_vel = np.concatenate([s.vel for s in sims])
+        gusty = np.flatnonzero(self._gusty).tolist()
+        wind = self._wind
+        material = self.material
+        meas = self.measured
+        measured = (meas.position, meas.velocity, meas.rotation, meas.angular_velocity)
+        rot = st[:, S_ROT].reshape(n, 3, 3)
+        true_vel = st[:, S_VEL]
         if self._aero:  # the true state (world frame) that the shared air acts on
-            air_pos = np.concatenate([s.pos for s in sims]) + self.offsets
-            air_rot, air_omega = np.concatenate([s.rot for s in sims]), np.concatenate([s.omega for s in sims])
-            air_arm = np.concatenate([s.arm_angle for s in sims])
-            air_arm_rate = np.concatenate([s.arm_rate for s in sims])
+            air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
+            air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
         noisy = s0.noise.enabled
         arm_cfg = s0.config.fleet.arm
         pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
         pins = (pin_q, pin_v, pin_arm_q, pin_arm_v)
         pool = self.pool.data
+        mo = None
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))
@@ -279,47 +359,10 @@ class BatchWorld:
                             float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle), mo)
                 measured = (mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA])
             else:
-                mo = None
                 measured = (st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA])
+        self._wind = wind
         bad = self._bad_count() != self._bad
         self._bad = self._bad_count()
-        qpos = d.qpos[self._bq] - self._q_off
-        qvel = d.qvel[self._bv]
-        if bad:  # MuJoCo has reset the whole data: no lane's state is its own any more
-            qpos[:] = np.nan
-        for i, s in enumerate(sims):
-            sl = slice(i, i + 1)
-            s.tick += k_ticks
-            s.time = s.tick * s.dt
-            s.pos, s.vel, s.omega, s.quat = st[sl, S_POS], st[sl, S_VEL], st[sl, S_OMEGA], st[sl, S_QUAT]
-            s.rot = rot[sl]
-            s.arm_angle, s.arm_rate, s.nozzle = st[sl, S_ARM], st[sl, S_ARM_RATE], st[sl, S_NOZZLE]
-            if mo is None:
-                s.measured = Measured(s.pos, s.vel, s.rot, s.omega, s.arm_angle, s.arm_rate, s.nozzle)
-            else:
-                s.measured = Measured(mo[sl, M_POS], mo[sl, M_VEL], mo[sl, M_ROT].reshape(1, 3, 3), mo[sl, M_OMEGA],
-                                      mo[sl, M_ARM], mo[sl, M_ARM_RATE], mo[sl, M_NOZZLE])
-            s.last_rows = rows[sl]
-            s.data.qpos[self._lq] = qpos[i]
-            s.data.qvel[self._lv] = qvel[i]
-            a = laws[i]
-            a[0][:] = P[sl]
-            a[2][:] = integral[sl]
-            a[3][:] = saturated[sl]
-        self._score_axis(printing, rows, rot, st[:, S_ARM])
-        reports = []
-        for i, s in enumerate(sims):
-            lane = slice(i, i + 1)
-            reports.append(s._after_step(np.ascontiguousarray(nozzles[:, lane]), np.ascontiguousarray(vol[:, lane]),
-                                         np.ascontiguousarray(chunk[:, lane]), t0[i], bool(printing[i]),
-                                         np.ascontiguousarray(ref_s[:, lane])))
-            lm = s.model
-            if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
-                self._copy_masses(i, s)
-            elif lm.body_mass[self._tank] != self._tank_mass[i]:  # the payload changed its tank
-                wt = self._world_tank[i]
-                m.body_mass[wt] = self._tank_mass[i] = lm.body_mass[self._tank]
-                m.body_inertia[wt] = lm.body_inertia[self._tank]
         self.state = st
         if mo is None:
             self.measured = Measured(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE],
@@ -327,7 +370,86 @@ class BatchWorld:
         else:
             self.measured = Measured(mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA],
                                      mo[:, M_ARM], mo[:, M_ARM_RATE], mo[:, M_NOZZLE])
+        self._last = (st, rot, mo, rows, bad)
+        self._synced[:] = False
+        for s in sims:
+            s.tick += k_ticks
+            s.time = s.tick * s.dt
+        score_axis(printing, rows, rot, st[:, S_ARM], EXTRUDING, TOOL_AXIS.start, *self._axis)
+        return self._after_steps(nozzles, vol, chunk, ref_s, bad)
+
+    def _after_steps(self, nozzles: np.ndarray, vol: np.ndarray, chunk: np.ndarray, ref_s: np.ndarray,
+                     bad: bool) -> list[dict]:
+        """Each lane's ``FleetSim._after_step`` (every lane prints): the beads of all lanes in one compiled
+        call, the material and the tanks at once, and the failure checks and the mission's update
+        through the lane's own code on the steps where it has something to do (a failure check is
+        due, a track ended, a state is not finite); each lane's step report."""
+        sims, n = self.sims, self.n
+        s0 = sims[0]
+        dep = self._dep
+        beads = lay_lanes(nozzles, vol, chunk, ref_s, self._t_step, s0.dt, s0.deposition.spacing, dep["arc"],
+                          dep["pending"], dep["last_pos"], dep["last_time"], dep["last_chunk"], dep["last_ref"],
+                          dep["extruding"])
+        counts = beads[-1]
+        if counts[0] < 0:
+            raise ValueError("extruded volumes must be finite and >= 0")
+        ends = np.cumsum(counts[1:])
+        idle = ~dep["extruding"] & ~(dep["pending"] > 0)
+        # each lane's vol.sum(axis=0) over its own (K, 1) block: below 8 ticks numpy adds in order either way
+        used = vol.sum(axis=0) if len(vol) < 8 else np.array([np.ascontiguousarray(vol[:, i:i + 1]).sum(axis=0)[0]
+                                                              for i in range(n)])
+        np.maximum(self.material - used, 0.0, out=self.material)
+        self.extruded += used
+        payload = self._tanks(used) if s0.config.scenario.payload_mass_falls else ()
+        finite = not bad and all_finite(self.data.qpos, self.data.qvel)
+        rows = self._last[3]
+        due = (self.tick - self.track[:, TRACK_START] >= self.track[:, TRACK_LENGTH] - 1).tolist()
+        reports = []
+        for i, s in enumerate(sims):
+            d = s.deposition
+            d._idle = bool(idle[i])
+            new = _NONE
+            a, b = (int(ends[i - 1]) if i else 0), int(ends[i])
+            if b > a:
+                start = d.count
+                d._append(beads[0][a:b], beads[1][a:b], beads[2][a:b], beads[3][a:b], np.zeros(b - a, np.int64),
+                          beads[4][a:b])
+                new = np.arange(start, d.count)
+                s.last_rows = rows[i:i + 1]
+                s._settle(new)
+            if i in payload:
+                s.payload.update(s.material, s.time)
+                if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
+                    self._copy_masses(i, s)
+            if finite and not due[i] and (s._steps + 1) % s.failure_every and not s.falling[0]:
+                s._steps += 1  # all that _after_deposit does on such a step
+                reports.append({"beads": new, "failed": _NONE, "abandoned": [], "events": []})
+            else:
+                self.sync(i)
+                report = s._after_deposit(new)
+                reports.append(report)
+                if report["events"] or len(report["failed"]) or s.nan_reason:
+                    self._dirty.add(i)
         return reports
+
+    def _tanks(self, used: np.ndarray) -> set[int]:
+        """The tanks of every lane that used material, as each lane's ``PayloadFollower.update`` sets
+        them, written into the world's model at once; the lanes whose own update must run (a tank
+        changed enough for ``mj_setConst``, or its controller's mass model is due)."""
+        on = used != 0  # ``used.any()`` per lane (NaN too)
+        mass = np.empty(self.n)
+        empty, density, fraction = self.sims[0].tank._constants
+        status = tank_masses(self.material, self._capacity, empty, density, self._tank_ipk, self.model.body_mass,
+                             self.model.body_inertia, self._world_tank, self._tank_last, fraction, mass)
+        if status < 0:  # a lane's own update names the problem
+            return set(np.flatnonzero(on).tolist())
+        refresh = np.abs(mass - self._tank_last) - fraction * self._tank_last > 0  # tank_masses' test, per lane
+        due = np.array([s.time for s in self.sims]) >= np.array([s.payload._next for s in self.sims]) - 1e-12
+        return set(np.flatnonzero(on & (refresh | due)).tolist())
+
+    def uav_position(self, i: int) -> np.ndarray:
+        """Lane ``i``'s UAV position in the world (its own frame plus its offset), m."""
+        return self.data.qpos[self._bq[i][:3]].copy()
 
     def reference_rows(self) -> np.ndarray:
         """Every lane's reference row (N, width) now on the print track it flew this step, one gather
@@ -342,20 +464,63 @@ class BatchWorld:
         gather_columns_ahead(self.pool.data, self.track, self.tick, ahead, NOZZLE.start, out)
         return out
 
-    def _score_axis(self, printing: np.ndarray, rows: np.ndarray, rot: np.ndarray, arm: np.ndarray) -> None:
-        """:meth:`FleetSim._score_axis` of every lane at once (the same per-UAV arithmetic)."""
-        on = printing & (rows[:, EXTRUDING] > 0.5)
-        if not on.any():
-            return
-        flown = tool_axis(rot[on], arm[on])
-        planned = rows[on][:, TOOL_AXIS]
-        err = axis_angle_deg(flown, planned / np.linalg.norm(planned, axis=1, keepdims=True))
-        for e, i in zip(err, np.flatnonzero(on)):
-            s = self.sims[i]
-            s.axis_sq[0] += e ** 2
-            s.axis_count[0] += 1
-            s.axis_max[0] = np.maximum(s.axis_max[0], e)
 
-    def uav_position(self, i: int) -> np.ndarray:
-        """Lane ``i``'s UAV position in the world (its own frame plus its offset), m."""
-        return self.data.qpos[self._bq[i][:3]].copy()
+_NONE = np.zeros(0, dtype=np.int64)
+
+#: a deposition's per-UAV state that the world keeps for every lane (name, shape per lane, dtype)
+_DEP_STATE = (("arc", (), np.float64), ("pending", (), np.float64), ("last_pos", (3,), np.float64),
+              ("last_time", (), np.float64), ("last_chunk", (), np.int64), ("last_ref", (), np.float64),
+              ("extruding", (), np.bool_))
+
+
+@njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], float64[:], int64[:]))(float64[:, :, :],"
+      " float64[:, :], int64[:, :], float64[:, :], float64[:], float64, float64, float64[:], float64[:],"
+      " float64[:, :], float64[:], int64[:], float64[:], boolean[:])", cache=True, nogil=True)
+def lay_lanes(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, last_pos, last_time,  # noqa: ANN001, ANN201
+              last_chunk, last_ref, extruding):  # noqa: ANN001
+    """Each lane's :meth:`Deposition.deposit <aerial_print_env.sim.deposition.Deposition.deposit>` of
+    one UAV (K+1, N, 3 nozzles; K, N volumes, chunks, refs; ``t0`` (N,) each lane's time): its own
+    :func:`~aerial_print_env.sim.deposition.lay_beads` call when material flows, the pending flush of
+    a stopped extruder when none does; the per-lane state (N,) updated in place. Returns the beads
+    (centre, volume, time, chunk, ref; lane by lane) and the count per lane after a leading status
+    (-1: a volume below 0 or not finite)."""
+    k, n = extruded.shape
+    parts = []
+    counts = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        col = extruded[:, i:i + 1]
+        flow = extrusion_state(col)
+        if flow < 0:
+            counts[0] = -1
+            break
+        if flow == 0:  # Deposition._flush_stopped: the material still pending, where extrusion ended
+            if pending[i] > 0:
+                c = np.empty((1, 3))
+                c[0] = last_pos[i]
+                parts.append((c, np.array([pending[i]]), np.array([last_time[i]]), np.array([last_chunk[i]]),
+                              np.array([last_ref[i]])))
+                pending[i] = 0.0
+                counts[i + 1] = 1
+            extruding[i] = False
+            continue
+        (centre, vol, when, bead_chunk, _, bead_ref, new_arc, new_pending, lp, lt, lc, lr, ext) = lay_beads(
+            positions[:, i:i + 1], col, chunk[:, i:i + 1], ref[:, i:i + 1], t0[i], dt, spacing, arc[i:i + 1],
+            pending[i:i + 1], last_pos[i:i + 1], last_time[i:i + 1], last_chunk[i:i + 1], last_ref[i:i + 1])
+        arc[i], pending[i], last_time[i], last_chunk[i], last_ref[i], extruding[i] = new_arc[0], new_pending[0], \
+            lt[0], lc[0], lr[0], ext[0]
+        last_pos[i] = lp[0]
+        if len(vol):
+            parts.append((centre, vol, when, bead_chunk, bead_ref))
+            counts[i + 1] = len(vol)
+    total = 0
+    for p in parts:
+        total += len(p[1])
+    centre = np.empty((total, 3))
+    volume, when, bead_chunk, bead_ref = np.empty(total), np.empty(total), np.empty(total, np.int64), np.empty(total)
+    m = 0
+    for p in parts:
+        c = len(p[1])
+        centre[m:m + c] = p[0]
+        volume[m:m + c], when[m:m + c], bead_chunk[m:m + c], bead_ref[m:m + c] = p[1], p[2], p[3], p[4]
+        m += c
+    return centre, volume, when, bead_chunk, bead_ref, counts

@@ -473,6 +473,11 @@ class FleetSim:
             self.extruded += used
         if used is not None and self.config.scenario.payload_mass_falls and used.any():
             self.payload.update(self.material, self.time)
+        return self._after_deposit(new)
+
+    def _after_deposit(self, new: np.ndarray) -> dict:
+        """The rest of a step once its beads ``new`` are laid and the tanks follow: failures, wrecks,
+        the mission's next phases; the step's report (the batched world calls it for lanes that need it)."""
         # failures of the UAVs in flight; MuJoCo resets the data itself when qpos, qvel or qacc go
         # bad, so its warning counters tell too
         bad = self._bad_count()

@@ -70,6 +70,7 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None) -> tup
                 assert vi["final_info"]["metrics"]["beads"][i] == info["metrics"]["beads"]
                 o, info = e.reset()
             else:
+                venv.world.sync(i)  # a lane's simulator holds the flown state once synced
                 lane = venv.envs[i].sim
                 for name in ("pos", "vel", "nozzle", "omega"):
                     state_diff = max(state_diff, float(np.abs(getattr(lane, name) - getattr(e.sim, name)).max()))
