@@ -33,7 +33,9 @@ from numba import njit
 
 from ..flight.kernel import OUT_WIDTH
 from .aero import AE_DOWNWASH, POINTS, aero_scalars, aero_tick, arm_bodies
-from .disturbances import M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, MEASURED_WIDTH, noisy_state
+from .disturbances import gust_step
+from .disturbances import (M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M_VEL, MEASURED_WIDTH, NOISE_WIDTH,
+                           noisy_state)
 from .axis_score import score_axis
 from .deposition import extrusion_state, lay_beads
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
@@ -139,8 +141,21 @@ class BatchWorld:
         self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
         self._wind = np.zeros((n, 3))
         self._gusty = np.zeros(n, bool)
-        self._chunk = np.zeros(n, dtype=np.int64)
+        # the gusty lanes' OU states (their winds' ``shared`` and ``own`` view these rows), mean winds
+        # and discretisation factors, stepped for every lane in one call per tick
+        self._gust_shared, self._gust_own, self._gust_mean = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+        self._gust_ab = np.zeros((2, n))
+        self.chunk = np.zeros(n, dtype=np.int64)
         self._t_step = np.zeros(n)
+        # every lane's phase, failure code, time and whether its episode ended on a non-finite state,
+        # and whether it failed, after the last step (a lane's own code changes them only on the steps
+        # it runs: these rows are then taken from it)
+        self.phase = np.zeros(n, dtype=np.int64)
+        self.failure = np.zeros(n, dtype=np.int64)
+        self.time = np.zeros(n)
+        self.nan = np.zeros(n, bool)
+        self.failed = np.zeros(n, bool)
+        self._payload_next = np.zeros(n)
         # the arrays the lanes' own objects view (rows of these): the controllers' packed parameters
         # (copied when replaced), integral and saturation state; material and extruded volume;
         # the depositions' per-UAV state; the tool-axis sums
@@ -232,9 +247,16 @@ class BatchWorld:
             s.nozzle[0]
         for mine, lane in zip(self.measured, s.measured):
             mine[i] = lane[0]
-        self._wind[i] = s.wind.field()[0]
-        self._gusty[i] = bool(s._drag and s.wind.enabled_gusts)
-        self._chunk[i] = cid
+        w = s.wind
+        self._wind[i] = w.field()[0]
+        self.phase[i], self.failure[i], self.nan[i] = s.mission.phase[0], s.failure[0], bool(s.nan_reason)
+        self.time[i], self._payload_next[i] = s.time, s.payload._next
+        self._gusty[i] = bool(s._drag and w.enabled_gusts)
+        if self._gusty[i]:
+            self._gust_shared[i], self._gust_own[i], self._gust_mean[i] = w.shared, w.own[0], w.mean
+            w.shared, w.own = self._gust_shared[i], self._gust_own[i:i + 1]
+            self._gust_ab[:, i] = w.discretisation(s.dt)
+        self.chunk[i] = cid
 
     def sync(self, i: int) -> None:
         """Give lane ``i``'s simulator the flown state of the last step (its state and measured state,
@@ -254,6 +276,8 @@ class BatchWorld:
             s.measured = Measured(mo[sl, M_POS], mo[sl, M_VEL], mo[sl, M_ROT].reshape(1, 3, 3), mo[sl, M_OMEGA],
                                   mo[sl, M_ARM], mo[sl, M_ARM_RATE], mo[sl, M_NOZZLE])
         s.last_rows = rows[sl]
+        if self._gusty[i]:
+            s.wind._velocity = self._wind[sl].copy()
         if bad:  # MuJoCo has reset the whole data: no lane's state is its own any more
             s.data.qpos[self._lq] = np.nan
         else:
@@ -267,22 +291,20 @@ class BatchWorld:
         sims = self.sims
         if any(s is None for s in sims):
             raise RuntimeError("every lane must be loaded before the world steps")
-        for i, s in enumerate(sims):
-            if s.nan_reason:
-                raise RuntimeError(f"lane {i}: the episode has ended ({s.nan_reason}); reset it")
         n, s0 = self.n, sims[0]
         k_ticks, dt = s0.ticks_per_step, s0.dt
         d, m = self.data, self.model
-        phase = np.concatenate([s.mission.phase for s in sims])
-        failure = np.concatenate([s.failure for s in sims])
-        masks = np.empty((MASKS, n), dtype=bool)
-        step_masks(phase, failure, _DOCKED, _FINISHED, _PRINT, masks)
-        if masks[MASK_PINNED].any():
-            raise RuntimeError(f"lanes {np.flatnonzero(masks[MASK_PINNED]).tolist()} are docked, finished or"
-                               " failed: the batch flies printing UAVs only")
         for i in sorted(self._dirty):
             self._take_lane(i, sims[i])
         self._dirty.clear()
+        if self.nan.any():
+            i = int(np.flatnonzero(self.nan)[0])
+            raise RuntimeError(f"lane {i}: the episode has ended ({sims[i].nan_reason}); reset it")
+        masks = np.empty((MASKS, n), dtype=bool)
+        step_masks(self.phase, self.failure, _DOCKED, _FINISHED, _PRINT, masks)
+        if masks[MASK_PINNED].any():
+            raise RuntimeError(f"lanes {np.flatnonzero(masks[MASK_PINNED]).tolist()} are docked, finished or"
+                               " failed: the batch flies printing UAVs only")
         printing = masks[MASK_PRINTING]
         track = self.track
         st = self.state
@@ -290,7 +312,7 @@ class BatchWorld:
         nozzles[0] = st[:, S_NOZZLE]
         vol = np.zeros((k_ticks, n))
         chunk = np.empty((k_ticks, n), dtype=np.int64)
-        chunk[:] = self._chunk
+        chunk[:] = self.chunk
         ref_s = np.empty((k_ticks, n))
         t_step = self._t_step
         P, sources = self._P, self._P_source
@@ -319,19 +341,30 @@ class BatchWorld:
             air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
             air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
         noisy = s0.noise.enabled
+        if noisy:  # every lane's sensor noise of this step's ticks, as each lane's draws would take it
+            noise = np.empty((k_ticks, n, NOISE_WIDTH))
+            for i, s in enumerate(sims):
+                noise[:, i] = s.noise.normals(k_ticks)[:, 0]
+            noise *= s0.noise.std
         arm_cfg = s0.config.fleet.arm
         pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
         pins = (pin_q, pin_v, pin_arm_q, pin_arm_v)
         pool = self.pool.data
         mo = None
+        if gusty:  # each gusty lane's normals of this step's ticks, as its wind would take them
+            gz = np.zeros((k_ticks, n, 2, 3))
+            for i in gusty:
+                gz[:, i] = sims[i].wind.normals(k_ticks)
+            lanes = np.array(gusty, dtype=np.int64)
+            c = s0.config.scenario.wind.gust_shared
+            gust_scalars = (math.sqrt(c), math.sqrt(1.0 - c), np.asarray(s0.wind.std, dtype=np.float64))
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))
             if gusty:
                 wind = wind.copy()
-                for i in gusty:
-                    sims[i].wind.step(dt)
-                    wind[i] = sims[i].wind.field()[0]
+                lanes_gust_step(lanes, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
+                                gust_scalars[0], gust_scalars[1], self._gust_mean, gust_scalars[2], wind)
             control_tick(pool, track, self.tick, residual, measured, law, out, rows, masks, self._actuators, mj,
                          pins, pin_val, wind, true_vel, material, vol, scalars, k)
             if self._aero:
@@ -352,10 +385,9 @@ class BatchWorld:
                 air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
             nozzles[k + 1] = st[:, S_NOZZLE]
             if noisy:
-                z = np.concatenate([s.noise.draw() for s in sims])
                 mo = np.empty((n, MEASURED_WIDTH))
                 noisy_state(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], np.ascontiguousarray(st[:, S_ARM]),
-                            np.ascontiguousarray(st[:, S_ARM_RATE]), z,
+                            np.ascontiguousarray(st[:, S_ARM_RATE]), noise[k],
                             float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle), mo)
                 measured = (mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA])
             else:
@@ -372,9 +404,10 @@ class BatchWorld:
                                      mo[:, M_ARM], mo[:, M_ARM_RATE], mo[:, M_NOZZLE])
         self._last = (st, rot, mo, rows, bad)
         self._synced[:] = False
-        for s in sims:
+        times = self.time
+        for i, s in enumerate(sims):
             s.tick += k_ticks
-            s.time = s.tick * s.dt
+            times[i] = s.time = s.tick * s.dt
         score_axis(printing, rows, rot, st[:, S_ARM], EXTRUDING, TOOL_AXIS.start, *self._axis)
         return self._after_steps(nozzles, vol, chunk, ref_s, bad)
 
@@ -386,6 +419,7 @@ class BatchWorld:
         due, a track ended, a state is not finite); each lane's step report."""
         sims, n = self.sims, self.n
         s0 = sims[0]
+        self.failed[:] = False
         dep = self._dep
         beads = lay_lanes(nozzles, vol, chunk, ref_s, self._t_step, s0.dt, s0.deposition.spacing, dep["arc"],
                           dep["pending"], dep["last_pos"], dep["last_time"], dep["last_chunk"], dep["last_ref"],
@@ -419,6 +453,7 @@ class BatchWorld:
                 s._settle(new)
             if i in payload:
                 s.payload.update(s.material, s.time)
+                self._payload_next[i] = s.payload._next
                 if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
                     self._copy_masses(i, s)
             if finite and not due[i] and (s._steps + 1) % s.failure_every and not s.falling[0]:
@@ -430,6 +465,8 @@ class BatchWorld:
                 reports.append(report)
                 if report["events"] or len(report["failed"]) or s.nan_reason:
                     self._dirty.add(i)
+                    self.phase[i], self.failure[i], self.nan[i] = s.mission.phase[0], s.failure[0], bool(s.nan_reason)
+                    self.failed[i], self.chunk[i] = len(report["failed"]) > 0, s.mission.chunk[0]
         return reports
 
     def _tanks(self, used: np.ndarray) -> set[int]:
@@ -444,7 +481,7 @@ class BatchWorld:
         if status < 0:  # a lane's own update names the problem
             return set(np.flatnonzero(on).tolist())
         refresh = np.abs(mass - self._tank_last) - fraction * self._tank_last > 0  # tank_masses' test, per lane
-        due = np.array([s.time for s in self.sims]) >= np.array([s.payload._next for s in self.sims]) - 1e-12
+        due = self.time >= self._payload_next - 1e-12
         return set(np.flatnonzero(on & (refresh | due)).tolist())
 
     def uav_position(self, i: int) -> np.ndarray:
@@ -471,6 +508,16 @@ _NONE = np.zeros(0, dtype=np.int64)
 _DEP_STATE = (("arc", (), np.float64), ("pending", (), np.float64), ("last_pos", (3,), np.float64),
               ("last_time", (), np.float64), ("last_chunk", (), np.int64), ("last_ref", (), np.float64),
               ("extruding", (), np.bool_))
+
+
+@njit("void(int64[:], float64[:, :], float64[:, :], float64[:, :, :], float64[:], float64[:], float64, float64,"
+      " float64[:, :], float64[:], float64[:, :])", cache=True, nogil=True)
+def lanes_gust_step(lanes, shared, own, z, a, b, c_shared, c_own, mean, std, out):  # noqa: ANN001, ANN201
+    """Each listed lane's :meth:`Wind.step <aerial_print_env.sim.disturbances.Wind.step>` of one UAV:
+    its own :func:`~aerial_print_env.sim.disturbances.gust_step` on its row of the OU states (N, 3),
+    normals ``z`` (N, 2, 3), factors ``a``, ``b`` (N,) and mean wind (N, 3), its gusty wind into ``out``."""
+    for i in lanes:
+        gust_step(shared[i], own[i:i + 1], z[i], a[i], b[i], c_shared, c_own, mean[i], std, out[i:i + 1])
 
 
 @njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], float64[:], int64[:]))(float64[:, :, :],"

@@ -139,19 +139,39 @@ class Wind:
         """Advance the gust processes by ``dt`` seconds (exact discretisation of the OU process)."""
         if not self.enabled_gusts:
             return
-        if self._ab is None or self._ab[0] != dt:  # the discretisation depends only on dt and the mean wind
+        a, b = self.discretisation(dt)
+        z = self._normals()
+        c = self.cfg.gust_shared
+        self._velocity = np.empty((self.n, 3))  # fresh: a caller may keep the previous tick's field
+        gust_step(self.shared, self.own, z, a, b, math.sqrt(c), math.sqrt(1.0 - c), self.mean, self.std,
+                  self._velocity)
+
+    def discretisation(self, dt: float) -> tuple[float, float]:
+        """The OU step's factors (a, b) for a step of ``dt`` s (they depend only on dt and the mean wind)."""
+        if self._ab is None or self._ab[0] != dt:
             a = math.exp(-dt / self.time_constant)
             self._ab = (dt, a, math.sqrt(1.0 - a * a))
-        _, a, b = self._ab
+        return self._ab[1], self._ab[2]
+
+    def _normals(self) -> np.ndarray:
+        """The next step's standard normals (N+1, 3), from the block drawn ahead."""
         if self._next >= len(self._draws):
             self._draws = self.rng.standard_normal((_block_ticks(3 * (self.n + 1)), self.n + 1, 3))
             self._next = 0
         z = self._draws[self._next]
         self._next += 1
-        c = self.cfg.gust_shared
-        self._velocity = np.empty((self.n, 3))  # fresh: a caller may keep the previous tick's field
-        gust_step(self.shared, self.own, z, a, b, math.sqrt(c), math.sqrt(1.0 - c), self.mean, self.std,
-                  self._velocity)
+        return z
+
+    def normals(self, k: int) -> np.ndarray:
+        """The standard normals (k, N+1, 3) of the next ``k`` :meth:`step` calls, taken as they would
+        take them (the batched world steps many one-UAV winds' gusts in one compiled call)."""
+        if self._next + k <= len(self._draws):  # no new block within them
+            self._next += k
+            return self._draws[self._next - k:self._next]
+        out = np.empty((k, self.n + 1, 3))
+        for t in range(k):
+            out[t] = self._normals()
+        return out
 
     def velocity(self) -> np.ndarray:
         """Wind velocity at each UAV, (N, 3) m/s: mean plus unit-variance gusts scaled by gust_std."""
@@ -213,12 +233,26 @@ class SensorNoise:
     def draw(self) -> np.ndarray:
         """The next tick's noise (N, NOISE_WIDTH), scaled: position, velocity, attitude (rotation
         vector), body rates, arm angle, arm rate (columns ``Z_*``)."""
+        return self._normals() * self.std
+
+    def _normals(self) -> np.ndarray:
+        """The next tick's unscaled normals (N, NOISE_WIDTH), from the block drawn ahead."""
         if self._next >= len(self._draws):
             self._draws = self.rng.standard_normal((_block_ticks(NOISE_WIDTH * self.n), self.n, NOISE_WIDTH))
             self._next = 0
-        z = self._draws[self._next] * self.std
         self._next += 1
-        return z
+        return self._draws[self._next - 1]
+
+    def normals(self, k: int) -> np.ndarray:
+        """The unscaled normals (k, N, NOISE_WIDTH) of the next ``k`` :meth:`draw` calls (each is these
+        times ``std``), taken as they would take them (the batched world draws many lanes' at once)."""
+        if self._next + k <= len(self._draws):
+            self._next += k
+            return self._draws[self._next - k:self._next]
+        out = np.empty((k, self.n, NOISE_WIDTH))
+        for t in range(k):
+            out[t] = self._normals()
+        return out
 
     def measure(self, pos: np.ndarray, vel: np.ndarray, rot: np.ndarray, omega: np.ndarray, arm: np.ndarray,
                 arm_rate: np.ndarray, length_to_joint: float, length_to_nozzle: float) -> np.ndarray:

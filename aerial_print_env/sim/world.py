@@ -75,6 +75,7 @@ from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDI
 from .support import SupportMap
 
 _DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
+_NO_FAILURE = int(Failure.NONE)  # (an enum member's lookup costs more than the comparison)
 
 FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
 _BAD_WARNING_IDS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -350,7 +351,7 @@ class FleetSim:
     @property
     def alive(self) -> np.ndarray:
         """UAVs still taking part (not failed)."""
-        return self.failure == Failure.NONE
+        return self.failure == _NO_FAILURE
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, residual_acc: np.ndarray | None = None, residual_pos: np.ndarray | None = None) -> dict:
