@@ -7,9 +7,11 @@ Before timing, every (sub-)env is reset once on each chunk (``options={"chunk": 
 timing holds no one-time building of a sub-env's simulator for a chunk (as in a long training run,
 where that cost is spent in the first episodes), then warmed up for a few steps.
 Timings per wall second and per CPU second of the process (``time.process_time``; less inflated
-on a shared machine); the ratio is to the single env's, per CPU second. Usage::
+on a shared machine); the ratio is to the single env's, per CPU second. All runs are repeated in
+``--repeats`` interleaved rounds and each keeps its fastest (as ``timeit`` does: the least
+disturbed by other work on the machine). Usage::
 
-    python benchmarks/bench_vector.py [--steps 3000] [--sizes 1 4 16 64] [--scenario disturbed]
+    python benchmarks/bench_vector.py [--steps 3000] [--sizes 1 4 16 64] [--scenario disturbed] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -71,19 +73,27 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64])
     ap.add_argument("--scenario", default="disturbed")
     ap.add_argument("--episode-s", type=float, default=4.0, help="simulated seconds per episode")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="rounds of all runs, one after the other; each run's fastest round (least CPU time) is kept")
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):  # one core
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     print(f"scenario {args.scenario}, {args.steps} env steps per run, episodes of {args.episode_s:g} s,"
-          " zero residual actions, one core")
+          f" zero residual actions, one core, fastest of {args.repeats} interleaved rounds")
+    runs = [("single", 1)] + [("batched", n) for n in args.sizes]
+    best: dict[tuple[str, int], tuple[int, float, float]] = {}
+    for _ in range(max(1, args.repeats)):  # interleaved, so that a busy spell of the machine hits every run alike
+        for kind, n in runs:
+            out = time_single(args) if kind == "single" else time_batched(args, n)
+            if (kind, n) not in best or out[2] < best[kind, n][2]:
+                best[kind, n] = out
     print(f"{'env':<12} {'N':>3} {'steps':>6} {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'steps/cpu-s':>11}"
           f" {'x single (cpu)':>14}")
-    steps, wall, cpu = time_single(args)
+    steps, _, cpu = best["single", 1]
     base = steps / cpu
-    print(f"{'single':<12} {1:>3} {steps:>6} {wall:>7.2f} {cpu:>7.2f} {steps / wall:>8.0f} {base:>11.0f} {1.0:>14.2f}")
-    for n in args.sizes:
-        steps, wall, cpu = time_batched(args, n)
-        print(f"{'batched':<12} {n:>3} {steps:>6} {wall:>7.2f} {cpu:>7.2f} {steps / wall:>8.0f} {steps / cpu:>11.0f}"
+    for kind, n in runs:
+        steps, wall, cpu = best[kind, n]
+        print(f"{kind:<12} {n:>3} {steps:>6} {wall:>7.2f} {cpu:>7.2f} {steps / wall:>8.0f} {steps / cpu:>11.0f}"
               f" {steps / cpu / base:>14.2f}")
 
 

@@ -38,6 +38,7 @@ from .disturbances import (M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M
                            noisy_state)
 from .axis_score import score_axis
 from .deposition import extrusion_state, lay_beads
+from .failures import Failure
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
@@ -436,7 +437,7 @@ class BatchWorld:
         self.extruded += used
         payload = self._tanks(used) if s0.config.scenario.payload_mass_falls else ()
         finite = not bad and all_finite(self.data.qpos, self.data.qvel)
-        rows = self._last[3]
+        st, rot, _, rows, _ = self._last
         due = (self.tick - self.track[:, TRACK_START] >= self.track[:, TRACK_LENGTH] - 1).tolist()
         reports = []
         for i, s in enumerate(sims):
@@ -456,7 +457,12 @@ class BatchWorld:
                 self._payload_next[i] = s.payload._next
                 if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
                     self._copy_masses(i, s)
-            if finite and not due[i] and (s._steps + 1) % s.failure_every and not s.falling[0]:
+            quiet = finite and not due[i] and not s.falling[0]
+            if quiet and not (s._steps + 1) % s.failure_every:  # a failure check: screen it here first
+                sl = slice(i, i + 1)
+                code, _ = s._failure_codes(st[sl, S_POS], rot[sl], st[sl, S_NOZZLE], rows[sl])
+                quiet = not (code != _NO_FAILURE).any()
+            if quiet:
                 s._steps += 1  # all that _after_deposit does on such a step
                 reports.append({"beads": new, "failed": _NONE, "abandoned": [], "events": []})
             else:
@@ -503,6 +509,7 @@ class BatchWorld:
 
 
 _NONE = np.zeros(0, dtype=np.int64)
+_NO_FAILURE = int(Failure.NONE)
 
 #: a deposition's per-UAV state that the world keeps for every lane (name, shape per lane, dtype)
 _DEP_STATE = (("arc", (), np.float64), ("pending", (), np.float64), ("last_pos", (3,), np.float64),

@@ -488,12 +488,7 @@ class FleetSim:
         if self.falling.any():
             self._land_wrecks()
         if self._steps % self.failure_every == 0 or not finite:
-            fc = self.failure_config
-            active = self.mission.flying & self.alive
-            hit = np.empty(self.n, dtype=np.int64)
-            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle, active, self.grid,
-                                   nozzle_from_rows(self.last_rows), fc.ground_penetration, fc.ground_drop,
-                                   obstacle=~active, hit=hit)
+            code, hit = self._failure_codes(self.pos, self.rot, self.nozzle, self.last_rows)
             failed_now = np.flatnonzero(code != Failure.NONE)
         else:
             code, failed_now = None, _NONE_FAILED
@@ -519,6 +514,17 @@ class FleetSim:
                 f" (UAV {', '.join(map(str, nan_uavs))})" if len(nan_uavs) else "")
         events = self.mission.update(self.tick, self.time) if not self.nan_reason else []
         return {"beads": new, "failed": failed_now, "abandoned": abandoned, "events": events}
+
+    def _failure_codes(self, pos: np.ndarray, rot: np.ndarray, nozzle: np.ndarray, rows: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """The failure check of the UAVs in flight at this true state and these reference rows: a
+        code per UAV (N,) and whom a HIT_UAV one hit (N,) (the batched world screens its lanes with it)."""
+        fc = self.failure_config
+        active = self.mission.flying & self.alive
+        hit = np.empty(self.n, dtype=np.int64)
+        code = detect_failures(self.shape, fc, pos, rot, nozzle, active, self.grid, nozzle_from_rows(rows),
+                               fc.ground_penetration, fc.ground_drop, obstacle=~active, hit=hit)
+        return code, hit
 
     def _land_wrecks(self) -> None:
         """Falling wrecks that came down on the ground are laid on it (turned over, where they
