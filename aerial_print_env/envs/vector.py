@@ -41,7 +41,7 @@ from .reward import REWARD_TERMS, step_rewards
 from .single import AerialPrintEnv
 
 _PRINT, _NONE = int(Phase.PRINT), int(Failure.NONE)
-_PHASE_NAMES = {int(p): p.name.lower() for p in Phase}
+_PRINTING = Phase.PRINT.name.lower()  # the phase in the info of a lane whose episode goes on
 
 
 class AerialPrintVectorEnv(VectorEnv):
@@ -80,6 +80,7 @@ class AerialPrintVectorEnv(VectorEnv):
         # their observation memory, whose rows the sub-envs' memories view
         n = self.num_envs
         self._s, self._chunk, self._t0 = np.zeros(n), np.zeros(n, np.int64), np.zeros(n)
+        self._cid = np.zeros(n, np.int64)  # each lane's episode chunk
         self._time_limit = first.time_limit
         self.memory = ObservationMemory(n, self.config.env, first.dt, self.config.flight.kx)
         for i, env in enumerate(self.envs):
@@ -100,7 +101,7 @@ class AerialPrintVectorEnv(VectorEnv):
             self._capacity = np.ones(self.num_envs)
         self.world.load(i, sim)
         self._s[i], self._chunk[i] = env.tracker._s[0], env.tracker._chunk[0]
-        self._t0[i], self._capacity[i] = env._t0, sim.capacity[0]
+        self._t0[i], self._capacity[i], self._cid[i] = env._t0, sim.capacity[0], env.cid
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -149,11 +150,8 @@ class AerialPrintVectorEnv(VectorEnv):
         world = self.world
         reports = world.step(residual)
         n, envs, sims = self.num_envs, self.envs, world.sims
-        failed = np.array([len(r["failed"]) > 0 for r in reports])
-        nan = np.array([bool(s.nan_reason) for s in sims])
-        phase = np.concatenate([s.mission.phase for s in sims])
-        terminated = failed | nan | (phase != _PRINT)
-        time_s = np.array([s.time for s in sims])
+        failed, time_s = world.failed.copy(), world.time.copy()
+        terminated = failed | world.nan | (world.phase != _PRINT)
         truncated = ~terminated & (time_s - self._t0 >= self._time_limit - 1e-9)
         ended = np.flatnonzero(terminated | truncated)
         rows = world.reference_rows()
@@ -170,8 +168,8 @@ class AerialPrintVectorEnv(VectorEnv):
                 dep = sims[i].deposition
                 parts.append((dep.centre[b], dep.chunk[b], np.where(dep.uav[b] >= 0, i, -1), dep.volume[b], dep.ref[b]))
             block = tuple(np.concatenate(p) for p in zip(*parts))
-        chunk = np.concatenate([s.mission.chunk for s in sims])
-        alive = np.concatenate([s.failure for s in sims]) == _NONE
+        chunk = world.chunk.copy()
+        alive = world.failure == _NONE
         st = world.state
         rewards, dev, terms = step_rewards(self.config.env, self._w, self._bead_area, self._paths, block, rows,
                                            self._s, chunk, self._chunk, alive, st[:, S_NOZZLE], failed)
@@ -181,7 +179,7 @@ class AerialPrintVectorEnv(VectorEnv):
         ahead = world.reference_nozzle(lookahead_ticks(L, cfg.lookahead_dt, sims[0].dt)) if L else np.zeros((n, 0, 3))
         obs = observations_of(meas, rows, ahead, self._tilt, world.material, self._capacity, cfg, slice(None),
                               self.memory)
-        infos = self._step_infos(phase, time_s, rows, dev, terms)
+        infos = self._step_infos(time_s, rows, dev, terms)
         for i in ended:
             env = envs[i]
             final = env.step_info(float(dev[i]), {k: float(v[i]) for k, v in terms.items()}, True)
@@ -197,17 +195,15 @@ class AerialPrintVectorEnv(VectorEnv):
             self.render()
         return obs, rewards, terminated, truncated, infos
 
-    def _step_infos(self, phase: np.ndarray, time_s: np.ndarray, rows: np.ndarray, dev: np.ndarray,
-                    terms: dict[str, np.ndarray]) -> dict:
-        """The step's infos as Gymnasium's ``_add_info`` would merge each sub-env's (a lane still printing:
-        the single env's keys), built as arrays directly."""
+    def _step_infos(self, time_s: np.ndarray, rows: np.ndarray, dev: np.ndarray, terms: dict[str, np.ndarray]) -> dict:
+        """The step's infos as Gymnasium's ``_add_info`` would merge each sub-env's, built as arrays
+        directly: a lane whose episode goes on is printing and has not failed (an ended lane's keys
+        come from its reset)."""
         n = self.num_envs
         every = np.ones(n, bool)
-        names = np.empty(n, object)
-        names[:] = [_PHASE_NAMES[p] for p in phase.tolist()]
-        failure = np.empty(n, object)
-        failure[:] = ""  # a lane that failed ends, and its info comes from the reset
-        infos = {"phase": names, "chunk": np.array([e.cid for e in self.envs], np.int64), "failure": failure,
+        names, failure = np.empty(n, object), np.empty(n, object)
+        names[:], failure[:] = _PRINTING, ""
+        infos = {"phase": names, "chunk": self._cid.copy(), "failure": failure,
                  "time_s": time_s, "segment": segment_from_rows(rows),
                  "deviation": np.where(np.isfinite(dev), dev, 0.0)}
         for name, value in terms.items():

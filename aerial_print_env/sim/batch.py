@@ -428,8 +428,8 @@ class BatchWorld:
         counts = beads[-1]
         if counts[0] < 0:
             raise ValueError("extruded volumes must be finite and >= 0")
-        ends = np.cumsum(counts[1:])
-        idle = ~dep["extruding"] & ~(dep["pending"] > 0)
+        ends = np.cumsum(counts).tolist()  # lane i's beads: ends[i] to ends[i + 1] (the status counts[0] is 0)
+        idle = (~dep["extruding"] & ~(dep["pending"] > 0)).tolist()
         # each lane's vol.sum(axis=0) over its own (K, 1) block: below 8 ticks numpy adds in order either way
         used = vol.sum(axis=0) if len(vol) < 8 else np.array([np.ascontiguousarray(vol[:, i:i + 1]).sum(axis=0)[0]
                                                               for i in range(n)])
@@ -442,9 +442,9 @@ class BatchWorld:
         reports = []
         for i, s in enumerate(sims):
             d = s.deposition
-            d._idle = bool(idle[i])
+            d._idle = idle[i]
             new = _NONE
-            a, b = (int(ends[i - 1]) if i else 0), int(ends[i])
+            a, b = ends[i], ends[i + 1]
             if b > a:
                 start = d.count
                 d._append(beads[0][a:b], beads[1][a:b], beads[2][a:b], beads[3][a:b], np.zeros(b - a, np.int64),
