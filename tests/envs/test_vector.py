@@ -45,11 +45,11 @@ def test_make_vec_gives_the_batched_env(kwargs) -> None:
     assert min(gaps) >= 100.0 - 1e-9
 
 
-def _run(kwargs, scenario: str, steps: int, spacing: float | None = None) -> tuple[float, float, int, float]:
-    """Step the batched env and N single envs with the same seeds and actions; the largest
-    observation difference beyond the allowance, the largest difference of the float64 state and
-    rewards, the number of episode ends, and the largest observation difference."""
-    kw = kwargs(max_episode_s=0.6, start="segment")
+def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, **env) -> tuple[float, float, int, float]:
+    """Step the batched env and N single envs with the same seeds and actions (``env``: more env
+    settings); the largest observation difference beyond the allowance, the largest difference of
+    the float64 state and rewards, the number of episode ends, and the largest observation difference."""
+    kw = kwargs(max_episode_s=0.6, start="segment", **env)
     venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario, **kw)
     singles = [AerialPrintEnv(scenario=scenario, **kw) for _ in range(N)]
     acts = np.random.default_rng(1).uniform(-0.3, 0.3, (steps, N, 6)).astype(np.float32)
@@ -92,6 +92,14 @@ def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
     _, state_diff, ends, obs_diff = _run(kwargs, scenario, 150)
     assert ends >= N  # every sub-env went through at least one autoreset
     assert state_diff == 0.0 and obs_diff == 0.0
+
+
+def test_memory_fields_are_the_single_envs(kwargs) -> None:
+    """The observation's memory (filtered nozzle error from the commanded reference, previous action),
+    folded for all lanes at once, is each single env's, bit for bit."""
+    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, error_filter_s=0.2, observe_previous_action=True,
+                                         error_filter_reference="commanded")
+    assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
 def test_spaced_lanes_are_the_single_env_to_1e_9(kwargs) -> None:

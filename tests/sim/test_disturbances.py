@@ -155,3 +155,21 @@ def test_the_arm_rate_is_measured_with_its_own_noise() -> None:
     from aerial_print_env.config import load_config
 
     assert load_config("noisy").scenario.noise.arm_rate_std > 0
+
+
+def test_normals_take_what_successive_steps_and_draws_take() -> None:
+    """``Wind.normals(k)`` and ``SensorNoise.normals(k)`` (the batched world's) consume the seeded draws
+    exactly as k steps or draws would, across the blocks drawn ahead."""
+    cfg = WindConfig(gust_model="ou", gust_std=(1.0, 0.5, 0.2))
+    a, b = Wind(cfg, 1, np.random.default_rng(3)), Wind(cfg, 1, np.random.default_rng(3))
+    noise = NoiseConfig(position_std=0.01, velocity_std=0.02, attitude_std=0.003, angular_velocity_std=0.01,
+                        arm_angle_std=0.002, arm_rate_std=0.01)
+    na, nb = SensorNoise(noise, 1, np.random.default_rng(4)), SensorNoise(noise, 1, np.random.default_rng(4))
+    for k in [3, 7, 1, 500, 2, 1000, 5]:  # past the block ends
+        mine = a.normals(k)
+        theirs = np.stack([b._normals() for _ in range(k)])
+        np.testing.assert_array_equal(mine, theirs)
+        np.testing.assert_array_equal(na.normals(k) * na.std, np.stack([nb.draw() for _ in range(k)]))
+    a.step(0.01)
+    b.step(0.01)
+    np.testing.assert_array_equal(a.velocity(), b.velocity())
