@@ -11,6 +11,13 @@ one place, ``env_spacing`` 0 m, the default; each is read in its own frame; wind
 noise come from each sub-env's own generator), so sub-env i's trajectory is the
 single env's for the same seed (``tests/envs/test_vector.py``: bit for bit; to 1e-9 with a spacing).
 
+A step does what each sub-env's ``after_sim_step`` does for all lanes at once, with the same
+per-lane arithmetic: one fold of the observation memory (the sub-envs' memories view its rows), one
+reward call (:func:`~aerial_print_env.envs.reward.step_rewards`, every lane's beads scored together),
+one observation block (:func:`~aerial_print_env.envs.observation.observations_of`) and the infos
+built as Gymnasium's arrays; only a lane whose episode ends goes through its sub-env (its final
+observation, its info with the episode's metrics, its reset).
+
 Autoreset: ``AutoresetMode.SAME_STEP`` (``metadata["autoreset_mode"]``), as Stable-Baselines3
 expects: a sub-env whose episode ends is reset within the same ``step``; the returned observation
 is the new episode's first, and ``info["final_obs"]`` / ``info["final_info"]`` (masks

@@ -3,11 +3,24 @@
 Each *lane* is an ordinary one-UAV :class:`~aerial_print_env.sim.world.FleetSim` (its mission,
 deposition, part grid, support map, failures, controller, wind and sensor noise, each with its own
 generator), but its UAV flies as UAV ``i`` of one shared model, and all lanes' controller ticks run
-as one :func:`~aerial_print_env.sim.tick.control_tick` call and one ``mj_step`` per tick. The
-lane keeps its own (tiny) MuJoCo model and data as the mirror of its UAV: :meth:`BatchWorld.load`
-copies a freshly reset lane into the world, and every step copies the UAV's ``qpos``/``qvel`` back
-(so its finiteness check, failure poses and rendering see the flown state) and the world its tank
-masses (and the constants ``mj_setConst`` derives from them).
+as one :func:`~aerial_print_env.sim.tick.control_tick` call and one ``mj_step`` per tick.
+:meth:`BatchWorld.load` copies a freshly reset lane into the world (its UAV's state, commands, motor
+states, masses and the constants ``mj_setConst`` derives from them).
+
+The world's arrays are the source of truth between steps: the lanes' true and measured state, print
+tracks, winds, phases, failures and times (N rows each), and the state that the lane's own objects
+keep is a row of a world array that they view (the controller's integral and saturation state, the
+material and extruded volume, the deposition's per-UAV state, the tool-axis sums, the gusts' OU
+states), so that nothing is gathered or scattered per lane in a step. After the ticks, one compiled
+call lays every lane's beads (:func:`lay_lanes`, each lane's own ``lay_beads``) and one the tanks
+(the tank body's mass into the world, the lane's own ``PayloadFollower`` only when ``mj_setConst``
+or its controller's mass model is due); a lane's own code then runs only on the steps where it has
+something to do: its beads settle, its failure check is due (screened first with its own
+``FleetSim._failure_codes`` on the world's arrays; ``_after_deposit`` runs if a UAV fails), its
+print track ends, or a state is not finite. A lane's simulator (its state attributes, reference
+rows and the ``qpos``/``qvel`` of its own tiny MuJoCo model) holds the flown state once synced
+(:meth:`BatchWorld.sync`): for the steps its own code runs, and on demand (an episode's end,
+rendering).
 
 Independence: contacts are off, and UAV ``i`` flies at ``offsets[i]`` (a horizontal grid
 ``spacing`` m apart) in the world but in its lane's own frame everywhere else (the state is read
