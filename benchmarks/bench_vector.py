@@ -7,11 +7,13 @@ Before timing, every (sub-)env is reset once on each chunk (``options={"chunk": 
 timing holds no one-time building of a sub-env's simulator for a chunk (as in a long training run,
 where that cost is spent in the first episodes), then warmed up for a few steps.
 Timings per wall second and per CPU second of the process (``time.process_time``; less inflated
-on a shared machine); the ratio is to the single env's, per CPU second. All runs are repeated in
+on a shared machine); the ratio is to the single env's, per CPU second; ``us/step`` is CPU
+microseconds per env step, ``mj_step us/step`` the share of it that MuJoCo's ``mj_step`` of the
+batched world takes alone (timed apart, on a copy of the world's data). All runs are repeated in
 ``--repeats`` interleaved rounds and each keeps its fastest (as ``timeit`` does: the least
 disturbed by other work on the machine). Usage::
 
-    python benchmarks/bench_vector.py [--steps 3000] [--sizes 1 4 16 64] [--scenario disturbed] [--repeats 3]
+    python benchmarks/bench_vector.py [--steps 3000] [--sizes 1 4 16 64] [--scenario disturbed] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import argparse
 import os
 import time
 
+import mujoco
 import numpy as np
 
 from aerial_print_env.envs.single import AerialPrintEnv
@@ -53,7 +56,7 @@ def time_single(args: argparse.Namespace) -> tuple[int, float, float]:
     return args.steps, time.perf_counter() - t0, time.process_time() - c0
 
 
-def time_batched(args: argparse.Namespace, n: int) -> tuple[int, float, float]:
+def time_batched(args: argparse.Namespace, n: int) -> tuple[int, float, float, float]:
     env = AerialPrintVectorEnv(n, **kwargs(args))
     build_every_chunk(env)
     env.reset(seed=0)
@@ -64,7 +67,17 @@ def time_batched(args: argparse.Namespace, n: int) -> tuple[int, float, float]:
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(calls):
         env.step(zero)
-    return calls * n, time.perf_counter() - t0, time.process_time() - c0
+    out = calls * n, time.perf_counter() - t0, time.process_time() - c0
+    # MuJoCo's share: the world's mj_step alone (on a copy of its data), per env step
+    world, sim = env.world, env.envs[0].sim
+    data = mujoco.MjData(world.model)
+    mujoco.mj_copyData(data, world.model, world.data)
+    ticks = 100
+    c0 = time.process_time()
+    for _ in range(ticks):
+        mujoco.mj_step(world.model, data, sim.nstep)
+    physics_us = (time.process_time() - c0) / ticks * sim.ticks_per_step / n * 1e6
+    return (*out, physics_us)
 
 
 def main() -> None:
@@ -73,7 +86,7 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64])
     ap.add_argument("--scenario", default="disturbed")
     ap.add_argument("--episode-s", type=float, default=4.0, help="simulated seconds per episode")
-    ap.add_argument("--repeats", type=int, default=3,
+    ap.add_argument("--repeats", type=int, default=5,
                     help="rounds of all runs, one after the other; each run's fastest round (least CPU time) is kept")
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):  # one core
@@ -88,13 +101,14 @@ def main() -> None:
             if (kind, n) not in best or out[2] < best[kind, n][2]:
                 best[kind, n] = out
     print(f"{'env':<12} {'N':>3} {'steps':>6} {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'steps/cpu-s':>11}"
-          f" {'x single (cpu)':>14}")
-    steps, _, cpu = best["single", 1]
+          f" {'x single (cpu)':>14} {'us/step':>8} {'mj_step us/step':>15}")
+    steps, _, cpu = best["single", 1][:3]
     base = steps / cpu
     for kind, n in runs:
-        steps, wall, cpu = best[kind, n]
+        steps, wall, cpu = best[kind, n][:3]
+        physics = f"{best[kind, n][3]:>15.1f}" if kind == "batched" else f"{'':>15}"
         print(f"{kind:<12} {n:>3} {steps:>6} {wall:>7.2f} {cpu:>7.2f} {steps / wall:>8.0f} {steps / cpu:>11.0f}"
-              f" {steps / cpu / base:>14.2f}")
+              f" {steps / cpu / base:>14.2f} {cpu / steps * 1e6:>8.1f} {physics}")
 
 
 if __name__ == "__main__":
