@@ -75,6 +75,7 @@ from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDI
 from .support import SupportMap
 
 _DOCKED, _FINISHED, _PRINT = int(Phase.DOCKED), int(Phase.FINISHED), int(Phase.PRINT)
+_NO_FAILURE = int(Failure.NONE)  # (an enum member's lookup costs more than the comparison)
 
 FAILURE_CHECK_S = 0.1  # collisions, flips and leaving the site are checked at 10 Hz (NaN at every step)
 _BAD_WARNING_IDS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -350,7 +351,7 @@ class FleetSim:
     @property
     def alive(self) -> np.ndarray:
         """UAVs still taking part (not failed)."""
-        return self.failure == Failure.NONE
+        return self.failure == _NO_FAILURE
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, residual_acc: np.ndarray | None = None, residual_pos: np.ndarray | None = None) -> dict:
@@ -473,6 +474,11 @@ class FleetSim:
             self.extruded += used
         if used is not None and self.config.scenario.payload_mass_falls and used.any():
             self.payload.update(self.material, self.time)
+        return self._after_deposit(new)
+
+    def _after_deposit(self, new: np.ndarray) -> dict:
+        """The rest of a step once its beads ``new`` are laid and the tanks follow: failures, wrecks,
+        the mission's next phases; the step's report (the batched world calls it for lanes that need it)."""
         # failures of the UAVs in flight; MuJoCo resets the data itself when qpos, qvel or qacc go
         # bad, so its warning counters tell too
         bad = self._bad_count()
@@ -482,12 +488,7 @@ class FleetSim:
         if self.falling.any():
             self._land_wrecks()
         if self._steps % self.failure_every == 0 or not finite:
-            fc = self.failure_config
-            active = self.mission.flying & self.alive
-            hit = np.empty(self.n, dtype=np.int64)
-            code = detect_failures(self.shape, fc, self.pos, self.rot, self.nozzle, active, self.grid,
-                                   nozzle_from_rows(self.last_rows), fc.ground_penetration, fc.ground_drop,
-                                   obstacle=~active, hit=hit)
+            code, hit = self._failure_codes(self.pos, self.rot, self.nozzle, self.last_rows)
             failed_now = np.flatnonzero(code != Failure.NONE)
         else:
             code, failed_now = None, _NONE_FAILED
@@ -513,6 +514,17 @@ class FleetSim:
                 f" (UAV {', '.join(map(str, nan_uavs))})" if len(nan_uavs) else "")
         events = self.mission.update(self.tick, self.time) if not self.nan_reason else []
         return {"beads": new, "failed": failed_now, "abandoned": abandoned, "events": events}
+
+    def _failure_codes(self, pos: np.ndarray, rot: np.ndarray, nozzle: np.ndarray, rows: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """The failure check of the UAVs in flight at this true state and these reference rows: a
+        code per UAV (N,) and whom a HIT_UAV one hit (N,) (the batched world screens its lanes with it)."""
+        fc = self.failure_config
+        active = self.mission.flying & self.alive
+        hit = np.empty(self.n, dtype=np.int64)
+        code = detect_failures(self.shape, fc, pos, rot, nozzle, active, self.grid, nozzle_from_rows(rows),
+                               fc.ground_penetration, fc.ground_drop, obstacle=~active, hit=hit)
+        return code, hit
 
     def _land_wrecks(self) -> None:
         """Falling wrecks that came down on the ground are laid on it (turned over, where they
