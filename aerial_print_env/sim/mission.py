@@ -1,15 +1,17 @@
 """The fleet's mission: which track each UAV follows, and when it moves on, from the task graph.
 
 Each UAV works through its chunks in the schedule's order. For one chunk it is docked on its pad
-(the nozzle ``TAKEOFF_CLEARANCE`` above the ground) until its departure time, climbs to its own
-cruise altitude above the pad (cruise altitudes are staggered by more than a UAV's height, so
-crossing transits keep clear), and hovers there, the safe point, until the chunk may start:
-every chunk it rests on is done, and no chunk in conflict with it (too close to print at the
-same time, from the task graph) is claimed, printing, or scheduled earlier and not yet done.
-It then claims the chunk, flies over the chunk's first point, descends, prints the chunk's
-track, climbs back to cruise altitude (only then is the chunk done, so that nobody descends into
-its path), flies over its pad and lands. A chunk whose UAV failed is abandoned, and so is every
-chunk that rests on it, directly or not; their UAVs skip them.
+(the nozzle ``TAKEOFF_CLEARANCE`` above the ground) until its departure time has come and the
+chunk may start: every chunk it rests on is done, and no chunk in conflict with it (too close to
+print at the same time, from the task graph) is claimed, printing, or scheduled earlier and not
+yet done. (It waits on the ground rather than in the air: hovering over the site, its rotor wake
+would blow on the UAVs printing below, ``sim.aero``.) It then climbs to its own cruise altitude
+above the pad (cruise altitudes are staggered by more than a UAV's height, so crossing transits
+keep clear) and holds there, the safe point, should another UAV have claimed a conflicting chunk
+meanwhile; when the chunk may start it claims the chunk, flies over the chunk's first point,
+descends, prints the chunk's track, climbs back to cruise altitude (only then is the chunk done,
+so that nobody descends into its path), flies over its pad and lands. A chunk whose UAV failed is
+abandoned, and so is every chunk that rests on it, directly or not; their UAVs skip them.
 
 Everything per tick is vectorised (one gather of pool rows for the whole fleet); the Python loop
 runs only over the UAVs that change phase, at policy-step boundaries.
@@ -244,7 +246,9 @@ class Mission:
                     continue
                 cid = self.jobs[u][0]
                 self.wake[u] = self.slots[cid].start_s - self._transit_est[cid]
-                if t + 1e-9 >= self.wake[u]:
+                # it waits on its pad, not in the air, until the chunk may start: hovering over the
+                # site, its wake would blow on the UAVs printing below (sim.aero's downwash)
+                if t + 1e-9 >= self.wake[u] and self._ready(cid):
                     hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
                     self._legs(u, [self.docks[u], hold], tick)
                     self.phase[u] = _TAKEOFF

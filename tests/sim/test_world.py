@@ -233,13 +233,14 @@ def test_the_site_holds_the_pads() -> None:
 
 
 def _flip_the_holding_uav(sim: FleetSim) -> None:
-    """While UAV 0 prints chunk 0, UAV 1 waits at its cruise altitude over its pad: turn it over there."""
-    run_until(sim, lambda: sim.mission.phase[0] == Phase.PRINT)
-    assert sim.mission.phase[1] == Phase.HOLD and sim.pos[1, 2] > 1.5
+    """Once chunk 0 is done UAV 1 takes off for chunk 1 (it waited on its pad) and reaches its cruise
+    altitude over its pad, while UAV 0 flies home: turn UAV 1 over there."""
+    run_until(sim, lambda: sim.mission.phase[1] == Phase.HOLD)
+    assert sim.mission.log[0].state == ChunkState.DONE and sim.pos[1, 2] > 1.5
     sim.data.qpos[sim.index.qpos[1][3:7]] = [0.0, 1.0, 0.0, 0.0]
 
 
-def test_a_wreck_falls_and_lies_on_the_ground_while_the_others_print(plan, tmp_path) -> None:
+def test_a_wreck_falls_and_lies_on_the_ground_while_the_others_fly(plan, tmp_path) -> None:
     from aerial_print_env.sim.failures import _spheres
 
     sim = make_sim(plan, tmp_path)
@@ -249,8 +250,8 @@ def test_a_wreck_falls_and_lies_on_the_ground_while_the_others_print(plan, tmp_p
     run_until(sim, lambda: sim.failure[1] != Failure.NONE)
     assert Failure(int(sim.failure[1])) == Failure.FLIP and sim.falling[1]
     t_fail = sim.time
-    run_until(sim, lambda: sim.mission.phase[0] != Phase.PRINT or not sim.falling[1])
-    assert not sim.falling[1] and sim.mission.phase[0] == Phase.PRINT  # it came down while UAV 0 printed
+    run_until(sim, lambda: not sim.falling[1])
+    assert sim.failure[0] == Failure.NONE  # it came down while UAV 0 flew on
     # a free fall from its height, give or take a policy step and the check's period
     assert sim.time - t_fail == pytest.approx((2 * (height - 0.6) / 9.81) ** 0.5, abs=0.2)
     for _ in range(25):
@@ -273,7 +274,7 @@ def test_a_wreck_is_reproducible_by_seed(plan, tmp_path) -> None:
         sim = make_sim(plan, tmp_path, scenario={"noise": {"position_std": 0.002, "velocity_std": 0.01}})
         sim.reset(11)
         _flip_the_holding_uav(sim)
-        run_until(sim, lambda: sim.mission.phase[0] != Phase.PRINT)
+        run_until(sim, lambda: not sim.falling[1])
         out.append((sim.pinned_qpos.copy(), sim.failure_time.copy(), sim.deposition.centre.copy()))
     for a, b in zip(*out):
         np.testing.assert_array_equal(a, b)
@@ -312,3 +313,20 @@ def test_reference_rows_are_gathered_once_per_tick_and_track(plan, tmp_path) -> 
     assert changes  # the tracks changed on the way (take-off, approach, print)
     sim.reset(0)
     np.testing.assert_array_equal(sim.reference_rows(), sim._gather(0))
+
+
+def test_a_uav_waits_on_its_pad_not_in_the_air_over_the_print(plan, tmp_path) -> None:
+    """UAV 1's chunk rests on UAV 0's: it stays docked (its wake would blow on UAV 0 printing below)
+    until chunk 0 will be done by the time it gets there, so it hovers only moments before its approach."""
+    sim = make_sim(plan, tmp_path)
+    sim.reset(0)
+    held, docked_while_printing = 0.0, 0.0
+    while not sim.done and sim.time < 300.0:
+        sim.step()
+        if sim.mission.phase[1] == Phase.HOLD:
+            held += sim.step_dt
+        if sim.mission.phase[1] == Phase.DOCKED and sim.mission.phase[0] == Phase.PRINT:
+            docked_while_printing += sim.step_dt
+    assert sim.mission.log[1].state == ChunkState.DONE
+    assert docked_while_printing > 5.0  # it did wait, on the ground
+    assert held < 3.0, f"UAV 1 hovered {held:.1f} s before its chunk was free"
