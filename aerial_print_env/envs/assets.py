@@ -1,5 +1,9 @@
 """What an environment needs before its first reset: plan, toolpaths, task graph and print tracks.
 
+The print tracks are a :class:`~aerial_print_env.sim.track_store.TrackStore`: each chunk's track
+is built or loaded when a UAV needs it and cached on disk per chunk (``<cache>/tracks``), so an
+episode holds only the tracks in flight; the assets' pickle holds no track.
+
 Built once per environment and cached by content hash, in memory (per process) and on disk
 (``env.cache_dir``, else ``$AERIAL_PRINT_CACHE``, else ``~/.cache/aerial_print_env``), so that the
 chunker, the scheduler, the slicer and the reference generation never run on ``reset``. The
@@ -25,12 +29,12 @@ from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
 from ..planning.taskgraph import TaskGraph
 from ..sim.metrics import PathDistance
-from ..sim.references import Track, print_track
+from ..sim.track_store import TrackStore
 from ..sim.world import rates
 from ..slicing.toolpath import Toolpath
 
-CACHE_VERSION = 4  # 3: reference rows gained PATH_S; 4: ARM_ANGLE, ARM_SERVO, TOOL_AXIS
-CACHE_KEEP = 4  # newest asset files kept on disk (a dome's assets are ~90 MB)
+CACHE_VERSION = 5  # 3: reference rows gained PATH_S; 4: ARM_ANGLE, ARM_SERVO, TOOL_AXIS; 5: tracks per chunk
+CACHE_KEEP = 4  # newest asset files kept on disk (without their tracks, a few MB)
 _MEMORY: dict[str, "WorldAssets"] = {}
 
 
@@ -41,7 +45,7 @@ class WorldAssets:
     plan: ChunkPlan
     toolpaths: dict[int, Toolpath]
     graph: TaskGraph
-    tracks: dict[int, Track]
+    tracks: TrackStore
     key: str
 
     def paths(self, bead_width: float) -> dict[int, PathDistance]:
@@ -174,7 +178,7 @@ def build_assets(config: Config, plan: ChunkPlan | None = None, toolpaths: dict[
     if graph is None:
         graph = build_task_graph(plan, config, toolpaths)
     dt, _, _ = rates(config)
-    tracks = {cid: print_track(toolpaths[cid], config, dt, chunk=cid) for cid in sorted(toolpaths)}
+    tracks = TrackStore(toolpaths, config, dt, cache_dir(config) / "tracks" if use_cache else None)
     assets = WorldAssets(plan, dict(toolpaths), graph, tracks, key)
     if use_cache:
         _MEMORY[key] = assets

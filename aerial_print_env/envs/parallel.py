@@ -278,7 +278,7 @@ class AerialPrintParallelEnv(ParallelEnv):
 def planned_duration(assets: WorldAssets, dt: float) -> float:
     """The schedule's makespan, lengthened by however much longer the flown print tracks are
     than the print times the schedule assumed (corners and accelerations slow a print down)."""
-    extra = sum(max(0.0, len(assets.tracks[t.id]) * dt - t.print_s) for t in assets.graph.tasks)
+    extra = sum(max(0.0, assets.tracks.summary(t.id).rows * dt - t.print_s) for t in assets.graph.tasks)
     return assets.graph.makespan_s + extra
 
 

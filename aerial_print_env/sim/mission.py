@@ -13,6 +13,13 @@ chunk that rests on it, directly or not; their UAVs skip them.
 
 Everything per tick is vectorised (one gather of pool rows for the whole fleet); the Python loop
 runs only over the UAVs that change phase, at policy-step boundaries.
+
+Memory stays flat in the print's length: a chunk's print track is fetched (built, or loaded from
+the disk cache of a :class:`~aerial_print_env.sim.track_store.TrackStore`) into the pool when its
+UAV takes off for it and released when the print ends; each transit leg is released when its UAV
+moves on to its next track. The pool then holds at most two tracks per UAV (its current one and
+the print track it flies to), whatever the number of chunks; before any flight the mission needs
+only each chunk's :class:`~aerial_print_env.sim.track_store.TrackSummary`.
 """
 
 from __future__ import annotations
@@ -25,8 +32,11 @@ import numpy as np
 
 from ..config import Config
 from ..planning.taskgraph import TaskGraph
+from collections.abc import Mapping
+
 from .legs import leg_duration
 from .references import BODY, Track, TrackPool, leg_track
+from .track_store import summaries
 
 
 #: columns of the mission's track block (N, TRACK_WIDTH): each UAV's current reference track in the
@@ -76,13 +86,14 @@ class ChunkLog:
 class Mission:
     """Phases, tracks and chunk states of the fleet for one episode."""
 
-    def __init__(self, config: Config, graph: TaskGraph, pool: TrackPool, print_tracks: dict[int, int],
-                 tracks: dict[int, Track], dt: float) -> None:
+    def __init__(self, config: Config, graph: TaskGraph, pool: TrackPool, tracks: Mapping[int, Track],
+                 dt: float) -> None:
         self.cfg = config
         self.graph = graph
         self.pool = pool
-        self.print_offset = print_tracks  # chunk id -> first pool row of its print track
-        self.tracks = tracks
+        self.tracks = tracks  # fetched one chunk at a time (a TrackStore builds or loads it then)
+        self.summary = summaries(tracks)
+        self.print_offset: dict[int, int] = {}  # chunk id -> first pool row of its print track, while fetched
         self.dt = dt
         self.n = graph.n_uavs
         fleet = config.fleet
@@ -92,7 +103,7 @@ class Mission:
         hang = arm.length_to_joint + arm.length_to_nozzle
         pads = np.asarray(graph.pads, dtype=float)
         self.docks = pads + np.array([0.0, 0.0, TAKEOFF_CLEARANCE + hang])
-        top = max(float(t.rows[:, 2].max()) for t in tracks.values())
+        top = max(s.top for s in self.summary.values())
         stagger = hang + 2 * fleet.uav.rotor_radius + 0.1
         self.cruise_z = top + fleet.uav.rotor_radius + 0.2 + stagger * np.arange(self.n)
         self.dag = graph.graph()
@@ -106,7 +117,7 @@ class Mission:
         self._transit_est = {}
         for cid, slot in self.slots.items():
             u = slot.uav
-            start = tracks[cid].start_body
+            start = np.array(self.summary[cid].start_body)
             hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
             over = np.array([*start[:2], self.cruise_z[u]])
             d = [np.linalg.norm(hold - self.docks[u]), np.linalg.norm(over - hold), np.linalg.norm(start - over)]
@@ -116,7 +127,10 @@ class Mission:
     # -- episode state ---------------------------------------------------------------------
     def reset(self) -> None:
         self.pool.reset()
+        self.print_offset = {}
         n = self.n
+        self._leg = np.full(n, -1, dtype=np.int64)  # first pool row of the transit leg each UAV holds
+        self._print = np.full(n, -1, dtype=np.int64)  # first pool row of the print track each UAV fetched
         self.phase = np.full(n, Phase.DOCKED, dtype=np.int64)
         self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
         self.track[:, TRACK_LENGTH] = 1
@@ -134,10 +148,13 @@ class Mission:
 
     def start_printing(self, u: int, cid: int, row: int) -> None:
         """Begin the episode with UAV ``u`` already printing chunk ``cid`` at row ``row`` of its track."""
-        if not 0 <= row < len(self.tracks[cid]):
-            raise ValueError(f"row {row} is outside chunk {cid}'s track of {len(self.tracks[cid])} rows")
+        rows = self.summary[cid].rows
+        if not 0 <= row < rows:
+            raise ValueError(f"row {row} is outside chunk {cid}'s track of {rows} rows")
+        self._fetch(u, cid)
+        self._release_leg(u)
         self.offset[u] = self.print_offset[cid]
-        self.length[u] = len(self.tracks[cid])
+        self.length[u] = rows
         self.start_tick[u] = -row
         self.phase[u] = Phase.PRINT
         self.chunk[u] = cid
@@ -149,8 +166,30 @@ class Mission:
             while self.jobs[u] and self.jobs[u][0] != cid:
                 self.jobs[u].pop(0)
 
+    def _fetch(self, u: int, cid: int) -> None:
+        """Bring chunk ``cid``'s print track into the pool for UAV ``u`` (built or loaded now)."""
+        if cid not in self.print_offset:
+            self.print_offset[cid] = self.pool.add(self.tracks[cid])
+        self._print[u] = self.print_offset[cid]
+
+    def _drop_print(self, u: int) -> None:
+        """Release the print track UAV ``u`` fetched, unless it is the track the UAV follows now."""
+        at = int(self._print[u])
+        if at < 0 or at == int(self.offset[u]):
+            return
+        self.pool.release(at)
+        self.print_offset = {c: a for c, a in self.print_offset.items() if a != at}
+        self._print[u] = -1
+
+    def _release_leg(self, u: int) -> None:
+        if self._leg[u] >= 0:
+            self.pool.release(int(self._leg[u]))
+            self._leg[u] = -1
+
     def _follow(self, u: int, track: Track, tick: int) -> None:
-        self.offset[u] = self.pool.add(track)
+        """UAV ``u`` follows a new transit leg from ``tick``; the leg it leaves is released."""
+        self._release_leg(u)
+        self.offset[u] = self._leg[u] = self.pool.add(track)
         self.length[u] = len(track)
         self.start_tick[u] = tick
 
@@ -210,6 +249,7 @@ class Mission:
             abandoned += self.abandon_from(c)
         self.jobs[u] = []
         self.chunk[u] = -1
+        self._drop_print(u)
         self.wake[:] = 0.0  # jobs may have been abandoned: every docked UAV looks again
         return abandoned
 
@@ -245,6 +285,7 @@ class Mission:
                     self._legs(u, [self.docks[u], hold], tick)
                     self.phase[u] = _TAKEOFF
                     self.chunk[u] = cid
+                    self._fetch(u, cid)  # the chunk's track: needed once it is over the chunk
                     events.append((u, "takeoff", cid))
             elif ph == _TAKEOFF and done[u]:
                 self.phase[u] = _HOLD
@@ -255,7 +296,7 @@ class Mission:
                     self._go_home(u, tick)
                     events.append((u, "return", cid))
                 elif self._ready(cid):
-                    start = self.tracks[cid].start_body
+                    start = np.array(self.summary[cid].start_body)
                     here = self.pool.data[self.rows(tick)[u], BODY].copy()
                     over = np.array([*start[:2], self.cruise_z[u]])
                     self._legs(u, [here, over, start], tick)
@@ -265,8 +306,9 @@ class Mission:
                     events.append((u, "approach", cid))
             elif ph == _APPROACH and done[u]:
                 cid = int(self.chunk[u])
+                self._release_leg(u)
                 self.offset[u] = self.print_offset[cid]
-                self.length[u] = len(self.tracks[cid])
+                self.length[u] = self.summary[cid].rows
                 self.start_tick[u] = tick
                 self.phase[u] = _PRINT
                 self.log[cid].state = ChunkState.PRINTING
@@ -274,8 +316,9 @@ class Mission:
                 events.append((u, "print", cid))
             elif ph == _PRINT and done[u]:
                 cid = int(self.chunk[u])
-                end = self.tracks[cid].end_body
+                end = np.array(self.summary[cid].end_body)
                 self._legs(u, [end, np.array([*end[:2], self.cruise_z[u]])], tick)
+                self._drop_print(u)  # printed: its rows go back to the pool
                 self.phase[u] = _CLIMB_OUT
                 self.log[cid].state = ChunkState.CLIMBING
                 self.log[cid].end_s = t
@@ -300,6 +343,7 @@ class Mission:
         up = np.array([*here[:2], self.cruise_z[u]])
         over = np.array([*self.docks[u][:2], self.cruise_z[u]])
         self._legs(u, [here, up, over, self.docks[u]], tick)
+        self._drop_print(u)  # a chunk given up before its print (abandoned)
         self.phase[u] = _RETURN
 
     @property

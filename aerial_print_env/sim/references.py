@@ -191,35 +191,77 @@ def leg_track(a: np.ndarray, b: np.ndarray, config: Config, dt: float, yaw: floa
 
 
 class TrackPool:
-    """All tracks of an episode in one array; fixed print tracks first, legs appended as flown."""
+    """The tracks in flight in one float32 array (rows, width), addressed by first row and length.
 
-    def __init__(self, fixed: list[Track]) -> None:
-        self._fixed_rows = int(sum(len(t) for t in fixed))
-        self.data = np.zeros((self._fixed_rows + 65536, _WIDTH), dtype=DTYPE)
-        self.offsets: list[int] = []
-        at = 0
-        for t in fixed:
-            self.data[at: at + len(t)] = t.rows
-            self.offsets.append(at)
-            at += len(t)
+    A track is added when a UAV starts to follow it and released when it is done; released row
+    ranges are kept on a free list (coalesced, first fit) and reused, so the array holds the
+    tracks in flight, not every track of the episode: its size is bounded by the largest set of
+    tracks held at once, whatever the print's length. ``fixed`` tracks are added first and never
+    released (the batched world's print tracks)."""
+
+    GROW = 65536  #: rows added at least when the array grows
+
+    def __init__(self, fixed: list[Track] | None = None) -> None:
+        fixed = list(fixed or [])
+        self.data = np.zeros((int(sum(len(t) for t in fixed)) + self.GROW, _WIDTH), dtype=DTYPE)
+        self._free: list[list[int]] = [[0, len(self.data)]]  # [first row, rows], sorted, coalesced
+        self._held: dict[int, int] = {}  # first row -> rows of every track held
+        self._fixed: set[int] = set()
+        self.used = 0  #: rows held by tracks now
+        self.peak = 0  #: the most rows held at once
+        self.offsets = [self.add(t) for t in fixed]
         self.lengths = [len(t) for t in fixed]
-        self.used = at
+        self._fixed = set(self.offsets)
 
     def reset(self) -> None:
-        """Forget the legs of the previous episode (print tracks stay)."""
-        self.used = self._fixed_rows
+        """Release every track but the fixed ones (the start of an episode)."""
+        for at in [a for a in self._held if a not in self._fixed]:
+            self.release(at)
 
     def add(self, track: Track) -> int:
-        """Append a track; returns its first row."""
-        need = self.used + len(track)
-        if need > len(self.data):
-            grown = np.zeros((max(need, len(self.data) + 65536), _WIDTH), dtype=DTYPE)
-            grown[: self.used] = self.data[: self.used]
-            self.data = grown
-        at = self.used
-        self.data[at:need] = track.rows
-        self.used = need
+        """Copy a track into the pool; returns its first row."""
+        need = len(track)
+        if need < 1:
+            raise ValueError("a track needs at least one row")
+        slot = next((i for i, (_, n) in enumerate(self._free) if n >= need), None)
+        if slot is None:
+            self._grow(need)
+            slot = next(i for i, (_, n) in enumerate(self._free) if n >= need)
+        at, n = self._free[slot]
+        if n == need:
+            del self._free[slot]
+        else:
+            self._free[slot] = [at + need, n - need]
+        self.data[at: at + need] = track.rows
+        self._held[at] = need
+        self.used += need
+        self.peak = max(self.peak, self.used)
         return at
+
+    def release(self, at: int) -> None:
+        """Give the rows of the track starting at row ``at`` back to the free list."""
+        if at not in self._held:
+            raise KeyError(f"no track held at pool row {at}")
+        if at in self._fixed:
+            raise ValueError(f"the track at pool row {at} is fixed")
+        n = self._held.pop(at)
+        self.used -= n
+        i = next((k for k, (a, _) in enumerate(self._free) if a > at), len(self._free))
+        self._free.insert(i, [at, n])
+        if i + 1 < len(self._free) and at + n == self._free[i + 1][0]:  # merge with the next range
+            self._free[i][1] += self._free.pop(i + 1)[1]
+        if i > 0 and self._free[i - 1][0] + self._free[i - 1][1] == at:  # and with the previous one
+            self._free[i - 1][1] += self._free.pop(i)[1]
+
+    def _grow(self, need: int) -> None:
+        old = len(self.data)
+        grown = np.zeros((old + max(need, self.GROW, old // 2), _WIDTH), dtype=DTYPE)
+        grown[:old] = self.data
+        self.data = grown
+        if self._free and self._free[-1][0] + self._free[-1][1] == old:
+            self._free[-1][1] += len(grown) - old
+        else:
+            self._free.append([old, len(grown) - old])
 
     def gather(self, rows: np.ndarray) -> np.ndarray:
         """Pool rows (..., width) as float64 at the given row indices (...)."""

@@ -41,6 +41,7 @@ where it last was finite.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -139,7 +140,7 @@ def ideal_beads(toolpath: Toolpath, spacing: float) -> tuple[np.ndarray, np.ndar
 class FleetSim:
     """A fleet printing a task graph in one MuJoCo world (see the module docstring)."""
 
-    def __init__(self, config: Config, graph: TaskGraph, tracks: dict[int, Track],
+    def __init__(self, config: Config, graph: TaskGraph, tracks: Mapping[int, Track],
                  meshes: dict[int, trimesh.Trimesh] | None = None) -> None:
         sc = config.scenario
         fleet = config.fleet
@@ -170,10 +171,9 @@ class FleetSim:
         self.tank = TankMass(self.model, self.index, fleet)
         self.capacity = np.array(fleet.capacities_m3 * self.n)[: self.n] if len(fleet.capacities_m3) == 1 \
             else np.array(fleet.capacities_m3)
-        self.tracks = tracks
-        self.pool = TrackPool([tracks[c] for c in self.chunk_ids])
-        self.mission = Mission(self.config, graph, self.pool, dict(zip(self.chunk_ids, self.pool.offsets)),
-                               tracks, self.dt)
+        self.tracks = tracks  # a mapping; a TrackStore builds or loads a chunk's track only when it flies
+        self.pool = TrackPool()  # the tracks in flight (sim.mission fetches and releases them)
+        self.mission = Mission(self.config, graph, self.pool, tracks, self.dt)
         self.shape = UAVShape(fleet)
         lo = np.min([t.extent_lo for t in graph.tasks], axis=0)
         hi = np.max([t.extent_hi for t in graph.tasks], axis=0)
@@ -269,7 +269,7 @@ class FleetSim:
         self._steps = 0
         for u, (cid, row) in (print_start or {}).items():
             self.mission.start_printing(u, cid, row)
-            self._place_on_reference(u, self.tracks[cid].rows[row])
+            self._place_on_reference(u, self.pool.data[self.mission.print_offset[cid] + row])
         for cid, tp in (prelaid or {}).items():
             centre, vol = ideal_beads(tp, self.deposition.spacing)
             new = self.deposition.lay(centre, vol, -1.0, cid, -1)

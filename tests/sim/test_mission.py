@@ -6,7 +6,10 @@ from dataclasses import replace
 
 import numpy as np
 
+import trimesh
+
 from aerial_print_env.envs.assets import build_assets
+from aerial_print_env.geometry.plan import BSPNode, Chunk, ChunkPlan, Plane
 from aerial_print_env.sim.mission import ChunkState, Mission, Phase
 from aerial_print_env.sim.references import TrackPool
 
@@ -17,9 +20,7 @@ def mission(plan, tmp_path, graph_edit=None) -> Mission:
     cfg = small_config(env={"cache_dir": str(tmp_path)})
     a = build_assets(cfg, plan)
     graph = a.graph if graph_edit is None else graph_edit(a.graph)
-    ids = [t.id for t in graph.tasks]
-    pool = TrackPool([a.tracks[c] for c in ids])
-    return Mission(cfg, graph, pool, dict(zip(ids, pool.offsets)), a.tracks, 0.01)
+    return Mission(cfg, graph, TrackPool(), a.tracks, 0.01)
 
 
 def play(m: Mission, until_s: float, dt: float = 0.02) -> list:
@@ -66,3 +67,52 @@ def test_failure_abandons_dependants(plan, tmp_path) -> None:
     assert m.phase[0] == Phase.FAILED
     play(m, 300.0)
     assert m.phase[1] == Phase.FINISHED
+
+
+def slab_stack(k: int, layer: float = 0.012) -> ChunkPlan:
+    """A 10 x 8 cm slab of ``k`` stacked chunks, each ``layer`` thick resting on the one below."""
+    chunks, planes = [], []
+    for i in range(k):
+        box = trimesh.creation.box((0.10, 0.08, layer))
+        box.apply_translation((0.0, 0.0, (i + 0.5) * layer))
+        base = Plane((0.0, 0.0, 1.0), (0.0, 0.0, i * layer)) if i else None
+        bounds = tuple(b for b in ((base, 1) if base else None,
+                                   (Plane((0.0, 0.0, 1.0), (0.0, 0.0, (i + 1) * layer)), -1) if i < k - 1 else None)
+                       if b is not None)
+        chunks.append(Chunk(i, box, float(box.volume), i, base_plane=base, bounds=bounds))
+        if i:
+            planes.append(base)
+    tree = BSPNode(chunk_id=k - 1)
+    for i in reversed(range(k - 1)):
+        tree = BSPNode(plane=planes[i], negative=(BSPNode(chunk_id=i),), positive=(tree,))
+    total = float(sum(c.mesh.volume for c in chunks))
+    return ChunkPlan(tuple(chunks), tree, True, 0.0, 0.0, total, (5e-4, 5e-4), 0.6)
+
+
+def test_pool_holds_only_the_tracks_in_flight(tmp_path) -> None:
+    """Over a print of 2 or 6 chunks the pool holds, at every step, only each UAV's current track
+    and the print track it flies to; so its peak is bounded by the fleet's size, not the print's
+    length, and the pool's array does not grow with the number of chunks."""
+    out = {}
+    for k in (2, 6):
+        m = mission(slab_stack(k), tmp_path / str(k))
+        peak_bound, longest_leg = 0, 0
+        tick = 0
+        while not m.all_done and tick < 200_000:
+            tick += 2
+            m.update(tick, tick * 0.01)
+            held = {int(a) for a in m.offset} | {int(a) for a in m._print if a >= 0}
+            assert m.pool.used == sum(m.pool._held[a] for a in held)  # nothing else is held
+            peak_bound = max(peak_bound, m.pool.used)
+            longest_leg = max([longest_leg] + [m.pool._held[int(a)] for a in m._leg if a >= 0])
+        assert m.all_done and all(log.state == ChunkState.DONE for log in m.log.values())
+        rows = [s.rows for s in m.summary.values()]
+        assert m.pool.peak == peak_bound
+        # at most a print track and a leg per UAV: never every chunk's track
+        assert m.pool.peak <= m.n * (max(rows) + longest_leg)
+        out[k] = (m.pool.peak, len(m.pool.data), sum(rows))
+    (p2, n2, all2), (p6, n6, all6) = out[2], out[6]
+    assert all6 > 2.5 * all2  # a print three times as long
+    assert n6 == n2  # the pool's array did not grow with it
+    assert p6 <= 1.1 * p2  # its peak is the same up to the legs' lengths
+    assert p6 < 0.6 * all6  # well below every track at once

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from aerial_print_env.sim.references import (BODY, BODY_VEL, EXTRUDING, FLOW, NOZZLE, TrackPool, flat_from_rows,
-                                             leg_track, print_track)
+from aerial_print_env.sim.references import (BODY, BODY_VEL, EXTRUDING, FLOW, NOZZLE, WIDTH, Track, TrackPool,
+                                             flat_from_rows, leg_track, print_track)
 from aerial_print_env.slicing import slice_chunk
 
 from .conftest import small_config
@@ -57,4 +59,33 @@ def test_pool_gathers_and_adds_residuals(track_and_path) -> None:
     np.testing.assert_allclose(ref.acceleration, rows[:, 6:9] + 1.0)
     np.testing.assert_allclose(ref.position, rows[:, 0:3] + 0.01)
     pool.reset()
-    assert pool.used == len(track)
+    assert pool.used == len(track)  # the fixed track stays, the leg is released
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.booleans(), st.integers(1, 40_000)), min_size=1, max_size=40))
+def test_pool_recycles_released_rows(ops) -> None:
+    """Adding and releasing tracks in any order: held tracks never overlap and keep their rows, the
+    free list covers the rest, coalesced."""
+    pool = TrackPool()
+    held: dict[int, np.ndarray] = {}
+    for k, (release, n) in enumerate(ops):
+        if release and held:
+            at = sorted(held)[n % len(held)]
+            pool.release(at)
+            del held[at]
+        else:
+            rows = np.full((n, WIDTH), k, dtype=np.float32)
+            held[pool.add(Track(rows))] = rows
+        spans = sorted((a, a + len(r)) for a, r in held.items())
+        assert all(b0 <= a1 for (_, b0), (a1, _) in zip(spans, spans[1:]))
+        assert pool.used == sum(len(r) for r in held.values())
+        for a, r in held.items():
+            assert np.array_equal(pool.data[a: a + len(r)], r)
+        free = sum(n for _, n in pool._free)
+        assert free + pool.used == len(pool.data)
+        ends = [a + n for a, n in pool._free]
+        assert all(e < a for e, (a, _) in zip(ends, pool._free[1:]))  # sorted, disjoint, never adjacent
+    for a in list(held):
+        pool.release(a)
+    assert pool._free == [[0, len(pool.data)]]
