@@ -40,6 +40,8 @@ BENCHMARKS: dict[str, list[str]] = {
     "multidof_overhang": ["bench_multidof_overhang.py", "--slice"],
     "multidof": ["bench_multidof.py"],
     "recording": ["bench_recording.py", "--seconds", "40", "--repeat", "5"],
+    # the whole shelter print (plans it first: ~15 min; its first setup builds 156 tracks, then ~1 h of print)
+    "shelter_print": ["bench_shelter_print.py", "--plan", "/tmp/shelter_print_plan"],
     "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }
 

@@ -210,7 +210,7 @@ class FleetSim:
         self._arm_q = np.ascontiguousarray(self.index.arm_qpos, dtype=np.int64)
         self._arm_v = np.ascontiguousarray(self.index.arm_qvel, dtype=np.int64)
         self.failure_every = max(1, int(round(FAILURE_CHECK_S / self.step_dt)))
-        self.failure_config = site_for_pads(config, np.asarray(graph.pads, float))
+        self.failure_config = site_for_pads(config, np.asarray(graph.pads, float), float(self.mission.cruise_z.max()))
         self._dock_qpos = np.zeros((self.n, 7))
         self._dock_qpos[:, 0:3] = self.mission.docks  # a free joint's qpos: position, then quaternion
         self._dock_qpos[:, 3] = 1.0
@@ -602,11 +602,17 @@ class FleetSim:
 __all__ = ["ChunkState", "FleetSim", "Measured", "Phase", "ideal_beads", "rates"]
 
 
-def site_for_pads(config: Config, pads: np.ndarray) -> "FailureConfig":
-    """The scenario's failure limits with the site widened to hold the pads: a UAV on its pad, or
-    climbing from it, never leaves the site (its radius is at least the pads' farthest distance plus
-    two UAV spans and 1 m)."""
+def site_for_pads(config: Config, pads: np.ndarray, cruise_top: float = 0.0) -> "FailureConfig":
+    """The scenario's failure limits with the site widened to hold the pads and the mission's cruise
+    altitudes: a UAV on its pad, climbing from it or cruising at its own altitude never leaves the
+    site (its radius is at least the pads' farthest distance plus two UAV spans and 1 m, its ceiling
+    at least the highest cruise altitude ``cruise_top`` plus two UAV spans and 1 m; a large fleet's
+    staggered altitudes rise above the default 8 m ceiling)."""
     fc = config.scenario.failure
     far = float(np.max(np.linalg.norm(pads[:, :2], axis=1), initial=0.0)) if len(pads) else 0.0
-    need = far + 2.0 * config.fleet.uav.size + 1.0
-    return fc if fc.site_radius >= need else replace(fc, site_radius=need)
+    margin = 2.0 * config.fleet.uav.size + 1.0
+    if fc.site_radius < far + margin:
+        fc = replace(fc, site_radius=far + margin)
+    if fc.ceiling < cruise_top + margin:
+        fc = replace(fc, ceiling=cruise_top + margin)
+    return fc

@@ -230,6 +230,19 @@ def test_the_site_holds_the_pads() -> None:
     widened = site_for_pads(cfg, far)
     assert widened.site_radius == pytest.approx(15.0 + 2 * cfg.fleet.uav.size + 1.0)
     assert widened.ceiling == cfg.scenario.failure.ceiling
+    # a large fleet's staggered cruise altitudes raise the ceiling above them (the shelter's 64 UAVs)
+    assert site_for_pads(cfg, near, cruise_top=5.0).ceiling == cfg.scenario.failure.ceiling
+    high = site_for_pads(cfg, near, cruise_top=40.0)
+    assert high.ceiling == pytest.approx(40.0 + 2 * cfg.fleet.uav.size + 1.0) and high.site_radius == 8.0
+
+
+def test_no_uav_leaves_the_site_at_its_cruise_altitude(plan, tmp_path) -> None:
+    """Every UAV's cruise altitude lies below the simulator's ceiling, however many UAVs stagger."""
+    cfg = small_config(env={"cache_dir": str(tmp_path)}, fleet={"count": 2},
+                       scenario={"failure": {"ceiling": 0.5}})
+    a = build_assets(cfg, plan)
+    sim = FleetSim(cfg, a.graph, a.tracks)
+    assert sim.mission.cruise_z.max() + cfg.fleet.uav.size < sim.failure_config.ceiling
 
 
 def _flip_the_holding_uav(sim: FleetSim) -> None:
