@@ -3,7 +3,10 @@
 The simulator steps at ``env.policy_rate_hz`` (50 Hz); the viewer needs far less, so
 :class:`PoseRecorder` keeps one sample every ``1 / env.record_hz`` simulated seconds (default 10 Hz)
 in preallocated float32 arrays that double when full: a sample is a handful of small array copies,
-nothing per physics step. :meth:`PoseRecorder.save` writes them as ``poses.npz`` (compressed numpy)
+nothing per physics step. The recording is bounded whatever the print's length: once it holds
+``max_samples`` samples it keeps every other one and samples half as often from then on (a 10 h
+print of 64 UAVs at 10 Hz would otherwise hold 1.2 GB; it stays at ~200 MB, one sample every 0.6 s).
+:meth:`PoseRecorder.save` writes them as ``poses.npz`` (compressed numpy)
 with what the viewer cannot recompute cheaply from the other files: each chunk's printed interval
 and each bead's deviation from its planned move (mm).
 """
@@ -26,10 +29,14 @@ _SAMPLED = {"time": np.float64, "position": np.float32, "quaternion": np.float32
 class PoseRecorder:
     """Samples of a fleet of ``n`` UAVs taken every ``1 / hz`` simulated seconds."""
 
-    def __init__(self, n: int, hz: float, capacity: int = 1024) -> None:
+    def __init__(self, n: int, hz: float, capacity: int = 1024, max_samples: int = 1 << 16) -> None:
         if not hz > 0:
             raise ValueError(f"the recording rate must be > 0 Hz, got {hz!r}")
+        if max_samples < 2:
+            raise ValueError(f"the recording needs max_samples >= 2, got {max_samples!r}")
         self.n, self.period, self.count = n, 1.0 / hz, 0
+        self.max_samples = max_samples
+        capacity = min(capacity, max_samples)
         self.next_time = 0.0  # the simulated time of the next sample, s
         shapes = {"time": (), "position": (n, 3), "quaternion": (n, 4), "arm": (n,), "nozzle": (n, 3),
                   "phase": (n,), "chunk": (n,)}
@@ -40,11 +47,16 @@ class PoseRecorder:
         t = sim.time
         if t + 1e-9 < self.next_time:
             return
-        self.next_time = t + self.period - 1e-9 if t - self.next_time > self.period else self.next_time + self.period
         a, i = self._arrays, self.count
+        if i == self.max_samples:  # full: keep every other sample, sample half as often
+            for v in a.values():
+                v[: (i + 1) // 2] = v[0:i:2]
+            i = self.count = (i + 1) // 2
+            self.period *= 2.0
+        self.next_time = t + self.period - 1e-9 if t - self.next_time > self.period else self.next_time + self.period
         if i == len(a["time"]):
             for k, v in a.items():
-                a[k] = np.concatenate([v, np.zeros_like(v)])
+                a[k] = np.concatenate([v, np.zeros_like(v)])[: self.max_samples]
         a["time"][i] = t
         a["position"][i] = sim.pos
         a["quaternion"][i] = sim.quat

@@ -44,3 +44,17 @@ def test_bad_pose_files(tmp_path) -> None:
     np.savez(bad, time=np.zeros(3))
     with pytest.raises(PoseFileError, match="lacks the arrays"):
         load_poses(bad)
+
+
+def test_recording_is_bounded_over_a_long_print() -> None:
+    """However long the print, at most max_samples are held: every other one is dropped when full
+    and the rate halves, so the samples stay evenly spaced over the whole print."""
+    rec = PoseRecorder(3, hz=10.0, capacity=4, max_samples=64)
+    for k in range(50 * 200 + 1):  # 50 Hz steps for 200 s: 2001 samples at 10 Hz
+        rec.record(fake_sim(3, k * 0.02))
+        assert rec.count <= 64 and len(rec._arrays["time"]) <= 64
+    t = rec.arrays()["time"]
+    assert rec.period == pytest.approx(0.1 * 2 ** 5) and 32 <= len(t) <= 64
+    assert t[0] == 0.0 and np.allclose(np.diff(t), rec.period, atol=0.021)
+    assert 200.0 - t[-1] <= rec.period + 1e-9
+    np.testing.assert_allclose(rec.arrays()["position"][:, 0, 0], t, rtol=1e-6)  # the samples kept are whole
