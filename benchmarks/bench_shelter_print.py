@@ -61,7 +61,9 @@ def main() -> int:
     cmd = [*exe, "simulate", str(args.plan), "--scenario", args.scenario, "--out", str(sim_out)]
     t0 = time.perf_counter()
     with log.open("w") as fh:
-        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT)
+        # a background shell starts children with SIGINT ignored: restore it, or --wall-limit cannot stop the print
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         try:
             proc.wait(timeout=args.wall_limit or None)
         except subprocess.TimeoutExpired:
