@@ -41,6 +41,7 @@ where it last was finite.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import NamedTuple
 
@@ -141,7 +142,7 @@ def ideal_beads(toolpath: Toolpath, spacing: float) -> tuple[np.ndarray, np.ndar
 class FleetSim:
     """A fleet printing a task graph in one MuJoCo world (see the module docstring)."""
 
-    def __init__(self, config: Config, graph: TaskGraph, tracks: dict[int, Track],
+    def __init__(self, config: Config, graph: TaskGraph, tracks: Mapping[int, Track],
                  meshes: dict[int, trimesh.Trimesh] | None = None) -> None:
         sc = config.scenario
         fleet = config.fleet
@@ -172,10 +173,9 @@ class FleetSim:
         self.tank = TankMass(self.model, self.index, fleet)
         self.capacity = np.array(fleet.capacities_m3 * self.n)[: self.n] if len(fleet.capacities_m3) == 1 \
             else np.array(fleet.capacities_m3)
-        self.tracks = tracks
-        self.pool = TrackPool([tracks[c] for c in self.chunk_ids])
-        self.mission = Mission(self.config, graph, self.pool, dict(zip(self.chunk_ids, self.pool.offsets)),
-                               tracks, self.dt)
+        self.tracks = tracks  # a mapping; a TrackStore builds or loads a chunk's track only when it flies
+        self.pool = TrackPool()  # the tracks in flight (sim.mission fetches and releases them)
+        self.mission = Mission(self.config, graph, self.pool, tracks, self.dt)
         self.shape = UAVShape(fleet)
         lo = np.min([t.extent_lo for t in graph.tasks], axis=0)
         hi = np.max([t.extent_hi for t in graph.tasks], axis=0)
@@ -212,7 +212,7 @@ class FleetSim:
         self._arm_q = np.ascontiguousarray(self.index.arm_qpos, dtype=np.int64)
         self._arm_v = np.ascontiguousarray(self.index.arm_qvel, dtype=np.int64)
         self.failure_every = max(1, int(round(FAILURE_CHECK_S / self.step_dt)))
-        self.failure_config = site_for_pads(config, np.asarray(graph.pads, float))
+        self.failure_config = site_for_pads(config, np.asarray(graph.pads, float), float(self.mission.cruise_z.max()))
         self._dock_qpos = np.zeros((self.n, 7))
         self._dock_qpos[:, 0:3] = self.mission.docks  # a free joint's qpos: position, then quaternion
         self._dock_qpos[:, 3] = 1.0
@@ -279,7 +279,7 @@ class FleetSim:
         self._steps = 0
         for u, (cid, row) in (print_start or {}).items():
             self.mission.start_printing(u, cid, row)
-            self._place_on_reference(u, self.tracks[cid].rows[row])
+            self._place_on_reference(u, self.pool.data[self.mission.print_offset[cid] + row])
         for cid, tp in (prelaid or {}).items():
             centre, vol = ideal_beads(tp, self.deposition.spacing)
             new = self.deposition.lay(centre, vol, -1.0, cid, -1)
@@ -623,11 +623,17 @@ class FleetSim:
 __all__ = ["ChunkState", "FleetSim", "Measured", "Phase", "ideal_beads", "rates"]
 
 
-def site_for_pads(config: Config, pads: np.ndarray) -> "FailureConfig":
-    """The scenario's failure limits with the site widened to hold the pads: a UAV on its pad, or
-    climbing from it, never leaves the site (its radius is at least the pads' farthest distance plus
-    two UAV spans and 1 m)."""
+def site_for_pads(config: Config, pads: np.ndarray, cruise_top: float = 0.0) -> "FailureConfig":
+    """The scenario's failure limits with the site widened to hold the pads and the mission's cruise
+    altitudes: a UAV on its pad, climbing from it or cruising at its own altitude never leaves the
+    site (its radius is at least the pads' farthest distance plus two UAV spans and 1 m, its ceiling
+    at least the highest cruise altitude ``cruise_top`` plus two UAV spans and 1 m; a large fleet's
+    staggered altitudes rise above the default 8 m ceiling)."""
     fc = config.scenario.failure
     far = float(np.max(np.linalg.norm(pads[:, :2], axis=1), initial=0.0)) if len(pads) else 0.0
-    need = far + 2.0 * config.fleet.uav.size + 1.0
-    return fc if fc.site_radius >= need else replace(fc, site_radius=need)
+    margin = 2.0 * config.fleet.uav.size + 1.0
+    if fc.site_radius < far + margin:
+        fc = replace(fc, site_radius=far + margin)
+    if fc.ceiling < cruise_top + margin:
+        fc = replace(fc, ceiling=cruise_top + margin)
+    return fc

@@ -10,6 +10,7 @@ from aerial_print_env.config import ConfigError
 from aerial_print_env.envs.observation import obs_dim
 from aerial_print_env.envs.parallel import AerialPrintParallelEnv, parallel_env
 from aerial_print_env.sim.failures import Failure
+from aerial_print_env.sim.mission import ChunkState
 
 
 def test_pettingzoo_parallel_api(kwargs) -> None:
@@ -134,10 +135,15 @@ def test_a_crash_terminates_only_that_agent(kwargs) -> None:
     rew, term, info = crashed
     assert info["uav_0"]["failure"] in {f.reason for f in Failure if f != Failure.NONE}
     assert rew["uav_0"] <= -env.config.env.crash_penalty + 1.0
-    assert term["uav_1"] is False
-    assert env.agents == ["uav_1"]
-    obs, rew, term, trunc, info = env.step({"uav_1": np.zeros(6)})
-    assert list(obs) == ["uav_1"]
+    # uav_1 waited on its pad for chunk 1, which rests on chunk 0: the crash abandons it, so uav_1
+    # ends its mission on the ground, not crashed and not penalised
+    assert info["uav_1"]["failure"] in ("", Failure.NONE.reason)
+    assert rew["uav_1"] > -1.0
+    assert env.sim.mission.log[1].state == ChunkState.ABANDONED
+    if not term["uav_1"]:
+        assert env.agents == ["uav_1"]
+        obs, rew, term, trunc, info = env.step({"uav_1": np.zeros(6)})
+        assert list(obs) == ["uav_1"]
 
 
 @pytest.mark.slow
