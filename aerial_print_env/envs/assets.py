@@ -102,14 +102,11 @@ def _repair_key(config: Config) -> tuple:
     return ("mesh_repair", config.mesh_repair_max_hole) if config.mesh_repair else ()
 
 
-def assets_key(config: Config, plan: ChunkPlan | None) -> str:
-    """The content hash of what the assets depend on."""
+def pipeline_settings(config: Config) -> dict:
+    """The config that shapes a plan's products (toolpaths, task graph, tracks), as hashable parts of
+    a cache key: one list for every key built on it."""
     dt, _, _ = rates(config)
-    parts = {
-        "version": CACHE_VERSION,
-        "plan": plan_digest(plan) if plan is not None else None,
-        "mesh": None if plan is not None else (_mesh_digest(config), config.mesh_units, to_mapping(config.search),
-                                               *_repair_key(config)),
+    return {
         "fleet": to_mapping(config.fleet),
         "slicer": to_mapping(config.slicer),
         "flight": to_mapping(config.flight),
@@ -118,7 +115,22 @@ def assets_key(config: Config, plan: ChunkPlan | None) -> str:
         # an actuated arm's tracks follow the tool axis
         "arm_follows_tool_axis": config.scenario.effective_arm_mode(config.fleet.arm.mode) == "actuated",
     }
+
+
+def content_key(parts: dict) -> str:
+    """The 24-hex-digit hash of a cache key's parts."""
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:24]
+
+
+def assets_key(config: Config, plan: ChunkPlan | None) -> str:
+    """The content hash of what the assets depend on."""
+    return content_key({
+        "version": CACHE_VERSION,
+        "plan": plan_digest(plan) if plan is not None else None,
+        "mesh": None if plan is not None else (_mesh_digest(config), config.mesh_units, to_mapping(config.search),
+                                               *_repair_key(config)),
+        **pipeline_settings(config),
+    })
 
 
 def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
@@ -239,4 +251,5 @@ def load_plan_dir(directory: str | Path, config: Config) -> tuple[ChunkPlan, dic
     return plan, toolpaths, graph
 
 
-__all__ = ["LazyTracks", "WorldAssets", "assets_key", "build_assets", "cache_dir", "load_plan_dir", "plan_digest"]
+__all__ = ["LazyTracks", "WorldAssets", "assets_key", "build_assets", "cache_dir", "content_key", "load_plan_dir",
+           "pipeline_settings", "plan_digest"]

@@ -17,7 +17,6 @@ an episode prints are built (:class:`~aerial_print_env.envs.assets.LazyTracks`).
 from __future__ import annotations
 
 import hashlib
-import json
 import pickle
 import time
 from collections import OrderedDict
@@ -32,7 +31,8 @@ from ..config.env import FAMILY_PREFIX
 from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
 from ..sim.world import rates
-from .assets import CACHE_VERSION, LazyTracks, WorldAssets, _prune, _write, cache_dir
+from .assets import (CACHE_VERSION, LazyTracks, WorldAssets, _prune, _write, cache_dir, content_key,
+                     pipeline_settings)
 
 __all__ = ["DISK_KEEP", "MESH_SUFFIXES", "Structure", "StructurePool", "check_structures", "draw_structure",
            "structure_key", "structure_mesh"]
@@ -112,22 +112,11 @@ def structure_mesh(structure: Structure, config: Config) -> trimesh.Trimesh:
 
 def structure_key(mesh: trimesh.Trimesh, config: Config) -> str:
     """The content hash of a structure's assets: its mesh, and every config section they depend on."""
-    dt, _, _ = rates(config)
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(np.round(np.asarray(mesh.vertices, float), 9)).tobytes())
     h.update(np.ascontiguousarray(np.asarray(mesh.faces, np.int64)).tobytes())
-    parts = {
-        "version": (CACHE_VERSION, STRUCTURE_VERSION),
-        "mesh": h.hexdigest(),
-        "search": to_mapping(config.search),
-        "fleet": to_mapping(config.fleet),
-        "slicer": to_mapping(config.slicer),
-        "flight": to_mapping(config.flight),
-        "schedule": to_mapping(config.schedule),
-        "controller_dt": dt,
-        "arm_follows_tool_axis": config.scenario.effective_arm_mode(config.fleet.arm.mode) == "actuated",
-    }
-    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:24]
+    return content_key({"version": (CACHE_VERSION, STRUCTURE_VERSION), "mesh": h.hexdigest(),
+                        "search": to_mapping(config.search), **pipeline_settings(config)})
 
 
 def build_structure_assets(mesh: trimesh.Trimesh, config: Config, key: str,
