@@ -51,7 +51,6 @@ from .disturbances import (M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M
                            noisy_state)
 from .axis_score import score_axis
 from .deposition import extrusion_state, lay_beads
-from .failures import Failure
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
@@ -59,7 +58,8 @@ from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
                    SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
                    gather_columns_ahead, gather_rows, step_masks)
-from .world import _BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_PIN, _PRINT, FleetSim, Measured
+from .world import (_BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_FAILURE, _NO_PIN, _NONE_FAILED, _PRINT, FleetSim,
+                    Measured)
 
 #: model fields ``mj_setConst`` derives from the masses, copied with them: per body, per dof, per actuator
 _BODY_FIELDS = ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0")
@@ -407,8 +407,8 @@ class BatchWorld:
             else:
                 measured = (st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA])
         self._wind = wind
-        bad = self._bad_count() != self._bad
-        self._bad = self._bad_count()
+        count = self._bad_count()
+        bad, self._bad = count != self._bad, count
         self.state = st
         if mo is None:
             self.measured = Measured(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE],
@@ -456,7 +456,7 @@ class BatchWorld:
         for i, s in enumerate(sims):
             d = s.deposition
             d._idle = idle[i]
-            new = _NONE
+            new = _NONE_FAILED
             a, b = ends[i], ends[i + 1]
             if b > a:
                 start = d.count
@@ -477,7 +477,7 @@ class BatchWorld:
                 quiet = not (code != _NO_FAILURE).any()
             if quiet:
                 s._steps += 1  # all that _after_deposit does on such a step
-                reports.append({"beads": new, "failed": _NONE, "abandoned": [], "events": []})
+                reports.append({"beads": new, "failed": _NONE_FAILED, "abandoned": [], "events": []})
             else:
                 self.sync(i)
                 report = s._after_deposit(new)
@@ -521,8 +521,6 @@ class BatchWorld:
         return out
 
 
-_NONE = np.zeros(0, dtype=np.int64)
-_NO_FAILURE = int(Failure.NONE)
 
 #: a deposition's per-UAV state that the world keeps for every lane (name, shape per lane, dtype)
 _DEP_STATE = (("arc", (), np.float64), ("pending", (), np.float64), ("last_pos", (3,), np.float64),
