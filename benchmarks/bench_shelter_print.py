@@ -93,7 +93,7 @@ def main() -> int:
         f"| coverage | {w['coverage']:.3f} |",
         f"| most UAVs printing at once | {most_at_once(metrics['chunks'], metrics['sim_seconds'])} |",
         f"| crashes | {w['crashes']} |",
-        f"| setup (env built: plan, G-code, schedule, track summaries) | {metrics['setup_seconds']:.1f} s |",
+        f"| setup (env built; tracks come later, per chunk) | {metrics['setup_seconds']:.1f} s |",
         f"| wall time of the print | {metrics['wall_seconds']:.0f} s ({metrics['realtime_factor']:.1f}x real time) |",
         f"| peak resident memory | {peak_gb:.2f} GB |",
         "",

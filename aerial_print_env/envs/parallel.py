@@ -16,6 +16,7 @@ from pettingzoo import ParallelEnv
 from ..config import Config
 from ..sim.failures import Failure
 from ..sim.mission import Phase
+from ..sim.track_store import track_rows
 from ..sim.world import FleetSim
 from . import common
 from .assets import WorldAssets, build_assets, load_plan_dir
@@ -291,7 +292,7 @@ class AerialPrintParallelEnv(ParallelEnv):
 def planned_duration(assets: WorldAssets, dt: float) -> float:
     """The schedule's makespan, lengthened by however much longer the flown print tracks are
     than the print times the schedule assumed (corners and accelerations slow a print down)."""
-    extra = sum(max(0.0, assets.tracks.summary(t.id).rows * dt - t.print_s) for t in assets.graph.tasks)
+    extra = sum(max(0.0, track_rows(assets.tracks, t.id) * dt - t.print_s) for t in assets.graph.tasks)
     return assets.graph.makespan_s + extra
 
 

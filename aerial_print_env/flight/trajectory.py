@@ -202,12 +202,9 @@ def _junction_speeds(mv: _Moves, dv_max: float, t_first: float) -> np.ndarray:
     return vj
 
 
-def _sample_trapezoids(mv: _Moves, vj: np.ndarray, dt: float
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Grid times, raw positions (K, 3), move index (K,) and raw speeds (K,) of step 3."""
-    d = mv.end - mv.start
-    length = np.linalg.norm(d, axis=1)
-    u = d / length[:, None]
+def _trapezoids(mv: _Moves, vj: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Each move's peak speed and its times accelerating, cruising and slowing down (step 3)."""
+    length = np.linalg.norm(mv.end - mv.start, axis=1)
     a, v0, v1 = mv.accel, vj[:-1], vj[1:]
     vp = np.minimum(mv.speed, np.sqrt(np.maximum((2 * a * length + v0 ** 2 + v1 ** 2) / 2, 0.0)))
     vp = np.maximum(vp, np.maximum(v0, v1))
@@ -216,9 +213,24 @@ def _sample_trapezoids(mv: _Moves, vj: np.ndarray, dt: float
     d_cru = np.maximum(length - d_acc - d_dec, 0.0)
     t_acc, t_dec = (vp - v0) / a, (vp - v1) / a
     t_cru = d_cru / np.maximum(vp, 1e-12)
+    return vp, t_acc, t_cru, t_dec
+
+
+def _grid(t_end: float, dt: float) -> np.ndarray:
+    return np.arange(0.0, t_end + dt, dt)
+
+
+def _sample_trapezoids(mv: _Moves, vj: np.ndarray, dt: float
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Grid times, raw positions (K, 3), move index (K,) and raw speeds (K,) of step 3."""
+    d = mv.end - mv.start
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    a, v0 = mv.accel, vj[:-1]
+    vp, t_acc, t_cru, t_dec = _trapezoids(mv, vj)
     dur = t_acc + t_cru + t_dec
     t_start = np.concatenate([[0.0], np.cumsum(dur)])
-    t = np.arange(0.0, t_start[-1] + dt, dt)
+    t = _grid(t_start[-1], dt)
     k = np.clip(np.searchsorted(t_start, t, side="right") - 1, 0, len(dur) - 1)
     tau = np.clip(t - t_start[k], 0.0, dur[k])
     ta, tc = t_acc[k], t_cru[k]
@@ -333,6 +345,34 @@ def _arm_profile(t: np.ndarray, yaw_m: np.ndarray, th_m: np.ndarray, interior: l
     return transition_profile(t, flight.yaw, steps_y), transition_profile(t, arm.tilt, steps_t)
 
 
+def _timed_moves(toolpath: Toolpath, pad: np.ndarray | tuple[float, float, float], flight: FlightConfig,
+                 speed: float | None, travel_speed: float) -> tuple[_Moves, np.ndarray]:
+    """Steps 1 and 2: the moves and the speeds at their junctions."""
+    mv = _moves(toolpath, np.asarray(pad, float), flight, speed, travel_speed)
+    ts = flight.smoothing_time
+    dv_max = 8.0 * flight.junction_deviation / ts if ts > 0 else 0.0
+    return mv, _junction_speeds(mv, dv_max, SMOOTHING_SPLIT[0] * ts)
+
+
+def nozzle_reference_duration(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfig,
+                              pad: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0),
+                              speed: float | None = None, travel_speed: float = 0.3, hold: float = 1.0,
+                              chunk: int | None = None) -> float:
+    """The duration (s) of :func:`nozzle_reference` for the same arguments, without sampling it:
+    milliseconds instead of a second for a large chunk, so that a plan's time limits need no track
+    (an actuated arm's dwells need the reference itself: it is built then)."""
+    if fleet.arm.mode == "actuated":
+        return nozzle_reference(toolpath, fleet, flight, pad, speed, travel_speed, hold, chunk).duration
+    if speed is not None and not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f"print speed must be a positive number of m/s, got {speed!r}")
+    dt = 1.0 / flight.reference_rate_hz
+    mv, vj = _timed_moves(toolpath, pad, flight, speed, travel_speed)
+    _, t_acc, t_cru, t_dec = _trapezoids(mv, vj)
+    n_path = len(_grid(np.concatenate([[0.0], np.cumsum(t_acc + t_cru + t_dec)])[-1], dt))
+    pad_n = int(math.ceil((hold + flight.smoothing_time) / dt))
+    return float((np.arange(pad_n + n_path + pad_n) * dt)[-1])
+
+
 def nozzle_reference(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfig,
                      pad: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0),
                      speed: float | None = None, travel_speed: float = 0.3, hold: float = 1.0,
@@ -348,10 +388,8 @@ def nozzle_reference(toolpath: Toolpath, fleet: FleetConfig, flight: FlightConfi
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise ValueError(f"print speed must be a positive number of m/s, got {speed!r}")
     dt = 1.0 / flight.reference_rate_hz
-    mv = _moves(toolpath, np.asarray(pad, float), flight, speed, travel_speed)
+    mv, vj = _timed_moves(toolpath, pad, flight, speed, travel_speed)
     ts = flight.smoothing_time
-    dv_max = 8.0 * flight.junction_deviation / ts if ts > 0 else 0.0
-    vj = _junction_speeds(mv, dv_max, SMOOTHING_SPLIT[0] * ts)
     t, p_raw, k, _ = _sample_trapezoids(mv, vj, dt)
     follow = fleet.arm.mode == "actuated"
     pad_n = pad_e = int(math.ceil((hold + ts) / dt))

@@ -39,7 +39,7 @@ from collections.abc import Mapping
 
 from .legs import leg_duration
 from .references import BODY, Track, TrackPool, leg_track
-from .track_store import summaries
+from .track_store import Summaries, highest_body, start_bounds
 
 
 #: columns of the mission's track block (N, TRACK_WIDTH): each UAV's current reference track in the
@@ -95,7 +95,7 @@ class Mission:
         self.graph = graph
         self.pool = pool
         self.tracks = tracks  # fetched one chunk at a time (a TrackStore builds or loads it then)
-        self.summary = summaries(tracks)
+        self.summary = Summaries(tracks)  # looked up per chunk when needed: no track is built here
         self.print_offset: dict[int, int] = {}  # chunk id -> first pool row of its print track, while fetched
         self.dt = dt
         self.n = graph.n_uavs
@@ -106,7 +106,7 @@ class Mission:
         hang = arm.length_to_joint + arm.length_to_nozzle
         pads = np.asarray(graph.pads, dtype=float)
         self.docks = pads + np.array([0.0, 0.0, TAKEOFF_CLEARANCE + hang])
-        top = max(s.top for s in self.summary.values())
+        top = highest_body(tracks)
         stagger = hang + 2 * fleet.uav.rotor_radius + 0.1
         self.cruise_z = top + fleet.uav.rotor_radius + 0.2 + stagger * np.arange(self.n)
         self.dag = graph.graph()
@@ -116,16 +116,32 @@ class Mission:
             self.conflicts[b].add(a)
         self.slots = {s.chunk_id: s for s in graph.schedule.slots}
         self.jobs_template = {u: [s.chunk_id for s in slots] for u, slots in graph.schedule.by_uav().items()}
-        fl = config.flight
-        self._transit_est = {}
-        for cid, slot in self.slots.items():
-            u = slot.uav
+        self._transit: dict[int, float] = {}
+        self.reset()
+
+    def transit_estimate(self, cid: int) -> float:
+        """How long chunk ``cid``'s UAV flies from its pad to the chunk's start (s), at rest at each
+        turn: it takes off this much before the chunk's scheduled start (needs the chunk's track)."""
+        if cid not in self._transit:
+            u = self.slots[cid].uav
             start = np.array(self.summary[cid].start_body)
             hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
             over = np.array([*start[:2], self.cruise_z[u]])
-            d = [np.linalg.norm(hold - self.docks[u]), np.linalg.norm(over - hold), np.linalg.norm(start - over)]
-            self._transit_est[cid] = float(sum(leg_duration(x, fl.max_velocity, fl.max_acceleration) for x in d))
-        self.reset()
+            self._transit[cid] = self._legs_time(
+                [np.linalg.norm(hold - self.docks[u]), np.linalg.norm(over - hold), np.linalg.norm(start - over)])
+        return self._transit[cid]
+
+    def transit_bound(self, cid: int) -> float:
+        """An upper bound on :meth:`transit_estimate` from where the chunk's toolpath starts (no track
+        built): a docked UAV first wakes this long before its chunk, and only then is its track built."""
+        u = self.slots[cid].uav
+        xy, slack, low = start_bounds(self.tracks, cid)
+        horizontal = float(np.linalg.norm(xy - self.docks[u][:2])) + slack
+        return self._legs_time([self.cruise_z[u] - self.docks[u][2], horizontal, max(0.0, self.cruise_z[u] - low)])
+
+    def _legs_time(self, lengths: list[float]) -> float:
+        fl = self.cfg.flight
+        return float(sum(leg_duration(x, fl.max_velocity, fl.max_acceleration) for x in lengths))
 
     # -- episode state ---------------------------------------------------------------------
     def reset(self) -> None:
@@ -285,7 +301,11 @@ class Mission:
                     events.append((u, "finished", -1))
                     continue
                 cid = self.jobs[u][0]
-                self.wake[u] = self.slots[cid].start_s - self._transit_est[cid]
+                # first woken by the bound, without the chunk's track; from then on the exact estimate
+                # (leg_duration grows with distance, so the bound wakes it no later than that would)
+                soon = t + 1e-9 >= self.slots[cid].start_s - self.transit_bound(cid)
+                self.wake[u] = self.slots[cid].start_s - (self.transit_estimate(cid) if soon else
+                                                          self.transit_bound(cid))
                 # it waits on its pad, not in the air, until the chunk may start: hovering over the
                 # site, its wake would blow on the UAVs printing below (sim.aero's downwash)
                 if t + 1e-9 >= self.wake[u] and self._ready(cid):

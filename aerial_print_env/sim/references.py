@@ -113,30 +113,66 @@ def _fixed_axis(tilt: float, yaw: np.ndarray) -> np.ndarray:
     return level_axis(yaw, np.full(len(yaw), tilt))
 
 
-def print_track(toolpath: Toolpath, config: Config, dt: float, chunk: int | None = None) -> Track:
-    """The print of one chunk as a track on the controller grid of step ``dt`` (``chunk`` names
-    it in errors)."""
+def _track_setup(toolpath: Toolpath, config: Config) -> tuple:
+    """The fleet settings a chunk's track is built with (the scenario's arm mode) and its "pad": right
+    below the toolpath's start at approach height, where the track starts and ends at rest."""
     from dataclasses import replace
 
-    from ..flight.arm import servo_command
-    from ..flight.params import GRAVITY
-    from ..flight.trajectory import TAKEOFF_CLEARANCE, body_reference_from, nozzle_reference
+    from ..flight.trajectory import TAKEOFF_CLEARANCE
 
     if not toolpath.extruding.any():
         raise ValueError("a chunk's toolpath must extrude; this one only travels")
-    fleet, flight = config.fleet, config.flight
+    fleet = config.fleet
     mode = config.scenario.effective_arm_mode(fleet.arm.mode)
     if mode != fleet.arm.mode:
         fleet = replace(fleet, arm=replace(fleet.arm, mode=mode))
     first = toolpath.start[0]
-    safe_z = max(float(toolpath.start[:, 2].max()), float(toolpath.end[:, 2].max())) + flight.approach_height
-    # a "pad" right below the start point at approach height: the reference starts and ends at rest there
-    pad = (float(first[0]), float(first[1]), safe_z - TAKEOFF_CLEARANCE)
+    pad = (float(first[0]), float(first[1]), _safe_z(toolpath, config) - TAKEOFF_CLEARANCE)
+    return fleet, pad
+
+
+def _safe_z(toolpath: Toolpath, config: Config) -> float:
+    return max(float(toolpath.start[:, 2].max()), float(toolpath.end[:, 2].max())) + config.flight.approach_height
+
+
+def _controller_grid(duration: float, dt: float) -> np.ndarray:
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    return t[t <= duration + 1e-9]
+
+
+def print_track_rows(toolpath: Toolpath, config: Config, dt: float, chunk: int | None = None) -> int:
+    """How many rows :func:`print_track` gives for the same arguments, from the reference's timing
+    alone (milliseconds: no track is built)."""
+    from ..flight.trajectory import nozzle_reference_duration
+
+    fleet, pad = _track_setup(toolpath, config)
+    duration = nozzle_reference_duration(toolpath, fleet, config.flight, pad=pad,
+                                         travel_speed=config.slicer.travel_speed, chunk=chunk)
+    return len(_controller_grid(duration, dt))
+
+
+def print_track_top(toolpath: Toolpath, config: Config) -> float:
+    """An upper bound on the highest body point of the chunk's print track (m, float32 as stored),
+    from its toolpath alone: the approach height over the toolpath plus the arm's whole length, the
+    most the body can be above the nozzle. The track's highest point is at rest at approach height,
+    so this is its exact value for an arm hanging straight down (tilt 0, the default)."""
+    arm = config.fleet.arm
+    return float(np.float32(_safe_z(toolpath, config) + arm.length_to_joint + arm.length_to_nozzle))
+
+
+def print_track(toolpath: Toolpath, config: Config, dt: float, chunk: int | None = None) -> Track:
+    """The print of one chunk as a track on the controller grid of step ``dt`` (``chunk`` names
+    it in errors)."""
+    from ..flight.arm import servo_command
+    from ..flight.params import GRAVITY
+    from ..flight.trajectory import body_reference_from, nozzle_reference
+
+    fleet, pad = _track_setup(toolpath, config)
+    flight = config.flight
     nozzle = nozzle_reference(toolpath, fleet, flight, pad=pad, speed=None,
                               travel_speed=config.slicer.travel_speed, chunk=chunk)
     body = body_reference_from(nozzle, fleet, flight)
-    t = np.arange(0.0, body.duration + 0.5 * dt, dt)
-    t = t[t <= body.duration + 1e-9]
+    t = _controller_grid(body.duration, dt)
     b = body.sample(t)
     nz = nozzle.sample(t)
     rows = _rows(len(t))

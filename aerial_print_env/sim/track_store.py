@@ -24,7 +24,7 @@ import numpy as np
 from ..config import Config
 from ..config.schema import to_mapping
 from ..slicing.toolpath import Toolpath
-from .references import BODY, DTYPE, WIDTH, Track, print_track
+from .references import BODY, DTYPE, WIDTH, Track, print_track, print_track_rows, print_track_top
 
 TRACK_VERSION = 1  #: bump when print_track's rows change for the same inputs
 TRACK_CACHE_BYTES = 8 * 1024**3  #: the track files kept on disk at most (the least recently used go first)
@@ -47,11 +47,56 @@ class TrackSummary:
                    float(r[:, BODY.start + 2].max()))
 
 
-def summaries(tracks: Mapping[int, Track]) -> dict[int, TrackSummary]:
-    """Every chunk's summary: a store's own (no track loaded once cached), else from each track."""
+class Summaries(Mapping[int, TrackSummary]):
+    """Chunk id -> :class:`TrackSummary`, each looked up when first asked for (a store's own, from
+    its file once cached, else from the track), so that a mission's setup builds no track."""
+
+    def __init__(self, tracks: Mapping[int, Track]) -> None:
+        self.tracks = tracks
+        self._got: dict[int, TrackSummary] = {}
+
+    def __getitem__(self, cid: int) -> TrackSummary:
+        if cid not in self._got:
+            t = self.tracks
+            self._got[cid] = t.summary(cid) if isinstance(t, TrackStore) else TrackSummary.of(t[cid])
+        return self._got[cid]
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.tracks)
+
+    def __len__(self) -> int:
+        return len(self.tracks)
+
+
+def highest_body(tracks: Mapping[int, Track]) -> float:
+    """The highest body reference over every chunk's print track (m): for a store, the bound of
+    :func:`~aerial_print_env.sim.references.print_track_top` from each toolpath (no track built;
+    exact for an arm hanging straight down), else each track's own."""
     if isinstance(tracks, TrackStore):
-        return {cid: tracks.summary(cid) for cid in tracks}
-    return {cid: TrackSummary.of(t) for cid, t in tracks.items()}
+        return max(print_track_top(tp, tracks.config) for tp in tracks.toolpaths.values())
+    return max(TrackSummary.of(t).top for t in tracks.values())
+
+
+def start_bounds(tracks: Mapping[int, Track], cid: int) -> tuple[np.ndarray, float, float]:
+    """Where chunk ``cid``'s print track starts, without building it: a point (x, y) and how far the
+    body may start from it horizontally (m), and the lowest it may start (m). For a store: the
+    toolpath's first point, the arm's length, and the approach height (the body is above the nozzle,
+    which starts at rest at approach height); else the track's own start, exactly."""
+    if isinstance(tracks, TrackStore):
+        tp, cfg = tracks.toolpaths[cid], tracks.config
+        arm = cfg.fleet.arm
+        safe_z = max(float(tp.start[:, 2].max()), float(tp.end[:, 2].max())) + cfg.flight.approach_height
+        return np.asarray(tp.start[0, :2], float), arm.length_to_joint + arm.length_to_nozzle, safe_z
+    start = np.asarray(tracks[cid].rows[0, BODY], float)
+    return start[:2], 0.0, float(start[2])
+
+
+def track_rows(tracks: Mapping[int, Track], cid: int) -> int:
+    """Chunk ``cid``'s print track's rows: for a store, from the reference's timing (no track built,
+    the same count), else the track's own."""
+    if isinstance(tracks, TrackStore):
+        return print_track_rows(tracks.toolpaths[cid], tracks.config, tracks.dt, chunk=cid)
+    return len(tracks[cid])
 
 
 def track_key(toolpath: Toolpath, config: Config, dt: float) -> str:
@@ -148,7 +193,7 @@ class TrackStore(Mapping[int, Track]):
                 return s
             except (OSError, ValueError, KeyError, TypeError):
                 pass
-        self._fetch(cid)  # builds (or loads) it and records its summary
+        self[cid]  # builds (or loads) it, records its summary and keeps it at hand for the mission
         return self._summary[cid]
 
     def warm(self, chunks: list[int] | None = None) -> None:
@@ -202,4 +247,5 @@ def prune(folder: Path, keep_bytes: int = TRACK_CACHE_BYTES) -> None:
         pass
 
 
-__all__ = ["TRACK_VERSION", "TrackStore", "TrackSummary", "prune", "summaries", "track_key"]
+__all__ = ["TRACK_VERSION", "Summaries", "TrackStore", "TrackSummary", "highest_body", "prune", "start_bounds",
+           "track_key", "track_rows"]
