@@ -13,14 +13,17 @@ reported as its mean over the window with its least and most:
 * ``4 on ring``: the ring with its four ground chunks' UAVs started mid-print (row 0 of their
   tracks, ``FleetSim.reset(print_start=...)``), the other four docked until their wave;
 * ``8 on ring8``: a ring of radius 5 m with eight gateways (eight separate 3.4 L arcs, all
-  printable at once), its eight UAVs started mid-print.
+  printable at once), its eight UAVs started mid-print;
+* ``8 on ring8 drag``: the same with every airflow term on (downwash, as everywhere, and the rotor
+  drag and wind load on the arm that only ``windy`` switches on), in calm air;
+* ``8 on ring8 windy``: the same in the ``windy`` scenario (those terms, a 5 m/s wind, Dryden gusts).
 
 Also the cost of MuJoCo's physics alone for the same model and number of ``mj_step`` calls, so
 the simulator's own overhead shows. Timings per wall second and per CPU second of the process
 (``time.process_time``), the second less inflated on a shared machine. The first run builds and
 caches the plans, G-code and references (minutes). Usage::
 
-    python benchmarks/bench_env.py [--seconds 120] [--cases dome "1 uav" ring "4 on ring" "8 on ring8"]
+    python benchmarks/bench_env.py [--seconds 120] [--cases dome "1 uav" ring "4 on ring" "8 on ring8" "8 on ring8 drag" "8 on ring8 windy"]
 """
 
 from __future__ import annotations
@@ -59,10 +62,13 @@ def make_env(case: str) -> tuple[AerialPrintParallelEnv, bool]:
         return AerialPrintParallelEnv(preset="concurrent", control_mode="residual"), False
     if case == "4 on ring":
         return AerialPrintParallelEnv(preset="concurrent", control_mode="residual"), True
-    if case == "8 on ring8":
+    if case.startswith("8 on ring8"):
         cfg = load_config("ring", RING8)
         plan = chunk_mesh(ring_mesh(radius=5.0, gates=8), cfg)
-        return AerialPrintParallelEnv(plan=plan, config="ring", overrides=RING8, control_mode="residual"), True
+        over = RING8 | ({"scenario": {"aero": {"rotor_drag": True, "arm_load": True}}} if case.endswith("drag") else {})
+        windy = {"scenario": "windy"} if case.endswith("windy") else {}
+        return AerialPrintParallelEnv(plan=plan, config="ring", overrides=over, control_mode="residual",
+                                      **windy), True
     raise ValueError(f"unknown case {case!r}")
 
 
@@ -108,7 +114,7 @@ def bench(case: str, seconds: float) -> dict:
             "physics_rtf": sim_s / phys, "physics_rtf_cpu": sim_s / phys_cpu}
 
 
-CASES = ("dome", "1 uav", "ring", "4 on ring", "8 on ring8")
+CASES = ("dome", "1 uav", "ring", "4 on ring", "8 on ring8", "8 on ring8 drag", "8 on ring8 windy")
 
 
 def main() -> None:
@@ -117,12 +123,12 @@ def main() -> None:
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
     args = ap.parse_args()
     t = time.perf_counter()
-    print(f"{'case':<11} {'UAVs':>4} {'k flying':>12} {'printing':>8} {'failed':>6} {'steps':>6} {'sim s':>6}"
+    print(f"{'case':<16} {'UAVs':>4} {'k flying':>12} {'printing':>8} {'failed':>6} {'steps':>6} {'sim s':>6}"
           f" {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'RTF':>7} {'RTF cpu':>8} {'physics RTF':>12} {'(cpu)':>7}")
     for case in args.cases:
         r = bench(case, args.seconds)
         k = f"{r['k_mean']:.2f} ({r['k_min']}-{r['k_max']})"
-        print(f"{r['case']:<11} {r['uavs']:>4} {k:>12} {r['printing_mean']:>8.2f} {r['failed']:>6} {r['steps']:>6}"
+        print(f"{r['case']:<16} {r['uavs']:>4} {k:>12} {r['printing_mean']:>8.2f} {r['failed']:>6} {r['steps']:>6}"
               f" {r['sim_s']:>6.1f} {r['wall_s']:>7.2f} {r['cpu_s']:>7.2f} {r['steps_per_s']:>8.0f} {r['rtf']:>6.1f}x"
               f" {r['rtf_cpu']:>7.1f}x {r['physics_rtf']:>11.1f}x {r['physics_rtf_cpu']:>6.1f}x", flush=True)
     print(f"whole run {time.perf_counter() - t:.0f} s (setup included). k flying: mean over the window's steps"
