@@ -23,7 +23,7 @@ the simulator's own overhead shows. Timings per wall second and per CPU second o
 (``time.process_time``), the second less inflated on a shared machine. The first run builds and
 caches the plans, G-code and references (minutes). Usage::
 
-    python benchmarks/bench_env.py [--seconds 120] [--cases dome "1 uav" ring "4 on ring" "8 on ring8" "8 on ring8 drag" "8 on ring8 windy"]
+    python benchmarks/bench_env.py [--seconds 120] [--cases dome "1 uav" "8 on ring8 drag" ...]
 """
 
 from __future__ import annotations

@@ -29,7 +29,6 @@ from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
 from ..planning.taskgraph import TaskGraph
 from ..sim.metrics import PathDistance
-from ..sim.references import Track, print_track
 from ..sim.track_store import TrackStore
 from ..sim.world import rates
 from ..slicing.toolpath import Toolpath
@@ -52,24 +51,6 @@ class WorldAssets:
     def paths(self, bead_width: float) -> dict[int, PathDistance]:
         """Per-chunk distance structures for the metrics (built on demand, not cached on disk)."""
         return {cid: PathDistance(tp, bead_width) for cid, tp in self.toolpaths.items()}
-
-
-class LazyTracks(dict):
-    """Print tracks built on first use, one chunk at a time (a per-episode structure's single-UAV
-    episode needs only its drawn chunk's); built ones stay, and pickle with the assets."""
-
-    def __init__(self, toolpaths: dict[int, Toolpath], config: Config, dt: float) -> None:
-        super().__init__()
-        self.toolpaths, self.config, self.dt = toolpaths, config, dt
-
-    def __missing__(self, cid: int) -> Track:
-        if cid not in self.toolpaths:
-            raise KeyError(f"no toolpath for chunk {cid} (chunks: {sorted(self.toolpaths)})")
-        track = self[cid] = print_track(self.toolpaths[cid], self.config, self.dt, chunk=cid)
-        return track
-
-    def __reduce__(self) -> tuple:
-        return (LazyTracks, (self.toolpaths, self.config, self.dt), None, None, iter(self.items()))
 
 
 def cache_dir(config: Config) -> Path:
@@ -251,5 +232,5 @@ def load_plan_dir(directory: str | Path, config: Config) -> tuple[ChunkPlan, dic
     return plan, toolpaths, graph
 
 
-__all__ = ["LazyTracks", "WorldAssets", "assets_key", "build_assets", "cache_dir", "content_key", "load_plan_dir",
+__all__ = ["WorldAssets", "assets_key", "build_assets", "cache_dir", "content_key", "load_plan_dir",
            "pipeline_settings", "plan_digest"]

@@ -11,7 +11,7 @@ graph and schedule, print tracks) under the env's config, keyed by the content h
 and of every config section the products depend on, and keeps the ``env.structure_pool`` most
 recently used in memory (least recently used evicted) and up to :data:`DISK_KEEP` on disk
 (``<cache_dir>/structures``, apart from the config mesh's assets). Only the tracks of the chunks
-an episode prints are built (:class:`~aerial_print_env.envs.assets.LazyTracks`).
+an episode prints are built (:class:`~aerial_print_env.sim.track_store.TrackStore`, cached on disk per chunk).
 """
 
 from __future__ import annotations
@@ -30,8 +30,9 @@ from ..config import Config, ConfigError
 from ..config.env import FAMILY_PREFIX
 from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
+from ..sim.track_store import TrackStore
 from ..sim.world import rates
-from .assets import (CACHE_VERSION, LazyTracks, WorldAssets, _prune, _write, cache_dir, content_key,
+from .assets import (CACHE_VERSION, WorldAssets, _prune, _write, cache_dir, content_key,
                      pipeline_settings)
 
 __all__ = ["DISK_KEEP", "MESH_SUFFIXES", "Structure", "StructurePool", "check_structures", "draw_structure",
@@ -136,7 +137,8 @@ def build_structure_assets(mesh: trimesh.Trimesh, config: Config, key: str,
     graph = build_task_graph(plan, config, toolpaths)
     stages.update(chunker=t1 - t0, slicer=t2 - t1, task_graph=time.perf_counter() - t2)
     dt, _, _ = rates(config)
-    return WorldAssets(plan, dict(toolpaths), graph, LazyTracks(dict(toolpaths), config, dt), key)
+    tracks = TrackStore(toolpaths, config, dt, cache_dir(config) / "tracks")
+    return WorldAssets(plan, dict(toolpaths), graph, tracks, key)
 
 
 class StructurePool:

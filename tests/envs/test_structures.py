@@ -146,12 +146,12 @@ def test_only_the_drawn_chunks_tracks_are_built(tmp_path) -> None:
                          max_episode_s=0.3, start="layer")
     _, info = env.reset(seed=4)
     chunks = {c.id for c in env.assets.plan.chunks}
-    assert len(chunks) > 1 and set(env.assets.tracks) == {info["chunk"]}
+    assert len(chunks) > 1 and env.assets.tracks.built == 1  # its own chunk's track alone
     while not any(env.step(np.zeros(6))[2:4]):
         pass
     seen = {info["chunk"]}
     for seed in range(5, 12):  # one variant: the same structure, other chunks
         _, info = env.reset(seed=seed)
         seen.add(info["chunk"])
-        assert set(env.assets.tracks) == seen and env.pool.builds == 1
+        assert env.assets.tracks.built == len(seen) and env.pool.builds == 1  # each chunk's once
     assert len(seen) > 1
