@@ -38,6 +38,9 @@ def add_mesh_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repair", action="store_true", default=None,
                         help="close small holes of an open mesh (pymeshfix) and report the changes, instead of"
                              " refusing it (config: mesh_repair: true)")
+    parser.add_argument("--base-cut", type=float, default=None, metavar="MM",
+                        help="cut the mesh's base flat MM millimetres above its lowest point and print on the cut,"
+                             " for a part that touches the ground at a point (config: mesh_base_cut, in m)")
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -65,6 +68,10 @@ def config_from_args(args: argparse.Namespace) -> Config:
         overrides["mesh_units"] = args.units
     if getattr(args, "repair", None):
         overrides["mesh_repair"] = True
+    if getattr(args, "base_cut", None) is not None:
+        if not args.base_cut >= 0:
+            raise ConfigError(f"--base-cut must be >= 0 mm, got {args.base_cut}")
+        overrides["mesh_base_cut"] = args.base_cut / 1000.0
     return load_config(getattr(args, "config", None), overrides)
 
 
@@ -84,7 +91,9 @@ def mesh_from_args(args: argparse.Namespace, config: Config) -> trimesh.Trimesh:
     if not path.is_absolute() and getattr(args, "mesh", None) is None and getattr(args, "config", None):
         candidate = Path(args.config).parent / path
         path = candidate if candidate.exists() else path
-    mesh = load_mesh(path, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole)
-    if "repair" in mesh.metadata:
-        print(mesh.metadata["repair"].summary())
+    mesh = load_mesh(path, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole,
+                     base_cut=config.mesh_base_cut)
+    for change in ("repair", "base_cut"):
+        if change in mesh.metadata:
+            print(mesh.metadata[change].summary())
     return mesh

@@ -29,6 +29,9 @@ class Config:
     mesh_repair_max_hole: float = bounded(0.05, lo=0.0, hi=1.0, lo_open=True,
                                           doc="largest hole mesh_repair closes: its flat cap's area as a share"
                                               " of the surface; a larger hole is refused")
+    mesh_base_cut: float = bounded(0.0, lo=0.0, doc="cut a mesh file's base flat this far above its lowest point"
+                                   " (m) and lower the part onto the cut, for a part that touches the ground at a"
+                                   " point or a line (a scan's rounded base); 0: off; the CLI's --base-cut MM")
     fleet: FleetConfig = nested(FleetConfig)
     search: SearchConfig = nested(SearchConfig)
     slicer: SlicerConfig = nested(SlicerConfig)

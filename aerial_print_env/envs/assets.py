@@ -78,9 +78,11 @@ def _mesh_digest(config: Config) -> str:
     return f"builtin:{config.mesh}"
 
 
-def _repair_key(config: Config) -> tuple:
-    """What of the hole repair the mesh depends on: nothing without it, so older cache keys stay valid."""
-    return ("mesh_repair", config.mesh_repair_max_hole) if config.mesh_repair else ()
+def _mesh_changes_key(config: Config) -> tuple:
+    """What of the hole repair and the base cut the mesh depends on: nothing without them, so older
+    cache keys stay valid."""
+    repair = ("mesh_repair", config.mesh_repair_max_hole) if config.mesh_repair else ()
+    return repair + (("mesh_base_cut", config.mesh_base_cut) if config.mesh_base_cut else ())
 
 
 def pipeline_settings(config: Config) -> dict:
@@ -109,7 +111,7 @@ def assets_key(config: Config, plan: ChunkPlan | None) -> str:
         "version": CACHE_VERSION,
         "plan": plan_digest(plan) if plan is not None else None,
         "mesh": None if plan is not None else (_mesh_digest(config), config.mesh_units, to_mapping(config.search),
-                                               *_repair_key(config)),
+                                               *_mesh_changes_key(config)),
         **pipeline_settings(config),
     })
 
@@ -120,7 +122,7 @@ def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
     from ..geometry.builtins import BUILTINS
 
     key = hashlib.sha256(json.dumps([_mesh_digest(config), config.mesh_units, to_mapping(config.search),
-                                     to_mapping(config.fleet), *_repair_key(config)],
+                                     to_mapping(config.fleet), *_mesh_changes_key(config)],
                                     sort_keys=True).encode()).hexdigest()[:24]
     path = cache_dir(config) / f"plan-{key}.pkl"
     if use_cache and path.is_file():
@@ -132,7 +134,8 @@ def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
         except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
             pass  # rebuilt below
     mesh = builtin_mesh(config.mesh) if config.mesh in BUILTINS else load_mesh(
-        config.mesh, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole)
+        config.mesh, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole,
+        base_cut=config.mesh_base_cut)
     plan = chunk_mesh(mesh, config)
     if use_cache:
         _write(path, plan)

@@ -108,7 +108,7 @@ def structure_mesh(structure: Structure, config: Config) -> trimesh.Trimesh:
     if structure.entry in BUILTINS:
         return builtin_mesh(structure.entry)
     return load_mesh(Path(structure.entry).expanduser(), config.mesh_units, repair=config.mesh_repair,
-                     max_hole_share=config.mesh_repair_max_hole)
+                     max_hole_share=config.mesh_repair_max_hole, base_cut=config.mesh_base_cut)
 
 
 def structure_key(mesh: trimesh.Trimesh, config: Config) -> str:

@@ -29,10 +29,12 @@ class MeshError(ValueError):
 
 
 def load_mesh(path: str | Path, units: str = "m", repair: bool = False,
-              max_hole_share: float | None = None) -> trimesh.Trimesh:
+              max_hole_share: float | None = None, base_cut: float = 0.0) -> trimesh.Trimesh:
     """Read an STL, OBJ or PLY file in ``units`` (m or mm) into a validated mesh in metres.
 
-    With ``repair`` small holes are closed (see :func:`validate_mesh`'s ``fill_holes``).
+    With ``repair`` small holes are closed (see :func:`validate_mesh`'s ``fill_holes``); with
+    ``base_cut`` > 0 (m) the base is then cut flat that far above the lowest point
+    (:func:`aerial_print_env.geometry.base.flatten_base`).
     """
     path = Path(path)
     if units not in UNITS:
@@ -45,7 +47,15 @@ def load_mesh(path: str | Path, units: str = "m", repair: bool = False,
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
         raise MeshError(f"mesh file {path} holds no triangles")
     mesh = trimesh.Trimesh(np.asarray(loaded.vertices, dtype=float) * UNITS[units], loaded.faces, process=False)
-    return validate_mesh(mesh, name=str(path), fill_holes=repair, max_hole_share=max_hole_share)
+    mesh = validate_mesh(mesh, name=str(path), fill_holes=repair, max_hole_share=max_hole_share)
+    if base_cut > 0:
+        from .base import flatten_base
+
+        report = mesh.metadata.get("repair")
+        mesh = flatten_base(mesh, base_cut, name=str(path))
+        if report is not None:
+            mesh.metadata["repair"] = report
+    return mesh
 
 
 def _undirected_edges(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:

@@ -155,7 +155,8 @@ def build_dependency_graph(plan: ChunkPlan, plane_tol: float = 1e-6, area_tol: f
     if floating:
         raise PlanningError(
             f"chunk(s) {floating} rest on neither the ground (z = {ground_z:.6g} m) nor a cut face of"
-            f" another chunk (contact area tolerance {area_tol:g} m^2)"
+            f" another chunk (contact area tolerance {area_tol:g} m^2); a part that touches the ground at a"
+            f" point or a line needs a flat base: cut it with --base-cut MM (config mesh_base_cut)"
         )
     return graph
 
