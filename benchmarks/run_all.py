@@ -45,6 +45,9 @@ BENCHMARKS: dict[str, list[str]] = {
     "recording": ["bench_recording.py", "--seconds", "40", "--repeat", "5"],
     # the whole shelter print (plans it first: ~15 min; its first setup builds 156 tracks, then ~1 h of print)
     "shelter_print": ["bench_shelter_print.py", "--plan", "/tmp/shelter_print_plan"],
+    # where the shelter's schedule gap comes from (reads the plan shelter_print made: run that first)
+    "schedule_gap": ["schedule_gap.py", "--plan", "/tmp/shelter_print_plan",
+                     "--config", str(HERE.parent / "configs" / "shelter.yaml")],
     "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }
 

@@ -123,13 +123,15 @@ def _strengthen(problem: Problem, head: np.ndarray, tail: np.ndarray, cliques: l
         tail[i] = max(tail[i], t)
 
 
-def lower_bound(problem: Problem) -> LowerBound:
+def lower_bound(problem: Problem, windows: Windows | None = None) -> LowerBound:
     """Lower bounds: the critical path (shortest flight in and out, prints along the longest chain);
     the total work (prints plus shortest round trips) over the number of UAVs; and sets of pairwise
     conflicting chunks, whose prints run one after another between their earliest possible start
     and the chains that must follow them (a one-machine bound with heads and tails, the heads and
     tails themselves raised by the conflict sets among each chunk's ancestors and descendants); and
-    the concurrency and fractional bounds over sets of which only a few chunks can print at once."""
+    the concurrency and fractional bounds over sets of which only a few chunks can print at once.
+    ``windows`` (from :func:`raised_windows`, made earlier) saves computing them again; the bound is
+    the same either way."""
     n, P, f = problem.n, problem.print_s, problem.min_transit_s
     if n == 0:
         return LowerBound(0.0, 0.0, 0.0)
@@ -139,8 +141,10 @@ def lower_bound(problem: Problem) -> LowerBound:
     cliques = conflict_cliques(problem)
     _strengthen(problem, head, tail, cliques)
     conflict = max([_one_machine_bound(c, head, P, tail) for c in cliques] + [float(np.max(head + P + tail))])
+    if windows is None:
+        windows = raised_windows(problem, head, tail)
     return LowerBound(critical, work, float(conflict), concurrency_bound(problem, head, tail),
-                      fractional_bound(problem, head, tail))
+                      fractional_bound(problem, windows))
 
 
 def independence_number(problem: Problem, members: list[int]) -> int:
@@ -294,18 +298,43 @@ def _raised_by_ancestry(problem: Problem, head: np.ndarray, tail: np.ndarray, ap
     return head, tail
 
 
-def fractional_bound(problem: Problem, head: np.ndarray, tail: np.ndarray) -> float:
-    """For nested sets of chunks (head at least h, or tail at least t): min head + fractional span +
-    min tail bounds the makespan (the span counting conflicts and ancestry, see :func:`fractional_span`)."""
+@dataclass(frozen=True, eq=False)
+class Windows:
+    """Per chunk (n,): the earliest print start (``head``, s) and the least time from its print end to the
+    last landing (``tail``, s), raised by the fractional span of its ancestors and descendants; with the
+    may-print-together graph ``apart`` and the independent sets found on the way (``pool``, reused)."""
+
+    head: np.ndarray
+    tail: np.ndarray
+    apart: nx.Graph
+    pool: list[frozenset[int]]
+
+
+def raised_windows(problem: Problem, head: np.ndarray | None = None, tail: np.ndarray | None = None) -> Windows:
+    """Heads and tails (default: the clique-strengthened ones of :func:`lower_bound`) raised by the
+    fractional span of each chunk's ancestors and descendants (up to 400 chunks; beyond, as given)."""
     n = problem.n
-    if n < 2 or n > _FRACTIONAL_MAX:
-        return 0.0
+    if head is None or tail is None:
+        head, tail = heads_and_tails(problem)
+        _strengthen(problem, head, tail, conflict_cliques(problem))
+    pool: list[frozenset[int]] = []
+    if not 2 <= n <= _FRACTIONAL_MAX:
+        return Windows(head.copy(), tail.copy(), nx.Graph(), pool)
     never = never_together(problem)
     apart = nx.Graph()
     apart.add_nodes_from(range(n))
     apart.add_edges_from((i, j) for i in range(n) for j in range(i + 1, n) if j not in never[i])
-    pool: list[frozenset[int]] = []
     head, tail = _raised_by_ancestry(problem, head, tail, apart, pool)
+    return Windows(head, tail, apart, pool)
+
+
+def fractional_bound(problem: Problem, windows: Windows) -> float:
+    """For nested sets of chunks (raised head at least h, or raised tail at least t): min head + fractional
+    span + min tail bounds the makespan (the span counting conflicts and ancestry, see :func:`fractional_span`)."""
+    n = problem.n
+    if n < 2 or n > _FRACTIONAL_MAX:
+        return 0.0
+    head, tail, apart, pool = windows.head, windows.tail, windows.apart, windows.pool
     best = float(np.max(head + problem.print_s + tail))
     seen: set[tuple[int, ...]] = set()
     for key in (head, tail):

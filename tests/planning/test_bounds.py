@@ -9,7 +9,7 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from aerial_print_env.planning.bounds import (
-    conflict_priority, heads_and_tails, independence_number, lower_bound, never_together,
+    conflict_priority, heads_and_tails, independence_number, lower_bound, never_together, raised_windows,
 )
 from aerial_print_env.planning.exact import exact_makespan
 from aerial_print_env.planning.problem import Problem
@@ -130,3 +130,25 @@ def test_heads_rise_with_the_span_of_the_ancestors() -> None:
     never = never_together(p)
     assert never[3] == {0, 1, 2} and never[0] == {1, 2, 3}
     assert lower_bound(p).fractional_s == pytest.approx(1 + 30 + 5 + 1)
+
+
+def test_raised_windows_count_the_fractional_span_above() -> None:
+    """Chunk 0 carries five chunks in a 5-cycle of may-print-together pairs: a clique of the ring holds two
+    (tail 20 + 1 after chunk 0), its fractional span is 25 (tail 25 + 1); chunk 5 waits for chunk 0."""
+    near = [(i, j) for i in range(1, 6) for j in range(i + 1, 6) if (j - i) % 5 not in (1, 4)]
+    p = problem([10] * 6, [()] + [(0,)] * 5, conflicts=near, k=6)
+    w = raised_windows(p)
+    assert conflict_priority(p)[0] == pytest.approx(10 + 20 + 1)
+    assert w.tail[0] == pytest.approx(25 + 1)
+    assert w.head[1:].tolist() == pytest.approx([11] * 5)
+    assert lower_bound(p).fractional_s == pytest.approx(1 + 10 + 25 + 1)
+
+
+@settings(max_examples=30, deadline=None)
+@given(small_problems())
+def test_windows_made_earlier_give_the_same_bound(p: Problem) -> None:
+    """Raised heads and tails never fall below the plain ones, and passing them to the bound changes nothing."""
+    head, tail = heads_and_tails(p)
+    w = raised_windows(p)
+    assert np.all(w.head >= head - 1e-9) and np.all(w.tail >= tail - 1e-9)
+    assert lower_bound(p, raised_windows(p)) == lower_bound(p)
