@@ -28,6 +28,9 @@ with the residual at the 100 Hz controller rate (but one):
   form on the true nozzle error measured from where the setpoint offset sent the nozzle (the
   env's filter would also subtract a_acc / kx for the oracle's acceleration, which here cancels a
   force rather than moving the equilibrium).
+- ``SE(3) + integral + nozzle DOB``: no oracle: the DOB at 100 Hz on the SE(3) law with the
+  integral gain of the evaluation's ``se3_integral`` (``flight.ki`` = 4), which estimates the force
+  on the body from its position error (a residual could integrate the same error itself).
 - ``disturbed without wind``: plain SE(3) in ``disturbed`` with the wind off (arm, payload, motor
   lag stay): what cancelling the wind perfectly would leave.
 - ``nominal``: plain SE(3) in ``nominal`` (no disturbance at all), the floor.
@@ -52,7 +55,7 @@ import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
 from aerial_print_env.config import load_config
 from aerial_print_env.evaluation.cli_args import parse_seeds
 from aerial_print_env.envs.observation import observation_structure
-from aerial_print_env.evaluation.controllers import OBSERVER_ENV, observer_actor
+from aerial_print_env.evaluation.controllers import DEFAULT_KI, OBSERVER_ENV, observer_actor
 from aerial_print_env.sim.aero import POINTS, aero_tick
 from aerial_print_env.sim.disturbances import quadratic_drag
 from aerial_print_env.sim.references import NOZZLE
@@ -65,14 +68,15 @@ EVAL_RATE_HZ = 10.0  # the evaluation's policy rate (baselines/configs/eval.yaml
 MODES = ("none", "dob", "oracle", "oracle_dob")
 
 
-def overrides(scenario_extra: dict | None = None, rate_hz: float | None = None) -> dict:
+def overrides(extra: dict | None = None, rate_hz: float | None = None) -> dict:
     """The env settings of every row: residual mode at the controller rate (or ``rate_hz``), the
-    evaluation's windows and DOB filter (observation only), the action clipped into its box."""
+    evaluation's windows and DOB filter (observation only), the action clipped into its box; plus
+    the row's ``extra`` sections (``scenario``, ``flight``)."""
     env = {"control_mode": "residual", "start": "segment", "max_episode_s": 10.0,
            "policy_rate_hz": rate_hz or load_config(None).flight.controller_rate_hz,
            "residual_acceleration": RESIDUAL_ACC, "residual_position": RESIDUAL_POS,
            "action_out_of_bounds": "clip", **OBSERVER_ENV}
-    return {"env": env, **({"scenario": scenario_extra} if scenario_extra else {})}
+    return {"env": env, **(extra or {})}
 
 
 def vehicle_mass(sim: FleetSim) -> float:
@@ -151,12 +155,14 @@ def episode(env: gym.Env, seed: int, mode: str) -> tuple[float, int, int]:
 def rows_of() -> list[tuple[str, str, dict | None, str, float | None]]:
     """The table's rows: (label, scenario, scenario overrides, residual mode, policy rate in Hz or
     None for the controller rate); the second is the reference the ratios are taken to."""
-    calm = {"wind": {"mean": [0.0, 0.0, 0.0], "gust_model": "none"}}
+    calm = {"scenario": {"wind": {"mean": [0.0, 0.0, 0.0], "gust_model": "none"}}}
+    integral = {"flight": {"ki": DEFAULT_KI}}
     return [("plain SE(3)", "disturbed", None, "none", None),
             ("SE(3) + nozzle DOB (se3_dob) at 10 Hz, as evaluated", "disturbed", None, "dob", EVAL_RATE_HZ),
             ("SE(3) + nozzle DOB (se3_dob) at 100 Hz", "disturbed", None, "dob", None),
             ("wind force fed forward (oracle)", "disturbed", None, "oracle", None),
             ("oracle + nozzle DOB", "disturbed", None, "oracle_dob", None),
+            ("SE(3) + integral + nozzle DOB (no oracle)", "disturbed", integral, "dob", None),
             ("disturbed without wind, plain SE(3)", "disturbed", calm, "none", None),
             ("nominal, plain SE(3) (floor)", "nominal", None, "none", None)]
 
@@ -170,7 +176,7 @@ def summary(results: list[tuple[str, list[float], int, int]], n_seeds: int) -> l
     for label, rms, clipped, ticks in results:
         lines.append(f"| {label} | {np.mean(rms):.2f} ± {np.std(rms):.2f} | {np.mean(rms) / ref:.2f}"
                      f" | {clipped} / {ticks} |")
-    residual = results[1:5]  # the rows with a residual in the windy world
+    residual = results[1:6]  # the rows with a residual in the windy world
     best = min(residual, key=lambda r: np.mean(r[1]))
     low, floor, target = float(np.mean(best[1])), float(np.mean(results[-1][1])), 0.8 * ref
     lines += ["", f"se3_dob as evaluated: {ref:.3f} mm in these windows (baselines/results/summary.md:"
