@@ -53,15 +53,15 @@ import numpy as np
 
 import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
 from aerial_print_env.config import load_config
-from aerial_print_env.evaluation.cli_args import parse_seeds
 from aerial_print_env.envs.observation import observation_structure
+from aerial_print_env.evaluation.cli_args import parse_seeds
 from aerial_print_env.evaluation.controllers import DEFAULT_KI, OBSERVER_ENV, observer_actor
 from aerial_print_env.sim.aero import POINTS, aero_tick
 from aerial_print_env.sim.disturbances import quadratic_drag
 from aerial_print_env.sim.references import NOZZLE
 from aerial_print_env.sim.world import FleetSim
 
-RESIDUAL_ACC = 3.0  # m/s^2 at |a| = 1: room for the oracle (the drag needs ~0.3 m/s^2), never clipped in practice
+RESIDUAL_ACC = 3.0  # m/s^2 at |a| = 1: room for the oracle (the drag asks ~0.02-0.1 m/s^2), never clipped in practice
 RESIDUAL_POS = 0.008  # m at |a| = 1: the evaluation's (baselines/configs/eval.yaml), so the DOB clips where it does
 SE3_DOB_EVAL_MM = 0.71  # se3_dob in disturbed in baselines/results/summary.md (10 Hz, the same seeds)
 EVAL_RATE_HZ = 10.0  # the evaluation's policy rate (baselines/configs/eval.yaml)
@@ -153,8 +153,9 @@ def episode(env: gym.Env, seed: int, mode: str) -> tuple[float, int, int]:
 
 
 def rows_of() -> list[tuple[str, str, dict | None, str, float | None]]:
-    """The table's rows: (label, scenario, scenario overrides, residual mode, policy rate in Hz or
-    None for the controller rate); the second is the reference the ratios are taken to."""
+    """The table's rows: (label, scenario, extra override sections, residual mode, policy rate in Hz
+    or None for the controller rate, which the oracle needs: it predicts one tick); the second row
+    is the reference the ratios are taken to."""
     calm = {"scenario": {"wind": {"mean": [0.0, 0.0, 0.0], "gust_model": "none"}}}
     integral = {"flight": {"ki": DEFAULT_KI}}
     return [("plain SE(3)", "disturbed", None, "none", None),
