@@ -33,6 +33,36 @@ def tank_inertia(mass: float | np.ndarray, capacity_m3: float | np.ndarray) -> n
     return np.stack((ixx, ixx, 0.5 * m * r * r), -1)
 
 
+#: the material-independent parts of :meth:`VehicleParams.from_fleet` per fleet config and size, which
+#: the payload's mass model rebuilds every 0.5 s per UAV: id -> (config, n, parts); a few entries
+_STATIC: dict[tuple[int, int], tuple[FleetConfig, tuple]] = {}
+
+
+def _static_parts(fleet: FleetConfig, n: int) -> tuple:
+    """Capacities (n,), the arm vector (3,), the body's inertia (n, 3, 3), the arm's inertia term
+    (3, 3), the tanks' radii and heights (n,) of ``n`` UAVs of ``fleet`` (read-only; cached)."""
+    hit = _STATIC.get((id(fleet), n))
+    if hit is not None and hit[0] is fleet:
+        return hit[1]
+    from .kinematics import arm_vector
+
+    all_caps = fleet.capacities_m3
+    caps = np.array([all_caps[i % len(all_caps)] for i in range(n)])
+    arm = fleet.arm
+    r_arm = arm_vector(arm.tilt, arm.length_to_joint, arm.length_to_nozzle)
+    base = np.zeros((n, 3, 3))
+    base[:] = np.diag(fleet.uav.inertia)
+    arm_inertia = arm.mass * (np.dot(r_arm, r_arm) * np.eye(3) - np.outer(r_arm, r_arm))
+    radius, height = tank_dimensions(caps)
+    parts = (caps, r_arm, base, arm_inertia, radius, height)
+    for a in parts:
+        a.flags.writeable = False
+    if len(_STATIC) >= 16:
+        _STATIC.clear()
+    _STATIC[id(fleet), n] = (fleet, parts)
+    return parts
+
+
 @dataclass(frozen=True, eq=False)
 class VehicleParams:
     """Per-UAV arrays: ``mass`` (N,), ``inertia`` (N, 3, 3) about the body origin, ``com`` (N, 3)
@@ -60,22 +90,19 @@ class VehicleParams:
         """Composite parameters of ``n`` UAVs (default ``fleet.count``) carrying ``material_m3``
         (default: full tanks). ``com_compensation=False`` reports the com at the origin."""
         n = fleet.count if n is None else n
-        all_caps = fleet.capacities_m3
-        caps = np.array([all_caps[i % len(all_caps)] for i in range(n)])
+        caps, r_arm, base, arm_inertia, radius, height = _static_parts(fleet, n)
         mat = caps.copy() if material_m3 is None else np.broadcast_to(np.asarray(material_m3, float), (n,))
         if np.any(mat < 0) or np.any(mat > caps * (1 + 1e-9)):
             raise ValueError(f"material_m3 must be within [0, capacity] per UAV, got {mat} for {caps}")
         u, arm = fleet.uav, fleet.arm  # the masses as FleetConfig.full_mass composes them
-        rho = fleet.extruder.density
-        m_tank = u.tank_mass + rho * mat
-        from .kinematics import arm_vector
-
-        r_arm = arm_vector(arm.tilt, arm.length_to_joint, arm.length_to_nozzle)
+        m_tank = u.tank_mass + fleet.extruder.density * mat
         mass = u.mass + m_tank + arm.mass
-        inertia = np.zeros((n, 3, 3))
-        inertia[:] = np.diag(u.inertia)
-        inertia[:, [0, 1, 2], [0, 1, 2]] += tank_inertia(m_tank, caps)
-        inertia += arm.mass * (np.dot(r_arm, r_arm) * np.eye(3) - np.outer(r_arm, r_arm))
+        inertia = base.copy()
+        ixx = m_tank * (3 * radius * radius + height * height) / 12.0  # tank_inertia's terms, in its order
+        inertia[:, 0, 0] += ixx
+        inertia[:, 1, 1] += ixx
+        inertia[:, 2, 2] += 0.5 * m_tank * radius * radius
+        inertia += arm_inertia
         com = (arm.mass * r_arm)[None, :] / mass[:, None]
         if not com_compensation:
             com = np.zeros_like(com)

@@ -92,6 +92,7 @@ class BatchWorld:
             raise ValueError(f"the batch needs at least one lane, got n={n}")
         self.n, self.spacing = n, float(spacing)
         self.offsets = grid_offsets(n, spacing)
+        self._spaced = bool(np.any(self.offsets != 0.0))  # at spacing 0 the offsets are skipped (all 0.0)
         cfg = template.config
         fleet = cfg.fleet
         pads = self.offsets + np.asarray(template.graph.pads, float)[0]
@@ -155,6 +156,7 @@ class BatchWorld:
         self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
         self._wind = np.zeros((n, 3))
         self._gusty = np.zeros(n, bool)
+        self._gusty_lanes = np.zeros(0, dtype=np.int64)  # np.flatnonzero(self._gusty)
         # the gusty lanes' OU states (their winds' ``shared`` and ``own`` view these rows), mean winds
         # and discretisation factors, stepped for every lane in one call per tick
         self._gust_shared, self._gust_own, self._gust_mean = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
@@ -191,6 +193,8 @@ class BatchWorld:
         self._dirty = set(range(n))  # lanes whose track, state or wind must be taken from their simulator
         self._last: tuple | None = None  # the last step's arrays, for ``sync``
         self._synced = np.ones(n, bool)
+        self._params_due = set(range(n))  # lanes whose controller may have new packed parameters
+        self._scalars: np.ndarray | None = None  # the tick's scalars, from the lanes' shared config (first step)
 
     def _bad_count(self) -> int:
         a, b, c = self._warnings
@@ -230,6 +234,7 @@ class BatchWorld:
         self._tank_last[i], self._tank_ipk[i], self._capacity[i] = tank._last[0], tank._inertia_per_kg[0], \
             tank.capacity[0]
         self._dirty.add(i)
+        self._params_due.add(i)
         self._synced[i] = True
 
     def _copy_masses(self, i: int, sim: FleetSim) -> None:
@@ -270,6 +275,7 @@ class BatchWorld:
             self._gust_shared[i], self._gust_own[i], self._gust_mean[i] = w.shared, w.own[0], w.mean
             w.shared, w.own = self._gust_shared[i], self._gust_own[i:i + 1]
             self._gust_ab[:, i] = w.discretisation(s.dt)
+        self._gusty_lanes = np.flatnonzero(self._gusty).astype(np.int64)
         self.chunk[i] = cid
 
     def sync(self, i: int) -> None:
@@ -328,84 +334,85 @@ class BatchWorld:
         chunk = np.empty((k_ticks, n), dtype=np.int64)
         chunk[:] = self.chunk
         ref_s = np.empty((k_ticks, n))
-        t_step = self._t_step
+        self._t_step[:] = self.time  # each lane's time (its simulator's, kept in step by load and step)
         P, sources = self._P, self._P_source
-        for i, s in enumerate(sims):
-            t_step[i] = s.time
-            packed = s.controller._packed
-            if packed is not sources[i]:  # new vehicle parameters (the payload's mass model)
+        for i in self._params_due:  # new vehicle parameters (a reset, the payload's mass model, own code)
+            packed = sims[i].controller._packed
+            if packed is not sources[i]:
                 P[i], sources[i] = packed[0], packed
+        self._params_due.clear()
         if residual is None:
             residual = np.zeros((n, RES_WIDTH))
         law = (P, self._gains, self._integral, self._saturated)
         mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
-        scalars = np.empty(SC_WIDTH)
-        scalars[SC_TILT], scalars[SC_DT] = float(s0._tilt), dt
-        # a lane without drag has a calm wind and no drag area, so its k_drag is 0 as well
-        scalars[SC_K_DRAG] = s0._k_drag if not self._aero else 0.0  # with the shared air, aero_tick applies it
-        scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = s0._arm_scalars
-        gusty = np.flatnonzero(self._gusty).tolist()
-        wind = self._wind
+        if self._scalars is None:  # the tick's scalars: the lanes' shared config
+            scalars = self._scalars = np.empty(SC_WIDTH)
+            scalars[SC_TILT], scalars[SC_DT] = float(s0._tilt), dt
+            # a lane without drag has a calm wind and no drag area, so its k_drag is 0 as well
+            scalars[SC_K_DRAG] = s0._k_drag if not self._aero else 0.0  # with the shared air, aero_tick applies it
+            scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = s0._arm_scalars
+            arm_cfg = s0.config.fleet.arm
+            c = s0.config.scenario.wind.gust_shared
+            self._read_scalars = (float(s0._tilt), float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle))
+            self._gust_scalars = (math.sqrt(c), math.sqrt(1.0 - c), np.asarray(s0.wind.std, dtype=np.float64))
+        scalars = self._scalars
+        tilt, l_ex, l_g = self._read_scalars
+        wind = self._wind  # the gusty lanes' rows are stepped in place, tick by tick
         material = self.material
         meas = self.measured
         measured = (meas.position, meas.velocity, meas.rotation, meas.angular_velocity)
         rot = st[:, S_ROT].reshape(n, 3, 3)
         true_vel = st[:, S_VEL]
-        if self._aero:  # the true state (world frame) that the shared air acts on
-            air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
-            air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
+        # the arrays below are views of the state block, not copies (the kernels take any strides);
+        # at spacing 0 every offset is 0.0, and x - 0.0 and x + 0.0 are x: the offsets are skipped
+        spaced = self._spaced
         noisy = s0.noise.enabled
         if noisy:  # every lane's sensor noise of this step's ticks, as each lane's draws would take it
             noise = np.empty((k_ticks, n, NOISE_WIDTH))
             for i, s in enumerate(sims):
                 noise[:, i] = s.noise.normals(k_ticks)[:, 0]
             noise *= s0.noise.std
-        arm_cfg = s0.config.fleet.arm
         pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
         pins = (pin_q, pin_v, pin_arm_q, pin_arm_v)
         pool = self.pool.data
         mo = None
-        if gusty:  # each gusty lane's normals of this step's ticks, as its wind would take them
+        gusty = self._gusty_lanes
+        if len(gusty):  # each gusty lane's normals of this step's ticks, as its wind would take them
             gz = np.zeros((k_ticks, n, 2, 3))
-            for i in gusty:
+            for i in gusty.tolist():
                 gz[:, i] = sims[i].wind.normals(k_ticks)
-            lanes = np.array(gusty, dtype=np.int64)
-            c = s0.config.scenario.wind.gust_shared
-            gust_scalars = (math.sqrt(c), math.sqrt(1.0 - c), np.asarray(s0.wind.std, dtype=np.float64))
+            g_shared, g_own, g_std = self._gust_scalars
+        rows = np.empty((n, pool.shape[1]))  # each tick's rows (the last tick's are kept)
+        out = np.empty((n, OUT_WIDTH))
+        pinned = masks[MASK_PINNED]
         for k in range(k_ticks):
-            rows = np.empty((n, pool.shape[1]))
-            out = np.empty((n, OUT_WIDTH))
-            if gusty:
-                wind = wind.copy()
-                lanes_gust_step(lanes, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
-                                gust_scalars[0], gust_scalars[1], self._gust_mean, gust_scalars[2], wind)
+            if len(gusty):
+                lanes_gust_step(gusty, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
+                                g_shared, g_own, self._gust_mean, g_std, wind)
             control_tick(pool, track, self.tick, residual, measured, law, out, rows, masks, self._actuators, mj,
                          pins, pin_val, wind, true_vel, material, vol, scalars, k)
-            if self._aero:
-                aero_tick(air_pos, true_vel, air_rot, air_omega, air_arm, air_arm_rate, wind, d.ctrl, self._actuators,
-                          masks[MASK_PINNED], self._arm_body, d.xfrc_applied, self._aero_scalars, self.airspeed)
+            if self._aero:  # the true state (world frame) that the shared air acts on
+                aero_tick(st[:, S_POS] + self.offsets if spaced else st[:, S_POS], true_vel, rot, st[:, S_OMEGA],
+                          st[:, S_ARM], st[:, S_ARM_RATE], wind, d.ctrl, self._actuators, pinned, self._arm_body,
+                          d.xfrc_applied, self._aero_scalars, self.airspeed)
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, s0.nstep)
             self.tick += 1
             st = np.empty((n, STATE_WIDTH))
-            read_fleet(d.qpos, d.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v, float(s0._tilt),
-                       arm_cfg.length_to_joint, arm_cfg.length_to_nozzle, st)
-            st[:, S_POS] -= self.offsets
-            st[:, S_NOZZLE] -= self.offsets
+            read_fleet(d.qpos, d.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v, tilt, l_ex, l_g, st)
+            if spaced:
+                st[:, S_POS] -= self.offsets
+                st[:, S_NOZZLE] -= self.offsets
             rot = st[:, S_ROT].reshape(n, 3, 3)
             true_vel = st[:, S_VEL]
-            if self._aero:
-                air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
-                air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
             nozzles[k + 1] = st[:, S_NOZZLE]
             if noisy:
                 mo = np.empty((n, MEASURED_WIDTH))
-                noisy_state(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], np.ascontiguousarray(st[:, S_ARM]),
-                            np.ascontiguousarray(st[:, S_ARM_RATE]), noise[k],
-                            float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle), mo)
+                noisy_state(st[:, S_POS], true_vel, rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE], noise[k],
+                            l_ex, l_g, mo)
                 measured = (mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA])
             else:
-                measured = (st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA])
+                measured = (st[:, S_POS], true_vel, rot, st[:, S_OMEGA])
         self._wind = wind
         count = self._bad_count()
         bad, self._bad = count != self._bad, count
@@ -468,6 +475,7 @@ class BatchWorld:
             if i in payload:
                 s.payload.update(s.material, s.time)
                 self._payload_next[i] = s.payload._next
+                self._params_due.add(i)
                 if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
                     self._copy_masses(i, s)
             quiet = finite and not due[i] and not s.falling[0]
@@ -481,6 +489,7 @@ class BatchWorld:
             else:
                 self.sync(i)
                 report = s._after_deposit(new)
+                self._params_due.add(i)
                 reports.append(report)
                 if report["events"] or len(report["failed"]) or s.nan_reason:
                     self._dirty.add(i)
