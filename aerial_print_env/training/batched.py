@@ -4,6 +4,11 @@ The batched env (:class:`~aerial_print_env.envs.vector.AerialPrintVectorEnv`) au
 same step, as SB3 expects: an ended slot's last observation goes to
 ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` says whether the time
 cap ended it. Episode returns for SB3's logger come from ``VecMonitor`` (:func:`make_batched_vec_env`).
+
+One batched env runs on one core; :class:`BatchedSubprocVecEnv` runs P of them, N lanes each, in P
+worker processes (SB3's ``SubprocVecEnv`` pattern, one pipe per worker) and joins them into one
+VecEnv of P * N slots: slot ``p * N + i`` is lane ``i`` of worker ``p``, seeded ``seed + p * N + i``
+as ``VecEnv.seed`` numbers P * N slots.
 """
 
 from __future__ import annotations
@@ -28,8 +33,8 @@ class BatchedVecEnv(VecEnv):
         self._actions: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
-        seed = self._seeds[0] if self._seeds and self._seeds[0] is not None else None
-        obs, _ = self.venv.reset(seed=seed)
+        seeds = list(self._seeds) if any(s is not None for s in self._seeds) else None  # one per lane
+        obs, _ = self.venv.reset(seed=seeds)
         self._reset_seeds()
         return obs
 
@@ -80,14 +85,186 @@ def _unbatch(info: dict, i: int) -> dict:
     return out
 
 
-def make_batched_vec_env(kwargs: dict[str, Any], num_envs: int, seed: int, env_id: str = "AerialPrint-v0") -> Any:
-    """A monitored SB3 VecEnv of one batched env of ``num_envs`` sub-envs (seeds ``seed + i``)."""
+def _batched(kwargs: dict[str, Any], num_envs: int, env_id: str) -> BatchedVecEnv:
+    """One batched env of ``num_envs`` sub-envs, as an (unseeded) SB3 VecEnv."""
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import VecMonitor
 
     import aerial_print_env.envs  # noqa: F401  (registers AerialPrint-v0)
 
-    venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
-    out = VecMonitor(BatchedVecEnv(venv))
+    return BatchedVecEnv(gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs))
+
+
+def _worker(remote: Any, parent: Any, kwargs: dict[str, Any], num_envs: int, env_id: str) -> None:
+    """A worker process: one batched env, driven by ``(command, data)`` messages on ``remote``."""
+    parent.close()
+    env = None
+    try:
+        env = _batched(kwargs, num_envs, env_id)
+        remote.send(("ok", None))
+        while True:
+            cmd, data = remote.recv()
+            if cmd == "step":
+                remote.send(("ok", env.step(data)))
+            elif cmd == "reset":
+                env._seeds = list(data) if data is not None else [None] * env.num_envs  # the lanes' seeds
+                remote.send(("ok", env.reset()))
+            elif cmd == "get_attr":
+                remote.send(("ok", env.get_attr(data[0], data[1])))
+            elif cmd == "set_attr":
+                remote.send(("ok", env.set_attr(data[0], data[1], data[2])))
+            elif cmd == "env_method":
+                name, args, kw, idx = data
+                remote.send(("ok", env.env_method(name, *args, indices=idx, **kw)))
+            elif cmd == "render":
+                remote.send(("ok", env.render()))
+            elif cmd == "close":
+                break
+            else:
+                raise ValueError(f"unknown worker command {cmd!r}")
+    except KeyboardInterrupt:
+        pass
+    except Exception as exc:  # the parent raises it, with the worker's message
+        import traceback
+
+        remote.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+    finally:
+        if env is not None:
+            env.close()
+        remote.close()
+
+
+class BatchedSubprocVecEnv(VecEnv):
+    """``procs`` batched envs of ``num_envs`` lanes each, one per worker process, as one SB3 VecEnv
+    of ``procs * num_envs`` slots (slot ``p * num_envs + i``: worker ``p``'s lane ``i``)."""
+
+    def __init__(self, kwargs: dict[str, Any], num_envs: int, procs: int, env_id: str = "AerialPrint-v0",
+                 start_method: str | None = None) -> None:
+        import multiprocessing as mp
+
+        if not isinstance(procs, (int, np.integer)) or procs < 1:
+            raise ValueError(f"procs must be a positive integer, got {procs!r}")
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs (lanes per process) must be a positive integer, got {num_envs!r}")
+        self.lanes, self.procs = int(num_envs), int(procs)
+        if start_method is None:  # as SB3's SubprocVecEnv: forkserver where there is one (fork-safe)
+            start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        ctx = mp.get_context(start_method)
+        self.remotes, self.processes = [], []
+        for _ in range(self.procs):
+            remote, work = ctx.Pipe()
+            proc = ctx.Process(target=_worker, args=(work, remote, dict(kwargs), self.lanes, env_id), daemon=True)
+            proc.start()
+            work.close()
+            self.remotes.append(remote)
+            self.processes.append(proc)
+        self.closed = False
+        try:
+            self._gather()  # every worker built its env
+            self.remotes[0].send(("get_attr", ("observation_space", [0])))
+            obs_space = self._receive(self.remotes[0])[0]
+            self.remotes[0].send(("get_attr", ("action_space", [0])))
+            act_space = self._receive(self.remotes[0])[0]
+        except BaseException:
+            self.close()
+            raise
+        super().__init__(self.procs * self.lanes, obs_space, act_space)
+        self.waiting = False
+
+    @staticmethod
+    def _receive(remote: Any) -> Any:
+        status, value = remote.recv()
+        if status == "error":
+            raise RuntimeError(f"a batched env worker failed: {value}")
+        return value
+
+    def _gather(self) -> list[Any]:
+        return [self._receive(r) for r in self.remotes]
+
+    def _split(self, indices: Any) -> dict[int, list[int]]:
+        """Slot indices grouped by worker: worker -> its lane indices."""
+        out: dict[int, list[int]] = {}
+        for k in self._get_indices(indices):
+            out.setdefault(k // self.lanes, []).append(k % self.lanes)
+        return out
+
+    def reset(self) -> np.ndarray:
+        n = self.lanes
+        for p, remote in enumerate(self.remotes):
+            seeds = self._seeds[p * n:(p + 1) * n]
+            remote.send(("reset", None if all(s is None for s in seeds) else seeds))
+        obs = np.concatenate(self._gather())
+        self._reset_seeds()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions)
+        if len(actions) != self.num_envs:
+            raise ValueError(f"actions must have one row per slot ({self.num_envs}), got {len(actions)}")
+        n = self.lanes
+        for p, remote in enumerate(self.remotes):
+            remote.send(("step", actions[p * n:(p + 1) * n]))
+        self.waiting = True
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+        results = self._gather()
+        self.waiting = False
+        obs, rewards, dones, infos = zip(*results)
+        return np.concatenate(obs), np.concatenate(rewards), np.concatenate(dones), [i for part in infos for i in part]
+
+    def close(self) -> None:
+        if getattr(self, "closed", True):
+            return
+        if getattr(self, "waiting", False):
+            for remote in self.remotes:
+                remote.recv()
+        for remote in self.remotes:
+            try:
+                remote.send(("close", None))
+            except (BrokenPipeError, EOFError, OSError):
+                pass
+        for proc in self.processes:
+            proc.join(timeout=30)
+            if proc.is_alive():
+                proc.terminate()
+        self.closed = True
+
+    def _per_worker(self, cmd: str, make: Any, indices: Any) -> list[Any]:
+        groups = self._split(indices)
+        for p, lanes in groups.items():
+            self.remotes[p].send((cmd, make(lanes)))
+        return [x for p in groups for x in self._receive(self.remotes[p])]
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        return self._per_worker("get_attr", lambda lanes: (attr_name, lanes), indices)
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        groups = self._split(indices)
+        for p, lanes in groups.items():
+            self.remotes[p].send(("set_attr", (attr_name, value, lanes)))
+        for p in groups:
+            self._receive(self.remotes[p])
+
+    def env_method(self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any) -> list[Any]:
+        return self._per_worker("env_method", lambda lanes: (method_name, args, kwargs, lanes), indices)
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """Worker 0's batched env's frame (its ``render_env``)."""
+        self.remotes[0].send(("render", None))
+        return self._receive(self.remotes[0])
+
+
+def make_batched_vec_env(kwargs: dict[str, Any], num_envs: int, seed: int, env_id: str = "AerialPrint-v0",
+                         procs: int = 1) -> Any:
+    """A monitored SB3 VecEnv of ``procs`` batched envs of ``num_envs`` sub-envs each (seeds ``seed + k``
+    for slot k): one in this process when ``procs`` is 1, else one per worker process."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    if procs == 1:
+        out = VecMonitor(_batched(kwargs, num_envs, env_id))
+    else:
+        out = VecMonitor(BatchedSubprocVecEnv(kwargs, num_envs, procs, env_id))
     out.seed(seed)
     return out

@@ -24,6 +24,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timesteps", type=int, default=None, help="override total_timesteps")
     p.add_argument("--batched", type=int, default=None, metavar="N",
                    help="train on one batched vector env of N sub-envs (one MuJoCo world) instead of n_envs envs")
+    p.add_argument("--procs", type=int, default=None, metavar="P",
+                   help="with --batched N: P batched envs of N sub-envs, one per worker process (P * N envs)")
     p.add_argument("--multi-agent", action="store_true", help="parameter-shared training on the ParallelEnv")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config key, e.g. --set ppo.n_steps=256 (repeatable)")
@@ -39,7 +41,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for text in args.overrides:
             overrides = merge(overrides, parse_override(text))
         for key, value in (("algo", args.algo), ("seed", args.seed), ("total_timesteps", args.timesteps),
-                           ("batched", args.batched)):
+                           ("batched", args.batched), ("batched_procs", args.procs)):
             if value is not None:
                 overrides[key] = value
         if args.multi_agent:
@@ -51,7 +53,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .train import train
 
     out = args.out or Path("runs") / f"{cfg.algo}-seed{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-    envs = f"one batched env of {cfg.batched}" if cfg.batched else str(cfg.n_envs)
+    envs = str(cfg.n_envs)
+    if cfg.batched:
+        envs = (f"one batched env of {cfg.batched}" if cfg.batched_procs == 1 else
+                f"{cfg.batched_procs} processes x a batched env of {cfg.batched} =")
     print(f"training {cfg.algo.upper()} on {cfg.env_id} ({cfg.scenario or 'no scenario'}), "
           f"{cfg.total_timesteps} steps, {envs} envs, seed {cfg.seed} -> {out}", file=sys.stderr)
     result = train(cfg, out, progress=not args.no_progress)

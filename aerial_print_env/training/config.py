@@ -66,6 +66,8 @@ class TrainConfig:
     vec_env: str = choice("subproc", ("subproc", "dummy"))
     batched: int = bounded(0, lo=0, hi=4096, doc="train on one batched vector env of this many sub-envs (one MuJoCo"
                            " world, envs.vector) instead of n_envs separate envs (0: off)")
+    batched_procs: int = bounded(1, lo=1, hi=256, doc="with batched: this many batched envs, one per worker process"
+                                 " (batched sub-envs each), joined into one VecEnv of batched * batched_procs envs")
     net_arch: tuple[int, ...] = bounded((64, 64), lo=1, hi=4096)
     activation: str = choice("tanh", ("tanh", "relu"))
     normalize_obs: bool = True
@@ -89,6 +91,9 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.env_kwargs, Mapping):
             raise ConfigError(f"config key 'env_kwargs' must be a mapping, got {self.env_kwargs!r}")
+        if self.batched_procs > 1 and not self.batched:
+            raise ConfigError(f"config key 'batched_procs' ({self.batched_procs}) needs 'batched' (sub-envs per"
+                              " process) > 0")
         if self.algo == "ppo" and self.ppo.batch_size > self.ppo.n_steps * self.n_envs:
             raise ConfigError(
                 f"config key 'ppo.batch_size' must be <= ppo.n_steps * n_envs"

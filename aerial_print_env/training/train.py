@@ -222,7 +222,7 @@ def train(
                                   f" got {type(factory).__name__}")
             from .batched import make_batched_vec_env
 
-            venv = make_batched_vec_env(factory.kwargs, cfg.batched, cfg.seed, cfg.env_id)
+            venv = make_batched_vec_env(factory.kwargs, cfg.batched, cfg.seed, cfg.env_id, procs=cfg.batched_procs)
         else:
             venv = make_vec_env(factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
         eval_venv = make_vec_env(factory, 1, cfg.eval_seed, subproc=False) if cfg.eval_freq > 0 else None

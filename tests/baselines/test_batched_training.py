@@ -58,3 +58,62 @@ def test_train_with_the_batched_option(tmp_path, kwargs) -> None:
                                    "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "net_arch": [8]})
     result = train(cfg, tmp_path / "run", env_factory=_GymMaker("AerialPrint-v0", kwargs), progress=False)
     assert result.timesteps >= 128 and (tmp_path / "run" / "policy.zip").is_file()
+
+
+def _rollout(venv, steps: int) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    obs0 = venv.reset()
+    rng = np.random.default_rng(0)
+    obs, rewards = [], []
+    for _ in range(steps):
+        o, r, _, _ = venv.step(rng.uniform(-0.5, 0.5, (venv.num_envs, 6)).astype(np.float32))
+        obs.append(o)
+        rewards.append(r)
+    return obs0, obs, rewards
+
+
+def test_batched_envs_in_processes_are_the_one_process_batched_env(kwargs) -> None:
+    """2 processes x 2 lanes: 4 slots seeded seed + k (lane and process), reproducible, and slot by slot
+    the trajectory of the 4-lane batched env in this process (each lane is the single env's)."""
+    venv = make_batched_vec_env(kwargs, 2, seed=7, procs=2)
+    try:
+        assert venv.num_envs == 4
+        first = _rollout(venv, 60)  # 240 env steps, with autoresets (0.3 s episodes)
+        assert venv.get_attr("np_random_seed") == [7, 8, 9, 10]  # set at the first reset: per lane and process
+        assert venv.env_method("checked_action", np.zeros(6), indices=[1, 2])[0][0].shape == (6,)
+        venv.seed(7)
+        second = _rollout(venv, 60)
+    finally:
+        venv.close()
+    one = make_batched_vec_env(kwargs, 4, seed=7)
+    try:
+        inproc = _rollout(one, 60)
+    finally:
+        one.close()
+    for run in (second, inproc):
+        np.testing.assert_array_equal(run[0], first[0])
+        for a, b in zip(run[1] + run[2], first[1] + first[2]):
+            np.testing.assert_array_equal(a, b)
+    trajectories = {np.stack([o[k] for o in first[1]]).tobytes() for k in range(4)}
+    assert len(trajectories) == 4  # four different episodes
+
+
+def test_train_with_batched_envs_in_processes(tmp_path, kwargs) -> None:
+    from stable_baselines3 import PPO
+
+    from aerial_print_env.training.config import load_train_config
+    from aerial_print_env.training.train import _GymMaker, train
+
+    cfg = load_train_config(None, {"scenario": "", "batched": 2, "batched_procs": 2, "total_timesteps": 256,
+                                   "eval_freq": 0, "checkpoint_freq": 0, "tensorboard": False,
+                                   "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "net_arch": [8]})
+    result = train(cfg, tmp_path / "run", env_factory=_GymMaker("AerialPrint-v0", kwargs), progress=False)
+    assert result.timesteps >= 256
+    assert PPO.load(tmp_path / "run" / "policy.zip", device="cpu").n_envs == 4
+
+
+def test_batched_procs_needs_batched() -> None:
+    from aerial_print_env.config import ConfigError
+    from aerial_print_env.training.config import load_train_config
+
+    with pytest.raises(ConfigError, match="batched_procs"):
+        load_train_config(None, {"batched_procs": 2})
