@@ -117,6 +117,7 @@ class Mission:
         self.slots = {s.chunk_id: s for s in graph.schedule.slots}
         self.jobs_template = {u: [s.chunk_id for s in slots] for u, slots in graph.schedule.by_uav().items()}
         self._transit: dict[int, float] = {}
+        self._holds: dict[bytes, Track] = {}  # hold tracks by point (the docks: every reset holds there)
         self.reset()
 
     def transit_estimate(self, cid: int) -> float:
@@ -213,7 +214,13 @@ class Mission:
         self.start_tick[u] = tick
 
     def _hold_at(self, u: int, point: np.ndarray, tick: int) -> None:
-        self._follow(u, leg_track(point, point, self.cfg, self.dt, hold=0.0), tick)
+        key = np.asarray(point, dtype=float).tobytes()
+        track = self._holds.get(key)
+        if track is None:  # the same rows for the same point (the pool copies them)
+            if len(self._holds) >= 64:
+                self._holds.clear()
+            track = self._holds[key] = leg_track(point, point, self.cfg, self.dt, hold=0.0)
+        self._follow(u, track, tick)
         self.length[u] = 1
 
     def _legs(self, u: int, points: list[np.ndarray], tick: int) -> None:
