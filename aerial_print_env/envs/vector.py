@@ -135,7 +135,7 @@ class AerialPrintVectorEnv(VectorEnv):
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, ACTION_DIM):
             raise ValueError(f"actions must have shape ({self.num_envs}, {ACTION_DIM}), got {a.shape}")
-        if not (np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)):  # the sub-env's own check names the problem
+        if not np.abs(a).max() <= 1.0:  # NaN and inf too; the sub-env's own check names the problem
             a = np.stack([self.envs[i].checked_action(a[i])[0] for i in range(self.num_envs)])
         return a
 
