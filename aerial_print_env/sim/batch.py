@@ -51,16 +51,18 @@ from .disturbances import (M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M
                            noisy_state)
 from .axis_score import score_axis
 from .deposition import extrusion_state, lay_beads
+from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
-from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool
+from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
                    SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
                    gather_columns_ahead, gather_rows, step_masks)
 from .world import (_BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_FAILURE, _NO_PIN, _NONE_FAILED, _PRINT, FleetSim,
                     Measured)
 
+_ONE_TRUE, _ONE_FALSE = np.ones(1, dtype=bool), np.zeros(1, dtype=bool)  # a printing UAV: checked, no obstacle
 #: model fields ``mj_setConst`` derives from the masses, copied with them: per body, per dof, per actuator
 _BODY_FIELDS = ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0")
 _DOF_FIELDS = ("dof_invweight0", "dof_M0")
@@ -195,6 +197,7 @@ class BatchWorld:
         self._synced = np.ones(n, bool)
         self._params_due = set(range(n))  # lanes whose controller may have new packed parameters
         self._scalars: np.ndarray | None = None  # the tick's scalars, from the lanes' shared config (first step)
+        self._screens: dict[int, tuple] = {}  # per lane simulator: its failure check's constants and scratch
 
     def _bad_count(self) -> int:
         a, b, c = self._warnings
@@ -480,9 +483,7 @@ class BatchWorld:
                     self._copy_masses(i, s)
             quiet = finite and not due[i] and not s.falling[0]
             if quiet and not (s._steps + 1) % s.failure_every:  # a failure check: screen it here first
-                sl = slice(i, i + 1)
-                code, _ = s._failure_codes(st[sl, S_POS], rot[sl], st[sl, S_NOZZLE], rows[sl])
-                quiet = not (code != _NO_FAILURE).any()
+                quiet = self._screen(i, s, st, rot, rows)
             if quiet:
                 s._steps += 1  # all that _after_deposit does on such a step
                 reports.append({"beads": new, "failed": _NONE_FAILED, "abandoned": [], "events": []})
@@ -496,6 +497,26 @@ class BatchWorld:
                     self.phase[i], self.failure[i], self.nan[i] = s.mission.phase[0], s.failure[0], bool(s.nan_reason)
                     self.failed[i], self.chunk[i] = len(report["failed"]) > 0, s.mission.chunk[0]
         return reports
+
+    def _screen(self, i: int, s: FleetSim, st: np.ndarray, rot: np.ndarray, rows: np.ndarray) -> bool:
+        """Whether lane ``i``'s due failure check finds nothing: ``s._failure_codes`` of its one UAV,
+        which prints and is alive (the step's masks), so it is checked and no obstacle, straight
+        through the compiled check with the lane's constants kept (the same inputs, the same code)."""
+        args = self._screens.get(id(s))
+        if args is None or args[0] is not s:
+            fc, shape = s.failure_config, s.shape
+            consts = (shape.fixed, shape.fixed_radius, shape.arm_fraction, float(shape.arm_radius),
+                      float(shape.exempt_near_nozzle), float(fc.site_radius), float(fc.ceiling),
+                      math.cos(math.radians(fc.max_tilt_deg)), float(fc.ground_penetration), float(fc.ground_drop))
+            scratch = (np.empty((1, len(shape.fixed) + len(shape.arm_fraction), 3)), np.zeros(1, dtype=np.int64),
+                       np.full(1, -1, dtype=np.int64))
+            args = self._screens[id(s)] = (s, consts, scratch)
+        _, consts, (centres, code, other) = args
+        grid, sl = s.grid, slice(i, i + 1)
+        failure_kernel(st[sl, S_POS], rot[sl], st[sl, S_NOZZLE], _ONE_TRUE, _ONE_FALSE, nozzle_from_rows(rows[sl]),
+                       True, *consts, grid.occ, np.asarray(grid.lo, dtype=np.float64), float(grid.voxel),
+                       bool(grid.any), centres, code, other)
+        return bool(code[0] == _NO_FAILURE)
 
     def _tanks(self, used: np.ndarray) -> set[int]:
         """The tanks of every lane that used material, as each lane's ``PayloadFollower.update`` sets
