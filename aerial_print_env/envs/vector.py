@@ -96,6 +96,7 @@ class AerialPrintVectorEnv(VectorEnv):
         w = self.config.slicer.bead_width
         self._paths = PathSet({c: PathDistance(first.assets.toolpaths[c], w) for c in first.chunk_ids})
         self._step_keys = ("deviation", *("reward_" + t for t in REWARD_TERMS))
+        self._info_template: tuple | None = None
 
     def _load(self, i: int) -> None:
         """Fly sub-env ``i``'s freshly reset simulator in the world; take over its reward state."""
@@ -167,8 +168,8 @@ class AerialPrintVectorEnv(VectorEnv):
             rows[i] = sims[i].reference_rows()[0]
         meas = world.measured
         self.memory.fold(meas.nozzle, rows[:, NOZZLE], a)
-        beads = [(i, r["beads"]) for i, r in enumerate(reports) if len(r["beads"])]
-        block = None
+        block = world.bead_block  # every lane's new beads, when they are all the world's (the usual step)
+        beads = [] if block is not None else [(i, r["beads"]) for i, r in enumerate(reports) if len(r["beads"])]
         if beads:
             parts = []
             for i, b in beads:
@@ -206,17 +207,18 @@ class AerialPrintVectorEnv(VectorEnv):
         """The step's infos as Gymnasium's ``_add_info`` would merge each sub-env's, built as arrays
         directly: a lane whose episode goes on is printing and has not failed (an ended lane's keys
         come from its reset)."""
-        n = self.num_envs
-        every = np.ones(n, bool)
-        names, failure = np.empty(n, object), np.empty(n, object)
-        names[:], failure[:] = _PRINTING, ""
-        infos = {"phase": names, "chunk": self._cid.copy(), "failure": failure,
+        if self._info_template is None:  # the constant columns, copied per step
+            n = self.num_envs
+            names, failure = np.empty(n, object), np.empty(n, object)
+            names[:], failure[:] = _PRINTING, ""
+            self._info_template = (names, failure, np.ones(n, bool))
+        names, failure, every = self._info_template
+        infos = {"phase": names.copy(), "chunk": self._cid.copy(), "failure": failure.copy(),
                  "time_s": time_s, "segment": segment_from_rows(rows),
                  "deviation": np.where(np.isfinite(dev), dev, 0.0)}
         for name, value in terms.items():
             infos["reward_" + name] = np.array(value, np.float64)
-        for key in list(infos):
-            infos["_" + key] = every.copy()
+        infos.update({"_" + key: every.copy() for key in infos})
         return infos
 
     def render(self) -> np.ndarray | None:

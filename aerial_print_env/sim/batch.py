@@ -197,6 +197,9 @@ class BatchWorld:
         self._synced = np.ones(n, bool)
         self._params_due = set(range(n))  # lanes whose controller may have new packed parameters
         self._scalars: np.ndarray | None = None  # the tick's scalars, from the lanes' shared config (first step)
+        #: the last step's new beads of every lane (centre, chunk, lane, volume, ref; lane by lane), as
+        #: each lane's deposition recorded them, or None (none, or a lane's own code reported beads)
+        self.bead_block: tuple | None = None
         self._screens: dict[int, tuple] = {}  # per lane simulator: its failure check's constants and scratch
 
     def _bad_count(self) -> int:
@@ -463,6 +466,7 @@ class BatchWorld:
         st, rot, _, rows, _ = self._last
         due = (self.tick - self.track[:, TRACK_START] >= self.track[:, TRACK_LENGTH] - 1).tolist()
         reports = []
+        own_beads = False  # a lane's own code reported beads: the bead block is left to the caller
         for i, s in enumerate(sims):
             d = s.deposition
             d._idle = idle[i]
@@ -492,10 +496,15 @@ class BatchWorld:
                 report = s._after_deposit(new)
                 self._params_due.add(i)
                 reports.append(report)
+                own_beads = own_beads or len(report["beads"]) > 0
                 if report["events"] or len(report["failed"]) or s.nan_reason:
                     self._dirty.add(i)
                     self.phase[i], self.failure[i], self.nan[i] = s.mission.phase[0], s.failure[0], bool(s.nan_reason)
                     self.failed[i], self.chunk[i] = len(report["failed"]) > 0, s.mission.chunk[0]
+        self.bead_block = None
+        if not own_beads and ends[-1] > 0:  # the lanes' new beads as the deposits recorded them, lane by lane
+            self.bead_block = (beads[0], beads[3], np.repeat(np.arange(n, dtype=np.int64), counts[1:]), beads[1],
+                               beads[4])
         return reports
 
     def _screen(self, i: int, s: FleetSim, st: np.ndarray, rot: np.ndarray, rows: np.ndarray) -> bool:
@@ -529,9 +538,8 @@ class BatchWorld:
                              self.model.body_inertia, self._world_tank, self._tank_last, fraction, mass)
         if status < 0:  # a lane's own update names the problem
             return set(np.flatnonzero(on).tolist())
-        refresh = np.abs(mass - self._tank_last) - fraction * self._tank_last > 0  # tank_masses' test, per lane
-        due = self.time >= self._payload_next - 1e-12
-        return set(np.flatnonzero(on & (refresh | due)).tolist())
+        return set(np.flatnonzero(tanks_due(used, mass, self._tank_last, fraction, self.time,
+                                            self._payload_next)).tolist())
 
     def uav_position(self, i: int) -> np.ndarray:
         """Lane ``i``'s UAV position in the world (its own frame plus its offset), m."""
@@ -556,6 +564,17 @@ class BatchWorld:
 _DEP_STATE = (("arc", (), np.float64), ("pending", (), np.float64), ("last_pos", (3,), np.float64),
               ("last_time", (), np.float64), ("last_chunk", (), np.int64), ("last_ref", (), np.float64),
               ("extruding", (), np.bool_))
+
+
+@njit("boolean[:](float64[:], float64[:], float64[:], float64, float64[:], float64[:])", cache=True, nogil=True)
+def tanks_due(used, mass, last, fraction, time, next_update):  # noqa: ANN001, ANN201
+    """Per lane: it used material (``used != 0``, NaN too) and its tank changed by more than ``fraction``
+    of its ``last`` mass (``tank_masses``' test) or its controller's mass model is due at ``time``."""
+    out = np.empty(used.shape[0], np.bool_)
+    for i in range(used.shape[0]):
+        refresh = abs(mass[i] - last[i]) - fraction * last[i] > 0
+        out[i] = used[i] != 0 and (refresh or time[i] >= next_update[i] - 1e-12)
+    return out
 
 
 @njit("void(int64[:], float64[:, :], float64[:, :], float64[:, :, :], float64[:], float64[:], float64, float64,"
