@@ -15,10 +15,11 @@ states), so that nothing is gathered or scattered per lane in a step. After the 
 call lays every lane's beads (:func:`lay_lanes`, each lane's own ``lay_beads``) and one the tanks
 (the tank body's mass into the world, the lane's own ``PayloadFollower`` only when ``mj_setConst``
 or its controller's mass model is due); a lane's own code then runs only on the steps where it has
-something to do: its beads settle, its failure check is due (screened first with its own
-``FleetSim._failure_codes`` on the world's arrays; ``_after_deposit`` runs if a UAV fails), its
-print track ends, or a state is not finite. A lane's simulator (its state attributes, reference
-rows and the ``qpos``/``qvel`` of its own tiny MuJoCo model) holds the flown state once synced
+something to do: its beads settle, its failure check is due (screened first on the world's arrays
+with the compiled check of ``FleetSim._failure_codes``; ``_after_deposit`` runs if a UAV fails),
+its print track ends, or a state is not finite. A lane's simulator (its state attributes, tick and
+time, reference rows and the ``qpos``/``qvel`` of its own tiny MuJoCo model) holds the flown state
+once synced
 (:meth:`BatchWorld.sync`): for the steps its own code runs, and on demand (an episode's end,
 rendering).
 
@@ -284,6 +285,11 @@ class BatchWorld:
         self._gusty_lanes = np.flatnonzero(self._gusty).astype(np.int64)
         self.chunk[i] = cid
 
+    def _clock(self, i: int, s: FleetSim) -> None:
+        """Lane ``i``'s simulator's tick and time now (its tick counts on with the world's)."""
+        s.tick = self.tick - int(self.origin[i])
+        s.time = s.tick * s.dt
+
     def sync(self, i: int) -> None:
         """Give lane ``i``'s simulator the flown state of the last step (its state and measured state,
         reference rows, and its MuJoCo mirror's ``qpos``/``qvel``, NaN where MuJoCo reset the world):
@@ -293,6 +299,7 @@ class BatchWorld:
             return
         st, rot, mo, rows, bad = self._last
         s, sl = self.sims[i], slice(i, i + 1)
+        self._clock(i, s)
         s.pos, s.vel, s.omega, s.quat = st[sl, S_POS], st[sl, S_VEL], st[sl, S_OMEGA], st[sl, S_QUAT]
         s.rot = rot[sl]
         s.arm_angle, s.arm_rate, s.nozzle = st[sl, S_ARM], st[sl, S_ARM_RATE], st[sl, S_NOZZLE]
@@ -431,10 +438,9 @@ class BatchWorld:
                                      mo[:, M_ARM], mo[:, M_ARM_RATE], mo[:, M_NOZZLE])
         self._last = (st, rot, mo, rows, bad)
         self._synced[:] = False
-        times = self.time
-        for i, s in enumerate(sims):
-            s.tick += k_ticks
-            times[i] = s.time = s.tick * s.dt
+        # every lane's tick and time (tick * dt, as FleetSim.step); its simulator's clock is set when
+        # its own code runs or it is synced (``_clock``)
+        np.multiply(self.tick - self.origin, dt, out=self.time)
         score_axis(printing, rows, rot, st[:, S_ARM], EXTRUDING, TOOL_AXIS.start, *self._axis)
         return self._after_steps(nozzles, vol, chunk, ref_s, bad)
 
@@ -480,6 +486,7 @@ class BatchWorld:
                 s.last_rows = rows[i:i + 1]
                 s._settle(new)
             if i in payload:
+                self._clock(i, s)
                 s.payload.update(s.material, s.time)
                 self._payload_next[i] = s.payload._next
                 self._params_due.add(i)
