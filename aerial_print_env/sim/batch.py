@@ -19,9 +19,8 @@ something to do: its beads settle, its failure check is due (screened first on t
 with the compiled check of ``FleetSim._failure_codes``; ``_after_deposit`` runs if a UAV fails),
 its print track ends, or a state is not finite. A lane's simulator (its state attributes, tick and
 time, reference rows and the ``qpos``/``qvel`` of its own tiny MuJoCo model) holds the flown state
-once synced
-(:meth:`BatchWorld.sync`): for the steps its own code runs, and on demand (an episode's end,
-rendering).
+once synced (:meth:`BatchWorld.sync`): for the steps its own code runs, and on demand (an
+episode's end, rendering).
 
 Independence: contacts are off, and UAV ``i`` flies at ``offsets[i]`` (a horizontal grid
 ``spacing`` m apart) in the world but in its lane's own frame everywhere else (the state is read
