@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     envs = str(cfg.n_envs)
     if cfg.batched:
         envs = (f"one batched env of {cfg.batched}" if cfg.batched_procs == 1 else
-                f"{cfg.batched_procs} processes x a batched env of {cfg.batched} =")
+                f"{cfg.batched_procs} processes x a batched env of {cfg.batched} = {cfg.batched_procs * cfg.batched}")
     print(f"training {cfg.algo.upper()} on {cfg.env_id} ({cfg.scenario or 'no scenario'}), "
           f"{cfg.total_timesteps} steps, {envs} envs, seed {cfg.seed} -> {out}", file=sys.stderr)
     result = train(cfg, out, progress=not args.no_progress)
