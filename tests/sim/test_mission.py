@@ -136,3 +136,19 @@ def test_pool_holds_only_the_tracks_in_flight(tmp_path) -> None:
     assert n6 == n2  # the pool's array did not grow with it
     assert p6 <= 1.1 * p2  # its peak is the same up to the legs' lengths
     assert p6 < 0.6 * all6  # well below every track at once
+
+
+def test_reset_holds_every_uav_at_its_dock_on_the_same_rows(plan, tmp_path) -> None:
+    """The dock hold track is built once per point: every reset puts the same rows in the pool, the
+    rows of a fresh ``leg_track`` from the dock to itself."""
+    from aerial_print_env.sim.references import leg_track
+
+    m = mission(plan, tmp_path)
+    first = [m.pool.data[m.offset[u]:m.offset[u] + m.length[u]].copy() for u in range(m.n)]
+    play(m, 3.0)
+    m.reset()
+    for u in range(m.n):
+        assert m.length[u] == 1 and m.phase[u] in (Phase.DOCKED, Phase.FINISHED)
+        rows = m.pool.data[m.offset[u]:m.offset[u] + 1]
+        np.testing.assert_array_equal(rows, first[u])
+        np.testing.assert_array_equal(rows, leg_track(m.docks[u], m.docks[u], m.cfg, m.dt).rows[:1])
