@@ -15,12 +15,12 @@ states), so that nothing is gathered or scattered per lane in a step. After the 
 call lays every lane's beads (:func:`lay_lanes`, each lane's own ``lay_beads``) and one the tanks
 (the tank body's mass into the world, the lane's own ``PayloadFollower`` only when ``mj_setConst``
 or its controller's mass model is due); a lane's own code then runs only on the steps where it has
-something to do: its beads settle, its failure check is due (screened first with its own
-``FleetSim._failure_codes`` on the world's arrays; ``_after_deposit`` runs if a UAV fails), its
-print track ends, or a state is not finite. A lane's simulator (its state attributes, reference
-rows and the ``qpos``/``qvel`` of its own tiny MuJoCo model) holds the flown state once synced
-(:meth:`BatchWorld.sync`): for the steps its own code runs, and on demand (an episode's end,
-rendering).
+something to do: its beads settle, its failure check is due (screened first on the world's arrays
+with the compiled check of ``FleetSim._failure_codes``; ``_after_deposit`` runs if a UAV fails),
+its print track ends, or a state is not finite. A lane's simulator (its state attributes, tick and
+time, reference rows and the ``qpos``/``qvel`` of its own tiny MuJoCo model) holds the flown state
+once synced (:meth:`BatchWorld.sync`): for the steps its own code runs, and on demand (an
+episode's end, rendering).
 
 Independence: contacts are off, and UAV ``i`` flies at ``offsets[i]`` (a horizontal grid
 ``spacing`` m apart) in the world but in its lane's own frame everywhere else (the state is read
@@ -51,16 +51,18 @@ from .disturbances import (M_ARM, M_ARM_RATE, M_NOZZLE, M_OMEGA, M_POS, M_ROT, M
                            noisy_state)
 from .axis_score import score_axis
 from .deposition import extrusion_state, lay_beads
+from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
-from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool
+from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
                    SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
                    gather_columns_ahead, gather_rows, step_masks)
 from .world import (_BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_FAILURE, _NO_PIN, _NONE_FAILED, _PRINT, FleetSim,
                     Measured)
 
+_ONE_TRUE, _ONE_FALSE = np.ones(1, dtype=bool), np.zeros(1, dtype=bool)  # a printing UAV: checked, no obstacle
 #: model fields ``mj_setConst`` derives from the masses, copied with them: per body, per dof, per actuator
 _BODY_FIELDS = ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0")
 _DOF_FIELDS = ("dof_invweight0", "dof_M0")
@@ -92,6 +94,7 @@ class BatchWorld:
             raise ValueError(f"the batch needs at least one lane, got n={n}")
         self.n, self.spacing = n, float(spacing)
         self.offsets = grid_offsets(n, spacing)
+        self._spaced = bool(np.any(self.offsets != 0.0))  # at spacing 0 the offsets are skipped (all 0.0)
         cfg = template.config
         fleet = cfg.fleet
         pads = self.offsets + np.asarray(template.graph.pads, float)[0]
@@ -155,6 +158,7 @@ class BatchWorld:
         self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
         self._wind = np.zeros((n, 3))
         self._gusty = np.zeros(n, bool)
+        self._gusty_lanes = np.zeros(0, dtype=np.int64)  # np.flatnonzero(self._gusty)
         # the gusty lanes' OU states (their winds' ``shared`` and ``own`` view these rows), mean winds
         # and discretisation factors, stepped for every lane in one call per tick
         self._gust_shared, self._gust_own, self._gust_mean = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
@@ -191,6 +195,12 @@ class BatchWorld:
         self._dirty = set(range(n))  # lanes whose track, state or wind must be taken from their simulator
         self._last: tuple | None = None  # the last step's arrays, for ``sync``
         self._synced = np.ones(n, bool)
+        self._params_due = set(range(n))  # lanes whose controller may have new packed parameters
+        self._scalars: np.ndarray | None = None  # the tick's scalars, from the lanes' shared config (first step)
+        #: the last step's new beads of every lane (centre, chunk, lane, volume, ref; lane by lane), as
+        #: each lane's deposition recorded them, or None (none, or a lane's own code reported beads)
+        self.bead_block: tuple | None = None
+        self._screens: dict[int, tuple] = {}  # per lane simulator: its failure check's constants and scratch
 
     def _bad_count(self) -> int:
         a, b, c = self._warnings
@@ -230,6 +240,7 @@ class BatchWorld:
         self._tank_last[i], self._tank_ipk[i], self._capacity[i] = tank._last[0], tank._inertia_per_kg[0], \
             tank.capacity[0]
         self._dirty.add(i)
+        self._params_due.add(i)
         self._synced[i] = True
 
     def _copy_masses(self, i: int, sim: FleetSim) -> None:
@@ -270,7 +281,13 @@ class BatchWorld:
             self._gust_shared[i], self._gust_own[i], self._gust_mean[i] = w.shared, w.own[0], w.mean
             w.shared, w.own = self._gust_shared[i], self._gust_own[i:i + 1]
             self._gust_ab[:, i] = w.discretisation(s.dt)
+        self._gusty_lanes = np.flatnonzero(self._gusty).astype(np.int64)
         self.chunk[i] = cid
+
+    def _clock(self, i: int, s: FleetSim) -> None:
+        """Lane ``i``'s simulator's tick and time now (its tick counts on with the world's)."""
+        s.tick = self.tick - int(self.origin[i])
+        s.time = s.tick * s.dt
 
     def sync(self, i: int) -> None:
         """Give lane ``i``'s simulator the flown state of the last step (its state and measured state,
@@ -281,6 +298,7 @@ class BatchWorld:
             return
         st, rot, mo, rows, bad = self._last
         s, sl = self.sims[i], slice(i, i + 1)
+        self._clock(i, s)
         s.pos, s.vel, s.omega, s.quat = st[sl, S_POS], st[sl, S_VEL], st[sl, S_OMEGA], st[sl, S_QUAT]
         s.rot = rot[sl]
         s.arm_angle, s.arm_rate, s.nozzle = st[sl, S_ARM], st[sl, S_ARM_RATE], st[sl, S_NOZZLE]
@@ -328,84 +346,85 @@ class BatchWorld:
         chunk = np.empty((k_ticks, n), dtype=np.int64)
         chunk[:] = self.chunk
         ref_s = np.empty((k_ticks, n))
-        t_step = self._t_step
+        self._t_step[:] = self.time  # each lane's time (its simulator's, kept in step by load and step)
         P, sources = self._P, self._P_source
-        for i, s in enumerate(sims):
-            t_step[i] = s.time
-            packed = s.controller._packed
-            if packed is not sources[i]:  # new vehicle parameters (the payload's mass model)
+        for i in self._params_due:  # new vehicle parameters (a reset, the payload's mass model, own code)
+            packed = sims[i].controller._packed
+            if packed is not sources[i]:
                 P[i], sources[i] = packed[0], packed
+        self._params_due.clear()
         if residual is None:
             residual = np.zeros((n, RES_WIDTH))
         law = (P, self._gains, self._integral, self._saturated)
         mj = (d.ctrl, d.xfrc_applied, d.qpos, d.qvel)
-        scalars = np.empty(SC_WIDTH)
-        scalars[SC_TILT], scalars[SC_DT] = float(s0._tilt), dt
-        # a lane without drag has a calm wind and no drag area, so its k_drag is 0 as well
-        scalars[SC_K_DRAG] = s0._k_drag if not self._aero else 0.0  # with the shared air, aero_tick applies it
-        scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = s0._arm_scalars
-        gusty = np.flatnonzero(self._gusty).tolist()
-        wind = self._wind
+        if self._scalars is None:  # the tick's scalars: the lanes' shared config
+            scalars = self._scalars = np.empty(SC_WIDTH)
+            scalars[SC_TILT], scalars[SC_DT] = float(s0._tilt), dt
+            # a lane without drag has a calm wind and no drag area, so its k_drag is 0 as well
+            scalars[SC_K_DRAG] = s0._k_drag if not self._aero else 0.0  # with the shared air, aero_tick applies it
+            scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = s0._arm_scalars
+            arm_cfg = s0.config.fleet.arm
+            c = s0.config.scenario.wind.gust_shared
+            self._read_scalars = (float(s0._tilt), float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle))
+            self._gust_scalars = (math.sqrt(c), math.sqrt(1.0 - c), np.asarray(s0.wind.std, dtype=np.float64))
+        scalars = self._scalars
+        tilt, l_ex, l_g = self._read_scalars
+        wind = self._wind  # the gusty lanes' rows are stepped in place, tick by tick
         material = self.material
         meas = self.measured
         measured = (meas.position, meas.velocity, meas.rotation, meas.angular_velocity)
         rot = st[:, S_ROT].reshape(n, 3, 3)
         true_vel = st[:, S_VEL]
-        if self._aero:  # the true state (world frame) that the shared air acts on
-            air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
-            air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
+        # the arrays below are views of the state block, not copies (the kernels take any strides);
+        # at spacing 0 every offset is 0.0, and x - 0.0 and x + 0.0 are x: the offsets are skipped
+        spaced = self._spaced
         noisy = s0.noise.enabled
         if noisy:  # every lane's sensor noise of this step's ticks, as each lane's draws would take it
             noise = np.empty((k_ticks, n, NOISE_WIDTH))
             for i, s in enumerate(sims):
                 noise[:, i] = s.noise.normals(k_ticks)[:, 0]
             noise *= s0.noise.std
-        arm_cfg = s0.config.fleet.arm
         pin_q, pin_val, pin_v, pin_arm_q, pin_arm_v = _NO_PIN
         pins = (pin_q, pin_v, pin_arm_q, pin_arm_v)
         pool = self.pool.data
         mo = None
-        if gusty:  # each gusty lane's normals of this step's ticks, as its wind would take them
+        gusty = self._gusty_lanes
+        if len(gusty):  # each gusty lane's normals of this step's ticks, as its wind would take them
             gz = np.zeros((k_ticks, n, 2, 3))
-            for i in gusty:
+            for i in gusty.tolist():
                 gz[:, i] = sims[i].wind.normals(k_ticks)
-            lanes = np.array(gusty, dtype=np.int64)
-            c = s0.config.scenario.wind.gust_shared
-            gust_scalars = (math.sqrt(c), math.sqrt(1.0 - c), np.asarray(s0.wind.std, dtype=np.float64))
+            g_shared, g_own, g_std = self._gust_scalars
+        rows = np.empty((n, pool.shape[1]))  # each tick's rows (the last tick's are kept)
+        out = np.empty((n, OUT_WIDTH))
+        pinned = masks[MASK_PINNED]
         for k in range(k_ticks):
-            rows = np.empty((n, pool.shape[1]))
-            out = np.empty((n, OUT_WIDTH))
-            if gusty:
-                wind = wind.copy()
-                lanes_gust_step(lanes, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
-                                gust_scalars[0], gust_scalars[1], self._gust_mean, gust_scalars[2], wind)
+            if len(gusty):
+                lanes_gust_step(gusty, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
+                                g_shared, g_own, self._gust_mean, g_std, wind)
             control_tick(pool, track, self.tick, residual, measured, law, out, rows, masks, self._actuators, mj,
                          pins, pin_val, wind, true_vel, material, vol, scalars, k)
-            if self._aero:
-                aero_tick(air_pos, true_vel, air_rot, air_omega, air_arm, air_arm_rate, wind, d.ctrl, self._actuators,
-                          masks[MASK_PINNED], self._arm_body, d.xfrc_applied, self._aero_scalars, self.airspeed)
+            if self._aero:  # the true state (world frame) that the shared air acts on
+                aero_tick(st[:, S_POS] + self.offsets if spaced else st[:, S_POS], true_vel, rot, st[:, S_OMEGA],
+                          st[:, S_ARM], st[:, S_ARM_RATE], wind, d.ctrl, self._actuators, pinned, self._arm_body,
+                          d.xfrc_applied, self._aero_scalars, self.airspeed)
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, s0.nstep)
             self.tick += 1
             st = np.empty((n, STATE_WIDTH))
-            read_fleet(d.qpos, d.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v, float(s0._tilt),
-                       arm_cfg.length_to_joint, arm_cfg.length_to_nozzle, st)
-            st[:, S_POS] -= self.offsets
-            st[:, S_NOZZLE] -= self.offsets
+            read_fleet(d.qpos, d.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v, tilt, l_ex, l_g, st)
+            if spaced:
+                st[:, S_POS] -= self.offsets
+                st[:, S_NOZZLE] -= self.offsets
             rot = st[:, S_ROT].reshape(n, 3, 3)
             true_vel = st[:, S_VEL]
-            if self._aero:
-                air_pos, air_rot, air_omega = st[:, S_POS] + self.offsets, rot, np.ascontiguousarray(st[:, S_OMEGA])
-                air_arm, air_arm_rate = np.ascontiguousarray(st[:, S_ARM]), np.ascontiguousarray(st[:, S_ARM_RATE])
             nozzles[k + 1] = st[:, S_NOZZLE]
             if noisy:
                 mo = np.empty((n, MEASURED_WIDTH))
-                noisy_state(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], np.ascontiguousarray(st[:, S_ARM]),
-                            np.ascontiguousarray(st[:, S_ARM_RATE]), noise[k],
-                            float(arm_cfg.length_to_joint), float(arm_cfg.length_to_nozzle), mo)
+                noisy_state(st[:, S_POS], true_vel, rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE], noise[k],
+                            l_ex, l_g, mo)
                 measured = (mo[:, M_POS], mo[:, M_VEL], mo[:, M_ROT].reshape(n, 3, 3), mo[:, M_OMEGA])
             else:
-                measured = (st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA])
+                measured = (st[:, S_POS], true_vel, rot, st[:, S_OMEGA])
         self._wind = wind
         count = self._bad_count()
         bad, self._bad = count != self._bad, count
@@ -418,10 +437,9 @@ class BatchWorld:
                                      mo[:, M_ARM], mo[:, M_ARM_RATE], mo[:, M_NOZZLE])
         self._last = (st, rot, mo, rows, bad)
         self._synced[:] = False
-        times = self.time
-        for i, s in enumerate(sims):
-            s.tick += k_ticks
-            times[i] = s.time = s.tick * s.dt
+        # every lane's tick and time (tick * dt, as FleetSim.step); its simulator's clock is set when
+        # its own code runs or it is synced (``_clock``)
+        np.multiply(self.tick - self.origin, dt, out=self.time)
         score_axis(printing, rows, rot, st[:, S_ARM], EXTRUDING, TOOL_AXIS.start, *self._axis)
         return self._after_steps(nozzles, vol, chunk, ref_s, bad)
 
@@ -453,6 +471,7 @@ class BatchWorld:
         st, rot, _, rows, _ = self._last
         due = (self.tick - self.track[:, TRACK_START] >= self.track[:, TRACK_LENGTH] - 1).tolist()
         reports = []
+        own_beads = False  # a lane's own code reported beads: the bead block is left to the caller
         for i, s in enumerate(sims):
             d = s.deposition
             d._idle = idle[i]
@@ -466,27 +485,53 @@ class BatchWorld:
                 s.last_rows = rows[i:i + 1]
                 s._settle(new)
             if i in payload:
+                self._clock(i, s)
                 s.payload.update(s.material, s.time)
                 self._payload_next[i] = s.payload._next
+                self._params_due.add(i)
                 if s.tank._last is not self._constants[i]:  # mj_setConst ran: its derived constants too
                     self._copy_masses(i, s)
             quiet = finite and not due[i] and not s.falling[0]
             if quiet and not (s._steps + 1) % s.failure_every:  # a failure check: screen it here first
-                sl = slice(i, i + 1)
-                code, _ = s._failure_codes(st[sl, S_POS], rot[sl], st[sl, S_NOZZLE], rows[sl])
-                quiet = not (code != _NO_FAILURE).any()
+                quiet = self._screen(i, s, st, rot, rows)
             if quiet:
                 s._steps += 1  # all that _after_deposit does on such a step
                 reports.append({"beads": new, "failed": _NONE_FAILED, "abandoned": [], "events": []})
             else:
                 self.sync(i)
                 report = s._after_deposit(new)
+                self._params_due.add(i)
                 reports.append(report)
+                own_beads = own_beads or len(report["beads"]) > 0
                 if report["events"] or len(report["failed"]) or s.nan_reason:
                     self._dirty.add(i)
                     self.phase[i], self.failure[i], self.nan[i] = s.mission.phase[0], s.failure[0], bool(s.nan_reason)
                     self.failed[i], self.chunk[i] = len(report["failed"]) > 0, s.mission.chunk[0]
+        self.bead_block = None
+        if not own_beads and ends[-1] > 0:  # the lanes' new beads as the deposits recorded them, lane by lane
+            self.bead_block = (beads[0], beads[3], np.repeat(np.arange(n, dtype=np.int64), counts[1:]), beads[1],
+                               beads[4])
         return reports
+
+    def _screen(self, i: int, s: FleetSim, st: np.ndarray, rot: np.ndarray, rows: np.ndarray) -> bool:
+        """Whether lane ``i``'s due failure check finds nothing: ``s._failure_codes`` of its one UAV,
+        which prints and is alive (the step's masks), so it is checked and no obstacle, straight
+        through the compiled check with the lane's constants kept (the same inputs, the same code)."""
+        args = self._screens.get(id(s))
+        if args is None or args[0] is not s:
+            fc, shape = s.failure_config, s.shape
+            consts = (shape.fixed, shape.fixed_radius, shape.arm_fraction, float(shape.arm_radius),
+                      float(shape.exempt_near_nozzle), float(fc.site_radius), float(fc.ceiling),
+                      math.cos(math.radians(fc.max_tilt_deg)), float(fc.ground_penetration), float(fc.ground_drop))
+            scratch = (np.empty((1, len(shape.fixed) + len(shape.arm_fraction), 3)), np.zeros(1, dtype=np.int64),
+                       np.full(1, -1, dtype=np.int64))
+            args = self._screens[id(s)] = (s, consts, scratch)
+        _, consts, (centres, code, other) = args
+        grid, sl = s.grid, slice(i, i + 1)
+        failure_kernel(st[sl, S_POS], rot[sl], st[sl, S_NOZZLE], _ONE_TRUE, _ONE_FALSE, nozzle_from_rows(rows[sl]),
+                       True, *consts, grid.occ, np.asarray(grid.lo, dtype=np.float64), float(grid.voxel),
+                       bool(grid.any), centres, code, other)
+        return bool(code[0] == _NO_FAILURE)
 
     def _tanks(self, used: np.ndarray) -> set[int]:
         """The tanks of every lane that used material, as each lane's ``PayloadFollower.update`` sets
@@ -499,9 +544,8 @@ class BatchWorld:
                              self.model.body_inertia, self._world_tank, self._tank_last, fraction, mass)
         if status < 0:  # a lane's own update names the problem
             return set(np.flatnonzero(on).tolist())
-        refresh = np.abs(mass - self._tank_last) - fraction * self._tank_last > 0  # tank_masses' test, per lane
-        due = self.time >= self._payload_next - 1e-12
-        return set(np.flatnonzero(on & (refresh | due)).tolist())
+        return set(np.flatnonzero(tanks_due(used, mass, self._tank_last, fraction, self.time,
+                                            self._payload_next)).tolist())
 
     def uav_position(self, i: int) -> np.ndarray:
         """Lane ``i``'s UAV position in the world (its own frame plus its offset), m."""
@@ -526,6 +570,17 @@ class BatchWorld:
 _DEP_STATE = (("arc", (), np.float64), ("pending", (), np.float64), ("last_pos", (3,), np.float64),
               ("last_time", (), np.float64), ("last_chunk", (), np.int64), ("last_ref", (), np.float64),
               ("extruding", (), np.bool_))
+
+
+@njit("boolean[:](float64[:], float64[:], float64[:], float64, float64[:], float64[:])", cache=True, nogil=True)
+def tanks_due(used, mass, last, fraction, time, next_update):  # noqa: ANN001, ANN201
+    """Per lane: it used material (``used != 0``, NaN too) and its tank changed by more than ``fraction``
+    of its ``last`` mass (``tank_masses``' test) or its controller's mass model is due at ``time``."""
+    out = np.empty(used.shape[0], np.bool_)
+    for i in range(used.shape[0]):
+        refresh = abs(mass[i] - last[i]) - fraction * last[i] > 0
+        out[i] = used[i] != 0 and (refresh or time[i] >= next_update[i] - 1e-12)
+    return out
 
 
 @njit("void(int64[:], float64[:, :], float64[:, :], float64[:, :, :], float64[:], float64[:], float64, float64,"
