@@ -32,7 +32,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "tracking": ["bench_tracking.py", "--out", str(RESULTS / "tracking")],
     "env": ["bench_env.py", "--seconds", "60"],  # each case's window: 60 simulated s
     "concurrent": ["bench_concurrent.py"],  # the whole ring print in nominal, disturbed and windy
-    "vector": ["bench_vector.py"],
+    "vector": ["bench_vector.py", "--repeats", "10"],  # ten interleaved rounds: a shared machine moves the ratio
     "structures": ["bench_structures.py", "--new", "10", "--cached", "100"],
     "aero": ["bench_aero.py"],
     "separation": ["bench_separation.py", "--json", str(RESULTS / "separation.json"),
