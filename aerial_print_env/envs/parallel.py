@@ -15,7 +15,7 @@ from pettingzoo import ParallelEnv
 
 from ..config import Config
 from ..sim.failures import Failure
-from ..sim.mission import Phase
+from ..sim.mission import Mission, Phase
 from ..sim.track_store import track_rows
 from ..sim.world import FleetSim
 from . import common
@@ -80,7 +80,7 @@ class AerialPrintParallelEnv(ParallelEnv):
     on its pad (``"finished"``); the other agents go on. A non-finite state terminates everyone
     (``"nan_state"``). All agents are truncated at ``env.max_episode_s`` (when > 0) or at
     ``env.time_limit_factor`` times the schedule's makespan (lengthened by how much longer the
-    flown print tracks take than the schedule's print times) plus a minute. On the last step
+    flown print tracks and flights take than the schedule's) plus a minute. On the last step
     every agent's info holds ``metrics`` (the whole print: ``rms_mm``, ``shape_rms_mm``,
     ``p95_mm``, ``within_1mm``, ``within_2p5mm``, ``coverage``, ``extrusion_error``,
     ``unsupported``, ``material_used_l``, ``print_time_s``, ``crashes``, ...; see
@@ -117,7 +117,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         kx = self.sim.config.flight.kx
         self.memory = ObservationMemory(self.sim.n, env, self.dt, kx) if memory_dim(env) else None
         self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
-            env.time_limit_factor * planned_duration(self.assets, self.sim.dt) + 60.0
+            env.time_limit_factor * planned_duration(self.assets, self.sim.dt, self.sim.mission) + 60.0
         self.agents: list[str] = []
         self._live: set[str] = set()
         self._rows_of: dict[tuple[str, ...], np.ndarray | slice] = {}  # agent names -> their UAV rows
@@ -289,10 +289,17 @@ class AerialPrintParallelEnv(ParallelEnv):
             self._viewer = None
 
 
-def planned_duration(assets: WorldAssets, dt: float) -> float:
+def planned_duration(assets: WorldAssets, dt: float, mission: Mission | None = None) -> float:
     """The schedule's makespan, lengthened by however much longer the flown print tracks are
-    than the print times the schedule assumed (corners and accelerations slow a print down)."""
+    than the print times the schedule assumed (corners and accelerations slow a print down) and,
+    given the ``mission``, its flights than the schedule's (rest-to-rest legs up to the cruise
+    altitude and down, out and back, against the schedule's straight transits: what matters for a
+    small part)."""
     extra = sum(max(0.0, track_rows(assets.tracks, t.id) * dt - t.print_s) for t in assets.graph.tasks)
+    if mission is not None:
+        for s in assets.graph.schedule.slots:
+            scheduled = (s.start_s - s.depart_s) + (s.return_s - s.end_s)
+            extra += max(0.0, 2.0 * mission.transit_bound(s.chunk_id) - scheduled)
     return assets.graph.makespan_s + extra
 
 

@@ -263,3 +263,24 @@ def test_preset_picks_the_base_config_and_is_checked() -> None:
         apply_preset({"preset": "ringg"})
     with pytest.raises(ConfigError, match="not both"):
         parallel_env(preset="concurrent", config="dome")
+
+
+def test_a_small_part_prints_to_the_end_within_the_time_limit(cache: str) -> None:
+    """A part that prints in seconds while its flights take a minute: the time limit counts the
+    mission's own flights (rest-to-rest legs up to the cruise altitude and down, out and back), not
+    only the schedule's straight transits, so the UAV lands before the episode is truncated."""
+    from aerial_print_env.envs.small_world import SMALL_OVERRIDES, stacked_plan
+
+    plan = stacked_plan(size=(0.05, 0.04, 0.012))
+    fleet = {**SMALL_OVERRIDES["fleet"], "pad_radius": 6.0}  # pads 6 m out: a minute of flight each way
+    env = parallel_env(plan=plan, overrides={**SMALL_OVERRIDES, "fleet": fleet}, cache_dir=cache)
+    env.reset(seed=0)
+    mission = env.sim.mission
+    flights = sum(2 * mission.transit_bound(s.chunk_id) for s in env.assets.graph.schedule.slots)
+    assert flights > env.assets.graph.makespan_s  # the flights dominate: the case this test is for
+    trunc = {}
+    while env.agents:
+        _, _, _, trunc, info = env.step({})
+        assert not any(trunc.values()), f"truncated at {env.sim.time:.1f} s of a {env.time_limit:.1f} s limit"
+    m = next(iter(info.values()))["metrics"]
+    assert m["chunks_done"] == 2 and m["crashes"] == 0
