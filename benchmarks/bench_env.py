@@ -21,7 +21,9 @@ reported as its mean over the window with its least and most:
 Also the cost of MuJoCo's physics alone for the same model and number of ``mj_step`` calls, so
 the simulator's own overhead shows. Timings per wall second and per CPU second of the process
 (``time.process_time``), the second less inflated on a shared machine. The first run builds and
-caches the plans, G-code and references (minutes). Usage::
+caches the plans and G-code (minutes); the references are built lazily, when a UAV first needs its
+chunk's track, so each case first flies its window once untimed (building and caching them), then
+times it ``--repeats`` times from the same state and reports the median by CPU time. Usage::
 
     python benchmarks/bench_env.py [--seconds 120] [--cases dome "1 uav" "8 on ring8 drag" ...]
 """
@@ -72,8 +74,8 @@ def make_env(case: str) -> tuple[AerialPrintParallelEnv, bool]:
     raise ValueError(f"unknown case {case!r}")
 
 
-def bench(case: str, seconds: float) -> dict:
-    env, mid_print = make_env(case)
+def start(env: AerialPrintParallelEnv, mid_print: bool) -> None:
+    """Reset the case to its first timed step."""
     env.reset(seed=0)
     if mid_print:  # every ground chunk's UAV starts printing it, at the first row of its track
         graph = env.assets.graph
@@ -81,6 +83,25 @@ def bench(case: str, seconds: float) -> dict:
         start = {s.uav: (s.chunk_id, 0) for s in graph.schedule.slots if s.chunk_id in ground}
         env.sim.reset(0, print_start=start)
         env.rewards_of.reset()
+
+
+def bench(case: str, seconds: float, repeats: int = 3) -> dict:
+    """The case's window flown once untimed (lazy references built), then ``repeats`` timed runs;
+    the run of median CPU time."""
+    env, mid_print = make_env(case)
+    start(env, mid_print)
+    window(env, seconds)  # warm-up: the tracks the window needs, built and cached
+    runs = []
+    for _ in range(max(1, repeats)):
+        start(env, mid_print)
+        runs.append(window(env, seconds))
+    env.close()
+    r = sorted(runs, key=lambda x: x["cpu_s"])[len(runs) // 2]
+    return {"case": case, **r}
+
+
+def window(env: AerialPrintParallelEnv, seconds: float) -> dict:
+    """One timed window of ``seconds`` simulated seconds from the env's present state."""
     zero = np.zeros(6, np.float32)
     steps = int(round(seconds / env.dt))
     sim, t_start = env.sim, env.sim.time
@@ -106,9 +127,8 @@ def bench(case: str, seconds: float) -> dict:
         mujoco.mj_step(m, d, sim.nstep)
     phys, phys_cpu = time.perf_counter() - t1, time.process_time() - c1
     n = sim.n
-    env.close()
     f, p = flying[:done], printing[:done]
-    return {"case": case, "uavs": n, "k_mean": float(f.mean()), "k_min": int(f.min()), "k_max": int(f.max()),
+    return {"uavs": n, "k_mean": float(f.mean()), "k_min": int(f.min()), "k_max": int(f.max()),
             "printing_mean": float(p.mean()), "failed": failed, "steps": done, "sim_s": sim_s, "wall_s": wall,
             "cpu_s": cpu, "steps_per_s": done / wall, "rtf": sim_s / wall, "rtf_cpu": sim_s / cpu,
             "physics_rtf": sim_s / phys, "physics_rtf_cpu": sim_s / phys_cpu}
@@ -121,17 +141,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=120.0, help="simulated seconds per case")
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per case (the median is reported)")
     args = ap.parse_args()
     t = time.perf_counter()
     print(f"{'case':<16} {'UAVs':>4} {'k flying':>12} {'printing':>8} {'failed':>6} {'steps':>6} {'sim s':>6}"
           f" {'wall s':>7} {'cpu s':>7} {'steps/s':>8} {'RTF':>7} {'RTF cpu':>8} {'physics RTF':>12} {'(cpu)':>7}")
     for case in args.cases:
-        r = bench(case, args.seconds)
+        r = bench(case, args.seconds, args.repeats)
         k = f"{r['k_mean']:.2f} ({r['k_min']}-{r['k_max']})"
         print(f"{r['case']:<16} {r['uavs']:>4} {k:>12} {r['printing_mean']:>8.2f} {r['failed']:>6} {r['steps']:>6}"
               f" {r['sim_s']:>6.1f} {r['wall_s']:>7.2f} {r['cpu_s']:>7.2f} {r['steps_per_s']:>8.0f} {r['rtf']:>6.1f}x"
               f" {r['rtf_cpu']:>7.1f}x {r['physics_rtf']:>11.1f}x {r['physics_rtf_cpu']:>6.1f}x", flush=True)
-    print(f"whole run {time.perf_counter() - t:.0f} s (setup included). k flying: mean over the window's steps"
+    print(f"whole run {time.perf_counter() - t:.0f} s (setup and warm-ups included); each row the median of"
+          f" {args.repeats} timed windows by CPU time. k flying: mean over the window's steps"
           " (least-most); printing: mean UAVs laying material. RTF: simulated seconds per wall second; RTF cpu:"
           " per CPU second of this process (less disturbed when other work shares the cores).")
 
