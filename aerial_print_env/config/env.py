@@ -44,6 +44,9 @@ class EnvConfig:
                                          doc="what the filtered error is measured from: the planned nozzle, or"
                                              " the planned nozzle moved by the residual's setpoint offset")
     observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
+    residual_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
+                                       doc="time constant of a first-order low-pass on the residual the controller"
+                                           " receives, s (0: applied as given; envs.action_shaping)")
     reward_deviation: float = bounded(1.0, lo=0.0,
                                       doc="weight of the material laid in a step, scored by its deviation / bead"
                                           " width, per planned material of the step")
@@ -57,6 +60,9 @@ class EnvConfig:
                                            doc="tolerances of the within_<x>mm metrics (share of material), mm")
     coverage_mm: float = bounded(2.5, lo=0.0, lo_open=True,
                                  doc="deviation up to which material counts as covering its planned path, mm")
+    reward_action_rate: float = bounded(0.0, lo=0.0,
+                                        doc="weight of the squared change of the action from the last policy step,"
+                                            " mean over its 6 values (a chattering policy pays; 0: off)")
     crash_penalty: float = bounded(100.0, lo=0.0)
     bead_spacing: float = bounded(0.5, lo=0.05, hi=2.0, doc="distance between bead centres / bead width")
     max_episode_s: float = bounded(0.0, lo=0.0, doc="cap on simulated seconds per episode (0: none)")

@@ -14,7 +14,9 @@ when enabled and need an :class:`ObservationMemory` updated by the environment a
 (e_k - f_{k-1}), f_0 = 0, with e_k the measured world-frame nozzle error after policy step k (with
 ``env.error_filter_reference = "commanded"`` taken from the reference moved by step k's setpoint
 offset, a_pos * residual_position + a_acc * residual_acceleration / kx: where the residual sent
-the nozzle); ``previous_action`` (``env.observe_previous_action``): a_{k-1}, 0 at reset.
+the nozzle); ``previous_action`` (``env.observe_previous_action``): a_{k-1}, 0 at reset. With
+``env.residual_filter_s`` set, a stands for the filtered residual the controller received
+(:mod:`aerial_print_env.envs.action_shaping`), in both fields.
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ FIELDS: tuple[tuple[str, int | str, str, str, str | None], ...] = (
     ("filtered_error", 3, "nozzle error low-pass filtered over `error_filter_s` (an estimate of a slow bias"
      " such as the wind); with `env.error_filter_reference: commanded` measured from where the residual sent"
      " the nozzle", "m", "error_filter_s"),
-    ("previous_action", "action", "the previous action", "–", "observe_previous_action"),
+    ("previous_action", "action", "the previous action (the residual applied, with `env.residual_filter_s`)", "–",
+     "observe_previous_action"),
 )
 
 

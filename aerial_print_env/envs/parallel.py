@@ -22,6 +22,7 @@ from . import common
 from .assets import WorldAssets, build_assets, load_plan_dir
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
 from .fleet_view import FleetView, fleet_view
+from .action_shaping import ActionShaping
 from .observation import ObservationMemory, memory_dim, obs_dim, observations
 from .presets import apply_preset
 from .reward import RewardTracker, episode_metrics
@@ -116,6 +117,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         # the optional memory fields of the observation, kept over the whole episode for every UAV
         kx = self.sim.config.flight.kx
         self.memory = ObservationMemory(self.sim.n, env, self.dt, kx) if memory_dim(env) else None
+        self.shaping = ActionShaping(self.sim.n, env, self.dt)  # the residuals' low-pass, the action-rate term
         self.time_limit = env.max_episode_s if env.max_episode_s > 0 else \
             env.time_limit_factor * planned_duration(self.assets, self.sim.dt, self.sim.mission) + 60.0
         self.agents: list[str] = []
@@ -137,6 +139,7 @@ class AerialPrintParallelEnv(ParallelEnv):
         self.rewards_of.reset()
         if self.memory is not None:
             self.memory.reset()
+        self.shaping.reset()
         self.agents = [a for a in self.possible_agents]
         self._live = set(self.agents)
         obs = self._observe()
@@ -207,14 +210,21 @@ class AerialPrintParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset()")
         acc, pos, taken = self._residuals(actions or {})
+        applied = taken
+        if taken is not None and self.shaping.filters:  # the residuals the controllers receive
+            env = self.config.env
+            applied = self.shaping.apply(taken)
+            acc = applied[:, ACTION_ACC] * env.residual_acceleration
+            pos = applied[:, ACTION_POS] * env.residual_position
         printing = self.sim.mission.phase == _PRINT if self.memory is not None else None
         info = self.sim.step(acc, pos)
         if self.memory is not None:
-            self.memory.update(self.sim, taken)
+            self.memory.update(self.sim, applied)
             self.memory.reset(~printing)  # each print starts from a clear memory, as a single-env episode
         failed = np.zeros(self.sim.n, bool)
         failed[info["failed"]] = True
-        reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed)
+        rate = self.shaping.rate_term(taken) if taken is not None else None
+        reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed, rate)
         term_keys = ["reward_" + k for k in reward_terms]
         term_rows = list(zip(*[v.tolist() for v in reward_terms.values()]))  # per UAV, the terms' values
         sim = self.sim

@@ -10,6 +10,10 @@ along the chunk's extrusion path this step)::
           - reward_tracking  * ds_i / w * e_i / w                               (tracking)
           + reward_progress  * sum_{b in B_i} (v_b / (w h)) / w * max(0, 1 - 2 d_b / w)   (progress)
           - crash_penalty    * [UAV i failed this step]                         (failure)
+          - reward_action_rate * mean_j (a_i,j - a'_i,j)^2                      (action_rate)
+
+(a_i, a'_i: the agent's action this step and the last; the term is 0 unless
+``env.reward_action_rate`` is set, :mod:`aerial_print_env.envs.action_shaping`.)
 
 Material and path are both counted in bead widths of planned path (v_b / (w h) is the length of
 path a bead's material plans for), so a step that lays the planned material at deviation d
@@ -69,7 +73,7 @@ def tracking_term(s_now, s_before, chunk_now, chunk_before, alive, nozzle, rows,
 
 
 #: the terms of the step reward, in the order they are added; ``info["reward_<name>"]`` holds each
-REWARD_TERMS: tuple[str, ...] = ("deposition", "tracking", "progress", "failure")
+REWARD_TERMS: tuple[str, ...] = ("deposition", "tracking", "progress", "failure", "action_rate")
 
 
 class RewardTracker:
@@ -90,9 +94,11 @@ class RewardTracker:
         self._s = rows[:, PATH_S].copy()
         self._chunk = self.sim.mission.chunk.copy()
 
-    def step(self, new_beads: np.ndarray, failed: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    def step(self, new_beads: np.ndarray, failed: np.ndarray, action_rate: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Rewards (N,), the volume-weighted mean correspondence deviation / w of the beads laid
-        (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step."""
+        (N,) (NaN: no bead), and the reward's terms (name -> (N,)) of this step; ``action_rate``:
+        that term (N,) from :class:`~aerial_print_env.envs.action_shaping.ActionShaping` (None: 0)."""
         sim = self.sim
         beads = None
         if len(new_beads):
@@ -103,15 +109,15 @@ class RewardTracker:
         rows = sim.reference_rows()
         chunk_now = sim.mission.chunk
         out = step_rewards(self.cfg, self.w, self.bead_area, self._paths, beads, rows, self._s, chunk_now,
-                           self._chunk, sim.alive, sim.nozzle, failed)  # a wreck (not alive) tracks nothing
+                           self._chunk, sim.alive, sim.nozzle, failed, action_rate)  # a wreck tracks nothing
         self._s, self._chunk = rows[:, PATH_S], chunk_now.copy()
         return out
 
 
 def step_rewards(cfg: EnvConfig, w: float, bead_area: float, paths: PathSet,
                  beads: tuple[np.ndarray, ...] | None, rows: np.ndarray, s_before: np.ndarray, chunk_now: np.ndarray,
-                 chunk_before: np.ndarray, alive: np.ndarray, nozzle: np.ndarray, failed: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+                 chunk_before: np.ndarray, alive: np.ndarray, nozzle: np.ndarray, failed: np.ndarray,
+                 action_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """:meth:`RewardTracker.step` of N UAVs from the step's beads (centre, chunk, owner (the UAV's
     index, < 0: none), volume, ref; None: no bead), the reference rows (N, width) after the step and
     the path positions and chunks before it, the true nozzles, liveness and failures (N,): the
@@ -135,6 +141,9 @@ def step_rewards(cfg: EnvConfig, w: float, bead_area: float, paths: PathSet,
     if failed.any():
         terms["failure"] = np.where(failed, -cfg.crash_penalty, 0.0)
     reward = terms["deposition"] + terms["tracking"] + terms["progress"] + terms["failure"]
+    if action_rate is not None:  # added only when on: the reward without it stays bit for bit as it was
+        terms["action_rate"] = action_rate
+        reward = reward + action_rate
     return reward, mean_dev, terms
 
 

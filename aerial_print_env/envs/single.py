@@ -45,6 +45,7 @@ from . import common
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
 from .observation import ObservationMemory, obs_dim, observations
 from .assets import WorldAssets
+from .action_shaping import ActionShaping
 from .reward import RewardTracker
 from .structures import Structure, StructurePool, check_structures, draw_structure
 from .parallel import make_assets
@@ -108,6 +109,7 @@ class AerialPrintEnv(gym.Env):
         self.sim: FleetSim | None = None
         self.dt = 1.0 / cfg.env.policy_rate_hz
         self.memory = ObservationMemory(1, cfg.env, self.dt, cfg.flight.kx)
+        self.shaping = ActionShaping(1, cfg.env, self.dt)  # the residual's low-pass, the action-rate term
         self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
 
     def _sim_for(self, cid: int) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
@@ -177,6 +179,7 @@ class AerialPrintEnv(gym.Env):
         self._t0 = sim.time
         self._s0 = max(float(sim.reference_rows()[0, PATH_S]), 0.0)
         self.memory.reset()
+        self.shaping.reset()
         if self.pool is not None:
             self.pool.save(self.assets)  # with the track just built, if it was
         return self._obs(), self._info()
@@ -199,12 +202,14 @@ class AerialPrintEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         a = self.checked_action(action)
+        u = None
         if a is not None:
             env = self.config.env
-            out = self.sim.step(a[:, ACTION_ACC] * env.residual_acceleration, a[:, ACTION_POS] * env.residual_position)
+            u = self.shaping.apply(a)  # the residual the controller receives (a itself unless filtered)
+            out = self.sim.step(u[:, ACTION_ACC] * env.residual_acceleration, u[:, ACTION_POS] * env.residual_position)
         else:
             out = self.sim.step()
-        return self.after_sim_step(a, out)
+        return self.after_sim_step(a, out, u)
 
     def checked_action(self, action: Any) -> np.ndarray | None:
         """The validated action (1, 6) the step applies (None in classical mode: ignored)."""
@@ -213,13 +218,15 @@ class AerialPrintEnv(gym.Env):
         env = self.config.env
         return check_action(action, env, "the agent")[None, :] if env.control_mode == "residual" else None
 
-    def after_sim_step(self, a: np.ndarray | None, out: dict) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """The step's result once the simulator has advanced with action ``a`` and reported ``out``
-        (shared with the batched vector env, which advances many of these simulators at once)."""
-        self.memory.update(self.sim, a)
+    def after_sim_step(self, a: np.ndarray | None, out: dict, applied: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """The step's result once the simulator has advanced with action ``a`` (the residual
+        ``applied``, None: ``a`` itself) and reported ``out``."""
+        self.memory.update(self.sim, a if applied is None else applied)
         failed = np.zeros(1, bool)
         failed[out["failed"]] = True
-        reward, dev, terms = self.tracker.step(out["beads"], failed)
+        rate = self.shaping.rate_term(a) if a is not None else None
+        reward, dev, terms = self.tracker.step(out["beads"], failed, rate)
         sim = self.sim
         terminated = bool(failed[0] or sim.nan_reason or sim.mission.phase[0] != Phase.PRINT)
         truncated = bool(not terminated and sim.time - self._t0 >= self.time_limit - 1e-9)

@@ -42,6 +42,7 @@ from ..sim.metrics import PathDistance, PathSet
 from ..sim.mission import Phase
 from ..sim.references import NOZZLE, PATH_S, segment_from_rows
 from ..sim.tick import RES_ACC, RES_POS, RES_WIDTH
+from .action_shaping import ActionShaping
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
 from .observation import ObservationMemory, lookahead_ticks, observations_of
 from .reward import REWARD_TERMS, step_rewards
@@ -90,8 +91,10 @@ class AerialPrintVectorEnv(VectorEnv):
         self._cid = np.zeros(n, np.int64)  # each lane's episode chunk
         self._time_limit = first.time_limit
         self.memory = ObservationMemory(n, self.config.env, first.dt, self.config.flight.kx)
+        self.shaping = ActionShaping(n, self.config.env, first.dt)
         for i, env in enumerate(self.envs):
             env.memory.error, env.memory.action = self.memory.error[i:i + 1], self.memory.action[i:i + 1]
+            env.shaping.applied, env.shaping.last = self.shaping.applied[i:i + 1], self.shaping.last[i:i + 1]
         # every chunk's extrusion path, to score all lanes' beads in one call
         w = self.config.slicer.bead_width
         self._paths = PathSet({c: PathDistance(first.assets.toolpaths[c], w) for c in first.chunk_ids})
@@ -149,12 +152,13 @@ class AerialPrintVectorEnv(VectorEnv):
         if self.world is None:
             raise RuntimeError("step() called before reset()")
         a = self._actions(actions)
-        residual = None
+        residual = u = None
         if a is not None:
             env = self.config.env
+            u = self.shaping.apply(a)  # the residuals the controllers receive (a itself unless filtered)
             residual = self._residual
-            residual[:, RES_ACC] = a[:, ACTION_ACC] * env.residual_acceleration
-            residual[:, RES_POS] = a[:, ACTION_POS] * env.residual_position
+            residual[:, RES_ACC] = u[:, ACTION_ACC] * env.residual_acceleration
+            residual[:, RES_POS] = u[:, ACTION_POS] * env.residual_position
         world = self.world
         reports = world.step(residual)
         n, envs, sims = self.num_envs, self.envs, world.sims
@@ -167,7 +171,7 @@ class AerialPrintVectorEnv(VectorEnv):
             world.sync(i)
             rows[i] = sims[i].reference_rows()[0]
         meas = world.measured
-        self.memory.fold(meas.nozzle, rows[:, NOZZLE], a)
+        self.memory.fold(meas.nozzle, rows[:, NOZZLE], u)
         block = world.bead_block  # every lane's new beads, when they are all the world's (the usual step)
         beads = [] if block is not None else [(i, r["beads"]) for i, r in enumerate(reports) if len(r["beads"])]
         if beads:
@@ -180,7 +184,8 @@ class AerialPrintVectorEnv(VectorEnv):
         alive = world.failure == _NONE
         st = world.state
         rewards, dev, terms = step_rewards(self.config.env, self._w, self._bead_area, self._paths, block, rows,
-                                           self._s, chunk, self._chunk, alive, st[:, S_NOZZLE], failed)
+                                           self._s, chunk, self._chunk, alive, st[:, S_NOZZLE], failed,
+                                           self.shaping.rate_term(a) if a is not None else None)
         self._s, self._chunk = rows[:, PATH_S], chunk
         cfg = self.config.env
         L = cfg.lookahead_points

@@ -102,6 +102,15 @@ def test_memory_fields_are_the_single_envs(kwargs) -> None:
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
+def test_action_shaping_is_the_single_envs(kwargs) -> None:
+    """The residual's low-pass and the action-rate term, kept for all lanes at once (the sub-envs
+    view its rows), give each single env's trajectory and rewards bit for bit, across autoresets."""
+    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, residual_filter_s=0.3, reward_action_rate=0.5,
+                                         error_filter_s=0.2, observe_previous_action=True,
+                                         error_filter_reference="commanded")
+    assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
+
+
 def test_spaced_lanes_are_the_single_env_to_1e_9(kwargs) -> None:
     """Lanes on a 100 m grid: the offsets round the positions differently, within 1e-9 (observations
     within one float32 step)."""
