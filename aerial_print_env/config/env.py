@@ -44,6 +44,11 @@ class EnvConfig:
                                          doc="what the filtered error is measured from: the planned nozzle, or"
                                              " the planned nozzle moved by the residual's setpoint offset")
     observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
+    residual_base: str = choice("none", ("none", "observer"),
+                                doc="what a zero action flies: the SE(3) law ('none'), or SE(3) with the nozzle"
+                                    " disturbance observer ('observer', se3_dob's rule inside the env: the"
+                                    " setpoint offset by minus the filtered commanded nozzle error), which the"
+                                    " action then corrects")
     residual_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
                                        doc="time constant of a first-order low-pass on the residual the controller"
                                            " receives, s (0: applied as given; envs.action_shaping)")
@@ -101,3 +106,8 @@ class EnvConfig:
             if entry in seen:
                 raise ConfigError(f"{key} = {entry!r} is listed twice")
             seen.add(entry)
+        observed = self.error_filter_s > 0 and self.error_filter_reference == "commanded"
+        if self.residual_base == "observer" and not observed:
+            raise ConfigError("config key 'env.residual_base' = 'observer' needs the filtered, commanded-referenced"
+                              f" nozzle error: env.error_filter_s > 0 (got {self.error_filter_s!r}) and"
+                              f" env.error_filter_reference = 'commanded' (got {self.error_filter_reference!r})")

@@ -11,7 +11,14 @@ next, held for the step) shakes the nozzle it means to steady. Two settings, bot
 * ``env.reward_action_rate`` (w): the reward term ``action_rate = -w * mean_j (a_k,j - a_{k-1},j)^2``
   on the policy's own action (a_{-1} = 0 at reset), in ``info["reward_action_rate"]``.
 
-One object holds both for N UAVs (the single env's one, a fleet's, or the batched vector env's
+* ``env.residual_base = "observer"``: a zero action flies ``se3_dob`` rather than plain SE(3): the
+  nozzle disturbance observer's setpoint offset, ``clip(-f / residual_position, -1, 1)`` on the
+  position residual (f: the filtered, commanded-referenced nozzle error of the observation memory,
+  world frame), is added to the (filtered) action and the sum clipped to [-1, 1]; the policy learns
+  a correction of the best classical controller instead of a replacement for it. ``se3_dob`` reads
+  the same f through the float32 observation, so the two agree to float32 rounding.
+
+One object holds all of these for N UAVs (the single env's one, a fleet's, or the batched vector env's
 lanes, whose sub-envs view its rows as they view its observation memory).
 """
 
@@ -22,7 +29,7 @@ import math
 import numpy as np
 
 from ..config.env import EnvConfig
-from .common import ACTION_DIM
+from .common import ACTION_DIM, ACTION_POS
 
 
 class ActionShaping:
@@ -32,13 +39,16 @@ class ActionShaping:
         tau = cfg.residual_filter_s
         self.alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
         self.weight = cfg.reward_action_rate
+        self.observer = cfg.residual_base == "observer"
+        self.position_scale = cfg.residual_position
         self.applied = np.zeros((n, ACTION_DIM))  # the filter's state: the residual last applied
         self.last = np.zeros((n, ACTION_DIM))  # the policy's last action (for the rate term)
 
     @property
     def filters(self) -> bool:
-        """Whether the residual is filtered (otherwise :meth:`apply` returns the action itself)."""
-        return self.alpha < 1.0
+        """Whether the residual differs from the action (filtered, or on the observer's offset;
+        otherwise :meth:`apply` returns the action itself)."""
+        return self.alpha < 1.0 or self.observer
 
     @property
     def rates(self) -> bool:
@@ -51,13 +61,21 @@ class ActionShaping:
         self.applied[sel] = 0.0
         self.last[sel] = 0.0
 
-    def apply(self, action: np.ndarray) -> np.ndarray:
-        """The residual (N, 6) the controller receives for the policy's ``action`` (N, 6); the action
-        itself when the filter is off."""
+    def apply(self, action: np.ndarray, error: np.ndarray | None = None) -> np.ndarray:
+        """The residual (N, 6) the controller receives for the policy's ``action`` (N, 6) (with the
+        observer base, ``error`` (N, 3) is the filtered nozzle error, world frame); the action
+        itself when nothing shapes it."""
         if not self.filters:
             return action
-        self.applied += self.alpha * (action - self.applied)
-        return self.applied.copy()
+        if self.alpha < 1.0:
+            self.applied += self.alpha * (action - self.applied)
+        else:
+            self.applied[:] = action
+        if not self.observer:
+            return self.applied.copy()
+        u = self.applied.copy()
+        u[:, ACTION_POS] += np.clip(-error / self.position_scale, -1.0, 1.0)
+        return np.clip(u, -1.0, 1.0, out=u)
 
     def rate_term(self, action: np.ndarray) -> np.ndarray | None:
         """The step's ``action_rate`` reward term (N,) for the policy's ``action`` (N, 6), which

@@ -205,7 +205,7 @@ class AerialPrintEnv(gym.Env):
         u = None
         if a is not None:
             env = self.config.env
-            u = self.shaping.apply(a)  # the residual the controller receives (a itself unless filtered)
+            u = self.shaping.apply(a, self.memory.error)  # what the controller receives (a unless shaped)
             out = self.sim.step(u[:, ACTION_ACC] * env.residual_acceleration, u[:, ACTION_POS] * env.residual_position)
         else:
             out = self.sim.step()

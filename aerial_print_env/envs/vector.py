@@ -155,7 +155,7 @@ class AerialPrintVectorEnv(VectorEnv):
         residual = u = None
         if a is not None:
             env = self.config.env
-            u = self.shaping.apply(a)  # the residuals the controllers receive (a itself unless filtered)
+            u = self.shaping.apply(a, self.memory.error)  # what the controllers receive (a unless shaped)
             residual = self._residual
             residual[:, RES_ACC] = u[:, ACTION_ACC] * env.residual_acceleration
             residual[:, RES_POS] = u[:, ACTION_POS] * env.residual_position

@@ -121,3 +121,47 @@ def test_the_fleet_env_filters_and_rates_every_agent(kwargs) -> None:
     assert not np.array_equal(env.sim.data.qpos, ref.sim.data.qpos)  # the filtered residual flew
     env.reset(seed=0)
     assert not env.shaping.applied.any() and not env.shaping.last.any()
+
+
+def test_the_observer_base_needs_the_commanded_filtered_error() -> None:
+    with pytest.raises(ConfigError, match="residual_base.*error_filter_s > 0 .got 0.0"):
+        load_config(None, {"env": {"residual_base": "observer"}})
+    with pytest.raises(ConfigError, match="error_filter_reference = 'commanded' .got 'plan'"):
+        load_config(None, {"env": {"residual_base": "observer", "error_filter_s": 1.0}})
+
+
+def test_the_observer_base_adds_the_dob_offset_and_clips() -> None:
+    cfg = EnvConfig(residual_base="observer", error_filter_s=1.0, error_filter_reference="commanded",
+                    residual_position=0.01)
+    s = ActionShaping(2, cfg, 0.1)
+    a = np.zeros((2, 6))
+    a[1, 3] = 0.9
+    err = np.array([[0.002, -0.004, 0.0], [-0.005, 0.0, 0.03]])
+    u = s.apply(a, err)
+    np.testing.assert_allclose(u[0], [0, 0, 0, -0.2, 0.4, 0.0])
+    np.testing.assert_allclose(u[1], [0, 0, 0, 1.0, 0.0, -1.0])  # 0.9 + 0.5 clipped; -3 clipped
+
+
+def test_a_zero_action_on_the_observer_base_flies_se3_dob(kwargs) -> None:
+    """The in-env observer with a zero action and the se3_dob controller (reading the float32
+    observation) fly the same episode, to float32 rounding."""
+    from aerial_print_env.evaluation.controllers import observer_actor
+
+    memory = dict(error_filter_s=0.5, error_filter_reference="commanded", scenario="disturbed", start="segment",
+                  max_episode_s=3.0)
+    dob_env = AerialPrintEnv(**kwargs(**{k: v for k, v in memory.items() if k != "scenario"}), scenario="disturbed")
+    base_env = AerialPrintEnv(**kwargs(residual_base="observer", **{k: v for k, v in memory.items()
+                                                                     if k != "scenario"}), scenario="disturbed")
+    act = observer_actor(dob_env.action_space, dob_env.config.env)
+    obs, _ = dob_env.reset(seed=7)
+    base_env.reset(seed=7)
+    zero = np.zeros(6, np.float32)
+    moved = 0.0
+    for _ in range(100):
+        obs, _, te, tr, _ = dob_env.step(act(obs))
+        base_env.step(zero)
+        if te or tr:
+            break
+        np.testing.assert_allclose(base_env.sim.nozzle, dob_env.sim.nozzle, atol=2e-6)
+        moved = max(moved, float(np.abs(base_env.shaping.applied).max()), float(np.abs(base_env.memory.action).max()))
+    assert moved > 0.05  # the observer did act
