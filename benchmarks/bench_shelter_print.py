@@ -28,14 +28,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def most_at_once(chunks: dict, now: float) -> int:
+def most_at_once(chunks: dict, now: float, crashes: list[dict] = ()) -> int:
     """The most chunks printing at the same time, from their (start_s, end_s) intervals (a print
-    not ended yet runs to ``now``)."""
+    whose UAV crashed ends at the crash, one not ended yet runs to ``now``)."""
+    crashed = {int(e["chunk"]): float(e["time_s"]) for e in crashes}
     ev = []
-    for c in chunks.values():
+    for k, c in chunks.items():
         s, e = c.get("start_s"), c.get("end_s")
         if s is not None:
-            ev += [(float(s), 1), (float(now if e is None else e), -1)]
+            end = e if e is not None else crashed.get(int(k), now)
+            ev += [(float(s), 1), (float(end), -1)]
     best = cur = 0
     for _, d in sorted(ev, key=lambda x: (x[0], x[1])):
         cur += d
@@ -74,6 +76,7 @@ def main() -> int:
     metrics = json.loads((sim_out / "metrics.json").read_text())
     shutil.copy(sim_out / "metrics.json", args.out / "metrics.json")
     w = metrics["whole"]
+    crashes = w.get("crash_events", [])
     done = sum(1 for c in metrics["chunks"].values() if c.get("state") == "done")
     partial = bool(metrics["interrupted"]) or done < len(metrics["chunks"])
     how = f"PARTIAL: stopped at {metrics['sim_seconds']:.0f} simulated s" if partial else "whole"
@@ -91,7 +94,7 @@ def main() -> int:
         f"| plan's makespan | {metrics['makespan_planned_s']:.0f} s ({metrics['makespan_planned_s'] / 3600:.2f} h) |",
         f"| nozzle RMS (beads against their G-code move) | {w['rms_mm']:.2f} mm |",
         f"| coverage | {w['coverage']:.3f} |",
-        f"| most UAVs printing at once | {most_at_once(metrics['chunks'], metrics['sim_seconds'])} |",
+        f"| most UAVs printing at once | {most_at_once(metrics['chunks'], metrics['sim_seconds'], crashes)} |",
         f"| crashes | {w['crashes']} |",
         f"| setup (env built; tracks come later, per chunk) | {metrics['setup_seconds']:.1f} s |",
         f"| wall time of the print | {metrics['wall_seconds']:.0f} s ({metrics['realtime_factor']:.1f}x real time) |",

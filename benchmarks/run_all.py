@@ -48,6 +48,9 @@ BENCHMARKS: dict[str, list[str]] = {
     # where the shelter's schedule gap comes from (reads the plan shelter_print made: run that first)
     "schedule_gap": ["schedule_gap.py", "--plan", "/tmp/shelter_print_plan",
                      "--config", str(HERE.parent / "configs" / "shelter.yaml")],
+    # why the shelter print crashes: chunk pairs whose material rises into the other's rotors (after shelter_print)
+    "shelter_clearance": ["shelter_clearance.py", "--plan", "/tmp/shelter_print_plan",
+                          "--sim", "/tmp/shelter_print_plan/sim_nominal"],
     "base_cut": ["bench_base_cut.py"],  # the Stanford bunny: repaired, base cut flat, planned, sliced, printed
     "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }
