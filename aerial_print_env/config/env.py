@@ -88,6 +88,10 @@ class EnvConfig:
                                                   " name, a mesh file (STL/OBJ/PLY, in mesh_units) or a family"
                                                   " 'family:dome', 'family:wall', 'family:tower' (random size);"
                                                   " empty: the config's mesh (or plan) alone")
+    scenarios: tuple[str, ...] = bounded((), doc="single-UAV env: named scenarios (or scenario YAML files) drawn"
+                                                 " uniformly per reset, each over the config (its settings replace"
+                                                 " the config's, those it does not name stay, such as"
+                                                 " wind.random_heading); empty: the config's scenario alone")
     structure_pool: int = bounded(8, lo=1, hi=4096, doc="built structures' assets kept in memory (least recently"
                                                         " used evicted; the disk cache keeps more)")
     structure_variants: int = bounded(0, lo=0, hi=10**9,
@@ -106,6 +110,12 @@ class EnvConfig:
             if entry in seen:
                 raise ConfigError(f"{key} = {entry!r} is listed twice")
             seen.add(entry)
+        for i, entry in enumerate(self.scenarios):
+            if not isinstance(entry, str) or not entry.strip():
+                raise ConfigError(f"config key 'env.scenarios[{i}]' must be a scenario name or YAML file,"
+                                  f" got {entry!r}")
+            if entry in self.scenarios[:i]:
+                raise ConfigError(f"config key 'env.scenarios[{i}]' = {entry!r} is listed twice")
         observed = self.error_filter_s > 0 and self.error_filter_reference == "commanded"
         if self.residual_base == "observer" and not observed:
             raise ConfigError("config key 'env.residual_base' = 'observer' needs the filtered, commanded-referenced"

@@ -22,6 +22,14 @@ first draws a structure from its seed, then a chunk and a start as above; the st
 G-code, schedule and print track come from a pool built by the full pipeline and cached by content
 hash (:mod:`aerial_print_env.envs.structures`), and ``info["structure"]`` names it (entry, family,
 parameters, key). The same seed gives the same structure, chunk and start.
+
+With ``env.scenarios`` (named scenarios such as ``nominal``, ``noisy``, ``disturbed``, ``windy``,
+or scenario YAML files) each reset also draws the episode's world: one of them, uniformly, laid
+over the config (its settings replace the config's; those it does not name stay, so a
+``wind.random_heading`` or ``mean_scale`` set for training applies to every windy draw).
+``info["scenario"]`` names it. Each scenario flies its own simulator (arm mode, motor lag, wind,
+gusts, noise); they share the plan's tracks, so a mix that changes whether the arm follows the
+tool axis (``actuated``) is refused.
 """
 
 from __future__ import annotations
@@ -52,6 +60,25 @@ from .parallel import make_assets
 
 _EXTRA = ("plan", "toolpaths", "graph", "render_mode", "assets")
 METRIC_KEYS_OF_PRINT = tuple(k for k in PrintMetrics.__dataclass_fields__ if k not in ("beads", "within"))
+
+
+def scenario_configs(cfg: Config) -> dict[str, Config]:
+    """The config of each scenario of ``env.scenarios``: the named scenario's section laid over the
+    config (empty when none are named); a mix that would need other tracks is refused."""
+    from .assets import pipeline_settings
+
+    worlds: dict[str, Config] = {}
+    for name in cfg.env.scenarios:
+        try:
+            worlds[name] = from_mapping(Config, merge(to_mapping(cfg), common.scenario_overrides(name)))
+        except ConfigError as e:
+            raise ConfigError(f"config key 'env.scenarios': scenario {name!r}: {e}") from e
+        follows = pipeline_settings(worlds[name])["arm_follows_tool_axis"]
+        if follows != pipeline_settings(cfg)["arm_follows_tool_axis"]:
+            raise ConfigError(f"config key 'env.scenarios': scenario {name!r} {'makes' if follows else 'stops'} the"
+                              " arm follow the tool axis, whose tracks differ from the config's; mix scenarios of"
+                              " one arm kind (all actuated or none)")
+    return worlds
 
 
 def single_chunk_graph(graph: TaskGraph, cid: int) -> tuple[TaskGraph, int]:
@@ -103,6 +130,8 @@ class AerialPrintEnv(gym.Env):
             self.chunk_ids = [t.id for t in self.assets.graph.tasks]
             if cfg.env.chunk >= 0 and cfg.env.chunk not in self.chunk_ids:
                 raise ValueError(f"env.chunk={cfg.env.chunk} is not a chunk of the plan (ids: {self.chunk_ids})")
+        self.worlds = scenario_configs(cfg)  # name -> the config of each scenario drawn per reset
+        self.scenario = cfg.scenario.name
         self.observation_space = spaces.Box(-np.inf, np.inf, (obs_dim(cfg.env),), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
         self._sims: dict[int, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] = {}
@@ -112,14 +141,18 @@ class AerialPrintEnv(gym.Env):
         self.shaping = ActionShaping(1, cfg.env, self.dt)  # the residual's low-pass, the action-rate term
         self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
 
-    def _sim_for(self, cid: int) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
+    def _sim_for(self, cid: int, world: str | None = None) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
+        """The simulator of one chunk (in scenario ``world`` of ``env.scenarios``), built once."""
         key = (self.assets.key, cid) if self.pool is not None else cid
+        base = self.config if world is None else self.worlds[world]
+        if world is not None:
+            key = (world, key)
         if key not in self._sims:
             graph, uav = single_chunk_graph(self.assets.graph, cid)
             cap_l = graph.capacities_m3[0] * 1e3
-            fleet = to_mapping(self.config.fleet)
+            fleet = to_mapping(base.fleet)
             fleet.update(count=1, capacity_l=[cap_l])
-            cfg = from_mapping(Config, merge(to_mapping(self.config), {"fleet": fleet}))
+            cfg = from_mapping(Config, merge(to_mapping(base), {"fleet": fleet}))
             meshes = {c.id: c.mesh for c in self.assets.plan.chunks}
             sim = FleetSim(cfg, graph, {cid: self.assets.tracks[cid]}, meshes)
             paths = {cid: PathDistance(self.assets.toolpaths[cid], cfg.slicer.bead_width)}
@@ -132,7 +165,7 @@ class AerialPrintEnv(gym.Env):
         self.structure = draw_structure(self.config, rng)
         self.assets = self.pool.get(self.structure)
         self.chunk_ids = [t.id for t in self.assets.graph.tasks]
-        for key in [k for k in self._sims if k[0] not in self.pool]:
+        for key in [k for k in self._sims if (k[1] if self.worlds else k)[0] not in self.pool]:
             if self.sim is self._sims[key][0]:
                 self.sim = None
             self._sims.pop(key)[0].close()
@@ -160,12 +193,19 @@ class AerialPrintEnv(gym.Env):
         options = options or {}
         if self.pool is not None:
             self._draw_structure(rng)
+        world = None
+        if self.worlds:  # this episode's scenario, drawn before the chunk
+            names = list(self.worlds)
+            world = str(options.get("scenario", names[int(rng.integers(len(names)))]))
+            if world not in self.worlds:
+                raise ValueError(f"scenario {world!r} is not one of env.scenarios ({names})")
+            self.scenario = self.worlds[world].scenario.name
         cid = int(options.get("chunk", self.config.env.chunk))
         if cid < 0:
             cid = int(rng.choice(self.chunk_ids))
         if cid not in self.chunk_ids:
             raise ValueError(f"chunk {cid} is not a chunk of the plan (ids: {self.chunk_ids})")
-        sim, paths, tracker = self._sim_for(cid)
+        sim, paths, tracker = self._sim_for(cid, world)
         self.sim, self.paths, self.tracker, self.cid = sim, paths, tracker, cid
         row = int(options.get("row", self._start_row(cid, rng)))
         tp = self.assets.toolpaths[cid]
@@ -198,7 +238,8 @@ class AerialPrintEnv(gym.Env):
         return {"phase": Phase(int(sim.mission.phase[0])).name.lower(), "chunk": self.cid,
                 "failure": code.reason if code != Failure.NONE else "", "time_s": sim.time,
                 "segment": int(sim.segment()[0]),
-                **({"structure": self.structure.to_info(self.assets.key)} if self.structure is not None else {})}
+                **({"structure": self.structure.to_info(self.assets.key)} if self.structure is not None else {}),
+                **({"scenario": self.scenario} if self.worlds else {})}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         a = self.checked_action(action)

@@ -72,6 +72,10 @@ class AerialPrintVectorEnv(VectorEnv):
             first.close()
             raise ConfigError("the batched vector env flies one plan's tracks in one world; env.structures"
                               f" ({list(first.config.env.structures)}) is supported by the single env only")
+        if first.config.env.scenarios:
+            first.close()
+            raise ConfigError("the batched vector env flies one world for all its lanes; env.scenarios"
+                              f" ({list(first.config.env.scenarios)}) is supported by the single env only")
         kwargs["assets"] = first.assets
         self.envs = [first] + [AerialPrintEnv(**kwargs, render_mode=self.render_mode if i == render_env else None)
                                for i in range(1, int(num_envs))]
