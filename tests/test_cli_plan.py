@@ -60,7 +60,7 @@ def test_plan_reports_a_fleet_too_small(tmp_path, capsys) -> None:
 
 
 @pytest.mark.slow
-def test_plan_with_slice_uses_gcode_times(tmp_path) -> None:
+def test_plan_with_slice_uses_gcode_times(tmp_path, capsys) -> None:
     plan_dir = tmp_path / "plan"
     save_plan(tower_grid(2, 1, 2, spacing=2.0), plan_dir)
     out = tmp_path / "sliced"
@@ -71,6 +71,9 @@ def test_plan_with_slice_uses_gcode_times(tmp_path) -> None:
     assert sorted(p.name for p in (out / "gcode").glob("chunk_*.gcode")) == [f"chunk_{i}.gcode" for i in range(4)]
     estimate = 2e-3 / (0.010 * 0.006 * 0.1)  # 2 L at the default bead section and speed
     assert all(c["print_s"] > 0.9 * estimate for c in doc["chunks"])  # walls, infill and travel at G-code feeds
+    # the rotor clearance is reported: these short towers rise less than the rotors' height anywhere
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("rotor clearance"))
+    assert "0 chunk pairs" in line and "the schedule prints the blocker first in 0" in line
 
 
 @pytest.mark.skipif(importlib.util.find_spec("pymeshfix") is None, reason="pymeshfix not installed")

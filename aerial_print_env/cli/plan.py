@@ -120,5 +120,10 @@ def handler(args: argparse.Namespace) -> int:
     run = run_plan(config, args.out, mesh=mesh, plan_dir=args.plan, slice_gcode=args.slice, mode=args.mode,
                    pictures=not args.no_pictures, progress=not args.quiet, echo=print)
     print(format_table(run.taskgraph))
+    if run.toolpaths:  # the UAVs' rotors against the material printed before them (planning.clearance)
+        from ..planning.clearance import extruding_points, rotor_clearance
+
+        clr = rotor_clearance(extruding_points(run.toolpaths), config.fleet)
+        print(clr.summary({s.chunk_id: s.start_s for s in run.taskgraph.schedule.slots}, config.fleet.uav.rotor_radius))
     print("wrote " + ", ".join(str(w) for w in run.written))
     return 0
