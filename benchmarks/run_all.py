@@ -50,7 +50,7 @@ BENCHMARKS: dict[str, list[str]] = {
                      "--config", str(HERE.parent / "configs" / "shelter.yaml")],
     # why the shelter print crashes: chunk pairs whose material rises into the other's rotors (after shelter_print)
     "shelter_clearance": ["shelter_clearance.py", "--plan", "/tmp/shelter_print_plan",
-                          "--sim", "/tmp/shelter_print_plan/sim_nominal"],
+                          "--sim", "/tmp/shelter_print_plan/sim_nominal", "--arms", "0.65", "0.7", "0.75", "0.85"],
     "base_cut": ["bench_base_cut.py"],  # the Stanford bunny: repaired, base cut flat, planned, sliced, printed
     "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }

@@ -9,7 +9,8 @@ also reports): a UAV prints with its hub the arm's length above the nozzle, its 
 the nozzle, so a chunk B that rises more than c above a point of chunk A within R blocks A if B is
 printed first. Printed: the pairs with a lead above c, those that block each other
 (no order of the two is safe with this arm), how many the plan's schedule starts the blocker
-first, the shortest arm that leaves no pair blocking both ways, and, with ``--sim``, the crashes
+first, the shortest arm that leaves no pair blocking both ways, with ``--arms`` whether
+``schedule.rotor_clearance: order`` finds a print order at those arm lengths, and, with ``--sim``, the crashes
 of that run with the chunk each UAV was printing, and how the chunks' flown print times compare
 with the schedule's.
 """
@@ -20,20 +21,26 @@ import argparse
 import json
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from aerial_print_env.config import load_config
 from aerial_print_env.envs.assets import load_plan_dir
+from aerial_print_env.planning.build import clearance_order
 from aerial_print_env.planning.clearance import extruding_points, rotor_clearance
+from aerial_print_env.planning.dependencies import build_dependency_graph, print_order
+from aerial_print_env.planning.errors import PlanningError
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plan", type=Path, required=True, help="the shelter's plan folder (aerial-print plan --slice)")
     ap.add_argument("--sim", type=Path, help="a simulate run of it (its metrics.json), for the crashes")
+    ap.add_argument("--arms", type=float, nargs="*", default=[],
+                    help="arm lengths (m) at which to try schedule.rotor_clearance: order on the same chunks")
     args = ap.parse_args()
     cfg = load_config(args.plan / "config.yaml")
-    _, toolpaths, *_ = load_plan_dir(args.plan, cfg)
+    plan, toolpaths, *_ = load_plan_dir(args.plan, cfg)
     u, arm = cfg.fleet.uav, cfg.fleet.arm
     length = arm.length_to_joint + arm.length_to_nozzle
     clr = rotor_clearance(extruding_points(toolpaths), cfg.fleet)
@@ -50,6 +57,18 @@ def main() -> None:
         print(f"shortest arm with no pair blocking both ways: {clr.arm_needed_m(u.rotor_radius):.3f} m (largest"
               f" mutual lead {leads[-1]:.3f} m + rotor radius); mutual leads p50 / p90 / max"
               f" {np.percentile(leads, 50):.3f} / {np.percentile(leads, 90):.3f} / {leads[-1]:.3f} m")
+    for length_m in args.arms:  # the same chunks and G-code, a longer arm: can every UAV clear what came before?
+        longer = load_config(args.plan / "config.yaml",
+                             {"fleet": {"arm": {"length_to_nozzle": length_m - arm.length_to_joint}}})
+        graph = build_dependency_graph(plan, longer.schedule.plane_tol, longer.schedule.contact_area_tol)
+        edges = graph.number_of_edges()
+        try:
+            clearance_order(graph, print_order(plan), toolpaths, longer.fleet)
+            print(f"arm {length_m:.2f} m: a print order clears every rotor ({graph.number_of_edges() - edges}"
+                  f" clearance edges beside the {edges} rests-on edges; longest chain"
+                  f" {nx.dag_longest_path_length(graph) + 1} chunks)")
+        except PlanningError as e:
+            print(f"arm {length_m:.2f} m: refused: {e}")
     if args.sim:
         m = json.loads((args.sim / "metrics.json").read_text())
         planned = {c["id"]: c["print_s"] for c in sched["chunks"]}

@@ -30,6 +30,11 @@ class ScheduleConfig:
     max_body_tilt_deg: float = bounded(10.0, lo=0.0, hi=45.0,
                                        doc="largest body tilt while printing, widens the arm's reach, degrees")
     ignore_separation: bool = False  # studies only: any two chunks may print at once (unsafe)
+    rotor_clearance: str = choice("report", ("report", "order"),
+                                  doc="sliced plans: the chunks whose material would rise into the rotors of a"
+                                      " neighbour's UAV (planning.clearance) are reported, or ordered: such a"
+                                      " neighbour prints after the chunk it would block (pairs that block each"
+                                      " other are refused, naming the arm that would clear them)")
     plane_tol: float = bounded(1e-6, lo=0.0, lo_open=True,
                                doc="a face lies on a cut plane when its vertices are this close to it, m"
                                    " (at least 1e-6 of the part's size)")

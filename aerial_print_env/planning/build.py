@@ -10,6 +10,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..config import Config, ScheduleConfig
+from ..config.fleet import FleetConfig
 from ..geometry.plan import ChunkPlan
 from ..slicing.toolpath import Toolpath
 from .assignment import PackLimit, exact_assignment, improve, packable, quick_packable
@@ -50,6 +51,8 @@ def _prepare(plan: ChunkPlan, cfg: Config, toolpaths: Mapping[int, Toolpath] | N
     graph = build_dependency_graph(plan, sc.plane_tol, sc.contact_area_tol)
     ids = print_order(plan)
     check_print_order(graph, ids)
+    if toolpaths and sc.rotor_clearance == "order":
+        ids = clearance_order(graph, ids, toolpaths, fleet)
     index = {cid: i for i, cid in enumerate(ids)}
     chunks = [plan.chunk(cid) for cid in ids]
     material = np.array([c.volume_m3 * cfg.search.material_factor for c in chunks])
@@ -79,6 +82,34 @@ def _prepare(plan: ChunkPlan, cfg: Config, toolpaths: Mapping[int, Toolpath] | N
         conflicts=tuple(frozenset(s) for s in neighbours),
     )
     return _Prepared(ids, graph, problem, approach, pads, pairs, sep)
+
+
+def clearance_order(graph: nx.DiGraph, ids: list[int], toolpaths: Mapping[int, Toolpath], fleet: FleetConfig
+                    ) -> list[int]:
+    """Add to ``graph`` an edge a -> b (kind ``clearance``) for every chunk b whose material would
+    rise into the rotors of the UAV printing a, if b were printed first (planning.clearance), and
+    return the print order ``ids`` made topological for them (the nearest to it); pairs that block
+    each other, or a cycle of such edges, are refused."""
+    from .clearance import extruding_points, rotor_clearance
+
+    clr = rotor_clearance(extruding_points(toolpaths), fleet)
+    if clr.mutual:
+        a, b = clr.mutual[0]
+        raise PlanningError(
+            f"{len(clr.mutual)} chunk pairs block each other's UAVs (schedule.rotor_clearance: order), e.g."
+            f" chunks {a} and {b}: each rises {min(clr.blocking[(a, b)], clr.blocking[(b, a)]):.3f} m or more above"
+            f" the other within the rotors' reach of {clr.reach_m:.3f} m, and the rotors hang"
+            f" {clr.clear_m:.3f} m above the nozzle; an arm of {clr.arm_needed_m(fleet.uav.rotor_radius):.2f} m"
+            " would clear them (fleet.arm), or use schedule.rotor_clearance: report")
+    for a, b in clr.blocking:
+        if not graph.has_edge(a, b):
+            graph.add_edge(a, b, kind="clearance")
+    if not nx.is_directed_acyclic_graph(graph):
+        cycle = [e[0] for e in nx.find_cycle(graph)]
+        raise PlanningError(f"the rests-on and rotor-clearance edges form a cycle over chunks {cycle}: no print"
+                            " order lets every UAV clear the chunks printed before it")
+    pos = {cid: i for i, cid in enumerate(ids)}
+    return list(nx.lexicographical_topological_sort(graph, key=pos.__getitem__))
 
 
 def _check_limit(sc: ScheduleConfig) -> PackLimit:

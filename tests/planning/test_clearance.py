@@ -52,3 +52,38 @@ def test_two_tall_neighbours_block_each_other(fleet) -> None:
     longer = load_config(None, {"fleet": {"arm": {"length_to_nozzle": arm.length_to_nozzle + need
                                                   - (arm.length_to_joint + arm.length_to_nozzle) + 0.02}}}).fleet
     assert rotor_clearance({0: a, 1: b}, longer).mutual == ()
+
+
+class _Path:
+    """What the clearance reads of a toolpath: the moves' ends and which extrude."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.end, self.extruding = points, np.ones(len(points), bool)
+
+
+def test_ordering_prints_the_blocked_chunk_first(fleet) -> None:
+    import networkx as nx
+
+    from aerial_print_env.planning.build import clearance_order
+
+    c = fleet.arm.length_to_joint + fleet.arm.length_to_nozzle - fleet.uav.rotor_radius
+    paths = {0: _Path(block(0.32, 0.6, c + 0.2)), 1: _Path(block(0.0, 0.3, 0.05)), 2: _Path(block(3.0, 3.3, 0.05))}
+    graph = nx.DiGraph()
+    graph.add_nodes_from([0, 1, 2], ground=True)
+    order = clearance_order(graph, [0, 1, 2], paths, fleet)
+    assert order == [1, 0, 2]  # the low chunk before its tall neighbour; the far one keeps its place
+    assert graph.edges[1, 0]["kind"] == "clearance"
+
+
+def test_ordering_refuses_chunks_that_block_each_other(fleet) -> None:
+    import networkx as nx
+
+    from aerial_print_env.planning.build import clearance_order
+    from aerial_print_env.planning.errors import PlanningError
+
+    c = fleet.arm.length_to_joint + fleet.arm.length_to_nozzle - fleet.uav.rotor_radius
+    paths = {0: _Path(block(0.0, 0.3, c + 0.1)), 1: _Path(block(0.32, 0.6, c + 0.15))}
+    graph = nx.DiGraph()
+    graph.add_nodes_from([0, 1], ground=True)
+    with pytest.raises(PlanningError, match=r"1 chunk pairs block each other.*chunks 0 and 1.*an arm of 0\.\d\d m"):
+        clearance_order(graph, [0, 1], paths, fleet)
