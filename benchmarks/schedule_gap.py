@@ -6,7 +6,8 @@ Reads the plan's ``schedule.json`` (the schedule ``aerial-print plan`` chose), `
 and reports: the largest set of the last chunks in print order that are pairwise in conflict (they print
 one after another in any schedule), its serial print time, the earliest any of them can start (its
 members' heads raised by the fractional span of their ancestors, :func:`raised_windows`), when the saved
-schedule starts it and how much else prints in the span; and the schedule's concurrency before it.
+schedule starts it and how much else prints in the span; the schedule's concurrency before it; and its
+critical chain (what the makespan is the length of).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from aerial_print_env.geometry.plan_io import load_plan
 from aerial_print_env.planning import TaskGraph
 from aerial_print_env.planning.bounds import lower_bound, raised_windows
 from aerial_print_env.planning.build import _prepare
+from aerial_print_env.planning.problem import Problem
 from aerial_print_env.slicing import read_gcode
 
 
@@ -59,7 +61,30 @@ def main() -> None:
           f" idle between its members {(tg.makespan_s - first - serial) / h:.2f} h (flights included)")
     print(f"  before it: {len(before)} chunks, {p.print_s[before].sum() / h:.2f} h of print in {first / h:.2f} h"
           f" (mean concurrency {p.print_s[before].sum() / max(first, 1e-9):.2f})")
+    back = {s.chunk_id: s.return_s for s in tg.schedule.slots}
+    chain, waits = _critical_chain(p, start, end, np.array([back[c] for c in ids]))
+    print(f"critical chain (from the last landing back through what each print start waits for): {len(chain)}"
+          f" chunks, {p.print_s[chain].sum() / h:.2f} h of print back to back from {start[chain[-1]] / h:.2f} h,"
+          f" {waits} of its links conflicts (the rest rests-on edges)")
     print("bound parts, h: " + ", ".join(f"{k} {v / h:.2f}" for k, v in bound.to_json().items()))
+
+
+def _critical_chain(p: Problem, start: np.ndarray, end: np.ndarray, ret: np.ndarray,
+                    tol_s: float = 1e-3) -> tuple[list[int], int]:
+    """The chunks of a critical chain, last first: from the last landing, each print start's binding
+    cause (a chunk it rests on ending then, else a conflicting one), and how many links are conflicts."""
+    i, chain, waits = int(np.argmax(ret)), [], 0
+    while i not in chain:
+        chain.append(i)
+        by_pred = [j for j in p.preds[i] if abs(end[j] - start[i]) <= tol_s]
+        by_conflict = sorted(j for j in p.conflicts[i] if abs(end[j] - start[i]) <= tol_s)
+        if by_pred:
+            i = by_pred[0]
+        elif by_conflict:
+            i, waits = by_conflict[0], waits + 1
+        else:
+            break
+    return chain, waits
 
 
 if __name__ == "__main__":

@@ -62,6 +62,11 @@ class ScheduleConfig:
                                              " exp(-d / T), T cooling linearly to 0); 0: plain descent")
     order_window: int = bounded(0, lo=0, hi=1_000_000,
                                 doc="the order search moves a chunk at most this many places (0: anywhere)")
+    order_critical_share: float = bounded(0.0, lo=0.0, hi=1.0,
+                                          doc="share of the order search's moves taken along the current"
+                                              " schedule's critical chain (a chunk that waits for"
+                                              " conflicting ones goes before them in the order, or one of"
+                                              " them after it), the rest random; 0: random moves only")
     order_uavs: str = choice("fixed", ("fixed", "free"),
                              doc="UAVs in the order search: free (each decoded schedule gives every chunk the"
                                  " nearest UAV free when it can start, within the tanks) or fixed (the"

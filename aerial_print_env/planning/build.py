@@ -154,7 +154,8 @@ def build_task_graph(
             for r in range(sc.order_restarts):  # each search goes on from the best schedule so far
                 found = order_search(problem, fixed, chosen, sc.order_evaluations, sc.seed + r,
                                      on_eval=lambda: bar.update(1), packable=check,
-                                     temperature_s=sc.order_temperature_s, window=sc.order_window)
+                                     temperature_s=sc.order_temperature_s, window=sc.order_window,
+                                     critical_share=sc.order_critical_share)
                 if found.makespan < chosen.makespan:
                     chosen = found
             if chosen.makespan > sequential.makespan:

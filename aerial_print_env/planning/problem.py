@@ -51,6 +51,11 @@ class Problem:
         return tuple(tuple(s) for s in out)
 
     @cached_property
+    def conflict_index(self) -> tuple[np.ndarray, ...]:
+        """``conflicts[i]`` as a sorted index array per chunk, for vectorised look-ups."""
+        return tuple(np.array(sorted(c), dtype=int) for c in self.conflicts)
+
+    @cached_property
     def min_transit_s(self) -> np.ndarray:
         """The shortest one-way flight to each chunk over all pads (n,)."""
         return self.transit_s.min(axis=1)

@@ -45,8 +45,14 @@ def _earliest(t0: float, forbidden: list[tuple[float, float]]) -> float:
     end; once an interval starts at or after t, so do all later ones, and t is free. O(F log F),
     which matters because every list-scheduling step calls this once per candidate UAV.
     """
+    return _sweep(t0, sorted(forbidden))
+
+
+def _sweep(t0: float, forbidden: list[tuple[float, float]]) -> float:
+    """:func:`_earliest` over intervals already sorted (by start, then end): several release times
+    against the same intervals sort them once."""
     t = t0
-    for lo, hi in sorted(forbidden):
+    for lo, hi in forbidden:
         if lo + _EPS >= t:
             break
         if hi - _EPS > t:
@@ -84,6 +90,7 @@ def list_schedule(
     waiting = [len(p) for p in problem.preds]
     ready = [(-prio[i], i) for i in range(n) if waiting[i] == 0]
     heapq.heapify(ready)
+    neighbours = problem.conflict_index
     if assignment is None:
         T_max = T.max(axis=1)
         by_transit = np.argsort(T, axis=1, kind="stable")
@@ -91,13 +98,16 @@ def list_schedule(
         _, i = heapq.heappop(ready)
         p = P[i]
         t_dep = max((end[j] for j in problem.preds[i]), default=0.0)
-        clash = [(start[j] - p, end[j]) for j in problem.conflicts[i] if done[j]]
+        placed = neighbours[i][done[neighbours[i]]]
+        clash = sorted(zip((start[placed] - p).tolist(), end[placed].tolist()))  # sorted once, swept per UAV
         need = problem.material_m3[i] * (1 - 1e-9)
 
         def keeps_packable(q: int) -> bool:
             if assignment is not None or packable is None:
                 return True
-            rest = [j for j in range(n) if not done[j] and j != i]
+            todo = ~done
+            todo[i] = False
+            rest = np.flatnonzero(todo).tolist()
             left_after = left.copy()
             left_after[q] -= problem.material_m3[i]
             return not rest or packable(rest, left_after)
@@ -107,7 +117,7 @@ def list_schedule(
             # Every UAV can be over the chunk by t_dep, so the least start on any UAV is the one the
             # conflicts alone allow; the nearest UAV free around it (fewest seconds back, then lowest
             # index) is the best option of the full comparison below, found without it.
-            s = _earliest(t_dep, clash)
+            s = _sweep(t_dep, clash)
             for q in by_transit[i]:
                 f = T[i, q]
                 if left[q] >= need and (not busy[q] or _free(s, busy[q], f, p + f)):
@@ -122,7 +132,7 @@ def list_schedule(
                 f = b = T[i, q]
                 t0 = max(t_dep, f)
                 if t0 not in alone:
-                    alone[t0] = _earliest(t0, clash)
+                    alone[t0] = _sweep(t0, clash)
                 s = alone[t0]  # the least start on any UAV: taken when UAV q is free around it
                 if busy[q] and not _free(s, busy[q], f, p + b):
                     s = _earliest(t0, clash + [(lo - p - b, hi + f) for lo, hi in busy[q]])
@@ -206,9 +216,34 @@ def perturbed_schedule(problem: Problem, assignment: tuple[int, ...], passes: in
     return best
 
 
+def critical_waits(problem: Problem, timing: Timing, tol_s: float = 1e-6) -> list[tuple[tuple[int, ...], int]]:
+    """The waits on a critical chain of ``timing``: pairs (blockers, b) where chunk b's print starts as
+    the conflicting ``blockers`` end, walking back from the last landing through whatever binds each
+    start (a chunk it rests on first, else the first blocker), latest wait first.
+
+    The makespan is the length of that chain; it shortens only if some b on it stops waiting, so these
+    are the moves worth trying first (job-shop local search's critical-arc neighbourhood)."""
+    if problem.n == 0:
+        return []
+    i, waits, seen = int(np.argmax(timing.ret)), [], set()
+    while i not in seen:
+        seen.add(i)
+        s = timing.start[i]
+        by_pred = [j for j in problem.preds[i] if abs(timing.end[j] - s) <= tol_s]
+        if by_pred:
+            i = by_pred[0]
+            continue
+        blockers = tuple(sorted(j for j in problem.conflicts[i] if abs(timing.end[j] - s) <= tol_s))
+        if not blockers:
+            break
+        waits.append((blockers, i))
+        i = blockers[0]
+    return waits
+
+
 def order_search(problem: Problem, assignment: tuple[int, ...] | None, start: Timing, evaluations: int, seed: int,
                  on_eval: Callable[[], None] | None = None, packable: Packable | None = None,
-                 temperature_s: float = 0.0, window: int = 0) -> Timing:
+                 temperature_s: float = 0.0, window: int = 0, critical_share: float = 0.0) -> Timing:
     """Local search over the list scheduler's priority order, from the order of ``start``'s print starts.
 
     Each step moves one chunk (seeded random) to another place in the order (anywhere, or at most
@@ -216,7 +251,11 @@ def order_search(problem: Problem, assignment: tuple[int, ...] | None, start: Ti
     does not grow (sideways moves let the search cross plateaus), or, with ``temperature_s`` > 0, with
     probability exp(-growth / T), T cooling linearly from ``temperature_s`` to 0 over the evaluations
     (simulated annealing: the single-move descent stalls where two chains must trade places, and a
-    few accepted setbacks let it reach such a trade). With ``assignment`` None each decoded schedule
+    few accepted setbacks let it reach such a trade). With ``critical_share`` > 0, that share of the
+    moves is drawn from the current schedule's :func:`critical_waits` instead: a chunk b that waits goes
+    just before the first of its blockers in the order, or one of them just after b (however far apart
+    they are, whatever ``window``).
+    With ``assignment`` None each decoded schedule
     also picks the UAVs (the nearest one free when the chunk can start, keeping the rest ``packable``),
     so the order alone is searched. Bounded by ``evaluations`` schedules and seeded, so it is
     deterministic whatever the machine's speed. The result is the best schedule seen, never worse
@@ -235,16 +274,29 @@ def order_search(problem: Problem, assignment: tuple[int, ...] | None, start: Ti
     if n < 2:
         return best
     rng = np.random.default_rng(seed)
+    waits = critical_waits(problem, current) if critical_share > 0 else []
     for e in range(evaluations):
-        if window > 0:
-            i = int(rng.integers(n))
-            j = min(max(i + int(rng.integers(-window, window + 1)), 0), n - 1)
+        if waits and rng.random() < critical_share:
+            blockers, b = waits[int(rng.integers(len(waits)))]
+            if rng.random() < 0.5:  # b just before the first of its blockers in the order
+                cand = [x for x in order if x != b]
+                cand.insert(min(cand.index(a) for a in blockers), b)
+            else:  # one of them just after b
+                a = blockers[int(rng.integers(len(blockers)))]
+                cand = [x for x in order if x != a]
+                cand.insert(cand.index(b) + 1, a)
+            if cand == order:
+                continue
         else:
-            i, j = (int(x) for x in rng.integers(n, size=2))
-        if i == j:
-            continue
-        cand = order.copy()
-        cand.insert(j, cand.pop(i))
+            if window > 0:
+                i = int(rng.integers(n))
+                j = min(max(i + int(rng.integers(-window, window + 1)), 0), n - 1)
+            else:
+                i, j = (int(x) for x in rng.integers(n, size=2))
+            if i == j:
+                continue
+            cand = order.copy()
+            cand.insert(j, cand.pop(i))
         t = decode(cand)
         if on_eval is not None:
             on_eval()
@@ -252,6 +304,8 @@ def order_search(problem: Problem, assignment: tuple[int, ...] | None, start: Ti
         temperature = temperature_s * (1.0 - e / evaluations)
         if growth <= _EPS or (temperature > 0 and rng.random() < np.exp(-growth / temperature)):
             order, current = cand, t
+            if critical_share > 0:
+                waits = critical_waits(problem, current)
             if t.makespan < best.makespan - _EPS:
                 best = t
     return best

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from aerial_print_env.planning.bounds import conflict_priority, lower_bound
 from aerial_print_env.planning.problem import Problem
 from aerial_print_env.planning.schedule import (
-    justified_schedule, list_schedule, order_search, perturbed_schedule, reversed_problem, sequential_schedule,
+    critical_waits, justified_schedule, list_schedule, order_search, perturbed_schedule, reversed_problem,
+    sequential_schedule,
 )
 
 from .conftest import problem
@@ -135,16 +136,45 @@ def test_order_search_finds_the_better_order() -> None:
     assert order_search(p, a, bad, evaluations=0, seed=0).makespan == pytest.approx(62)
 
 
+def _bottleneck_behind_fillers() -> tuple[Problem, object]:
+    """Five short fillers (0..4, 10 s each, apart from one another) all conflict with chunk 5, the foot of
+    the chain 5 -> 6 -> 7 (the bottleneck: 30 s of print in a row). Decoded fillers first, the chain
+    waits 10 s for them (42 s, flights of 1 s included); started first, the fillers print beside 6 (32 s)."""
+    p = problem([10] * 8, [(), (), (), (), (), (), (5,), (6,)], conflicts=[(f, 5) for f in range(5)], k=8)
+    fillers_first = list_schedule(p, None, priority=np.array([8.0, 7, 6, 5, 4, 3, 2, 1]))
+    return p, fillers_first
+
+
+def test_critical_waits_name_the_blockers_on_the_longest_chain() -> None:
+    """The chain 5 -> 6 -> 7 ends last, and 5 waits for all five fillers."""
+    p, t = _bottleneck_behind_fillers()
+    assert t.makespan == pytest.approx(42)
+    assert critical_waits(p, t) == [((0, 1, 2, 3, 4), 5)]
+    assert critical_waits(p, list_schedule(p, None)) == []  # by critical path, 5 starts at once
+
+
+def test_critical_moves_reach_a_bottleneck_far_down_the_order() -> None:
+    """Moves of one place (window 1) need five accepted moves to bring chunk 5 before the fillers; one
+    critical move (5 just before the first filler in the order) puts it there, whatever the window."""
+    p, bad = _bottleneck_behind_fillers()
+    for seed in range(5):
+        plain = order_search(p, None, bad, evaluations=10, seed=seed, window=1)
+        assert plain.makespan == pytest.approx(42)
+        critical = order_search(p, None, bad, evaluations=10, seed=seed, window=1, critical_share=1.0)
+        assert critical.makespan == pytest.approx(32) == pytest.approx(lower_bound(p).value)
+
+
 @settings(max_examples=40, deadline=None)
-@given(random_problem(), st.floats(0, 50), st.integers(0, 3))
-def test_order_search_with_free_uavs_and_annealing_keeps_every_rule(case, temperature, window) -> None:
-    """The order search that picks UAVs as it decodes, with annealing and a move window: every rule
-    holds (tanks included), the result is never worse than its start, and the same seed repeats it."""
+@given(random_problem(), st.floats(0, 50), st.integers(0, 3), st.sampled_from([0.0, 0.5, 1.0]))
+def test_order_search_with_free_uavs_and_annealing_keeps_every_rule(case, temperature, window, share) -> None:
+    """The order search that picks UAVs as it decodes, with annealing, a move window and critical-arc
+    moves: every rule holds (tanks included), the result is never worse than its start, and the same
+    seed repeats it."""
     p, a, conflicts = case
     p = Problem(p.print_s, p.transit_s, p.material_m3, np.full(p.k, float(p.n)), p.preds, p.conflicts)
     start = list_schedule(p, a)
-    found = order_search(p, None, start, 30, 3, temperature_s=temperature, window=window)
-    again = order_search(p, None, start, 30, 3, temperature_s=temperature, window=window)
+    found = order_search(p, None, start, 30, 3, temperature_s=temperature, window=window, critical_share=share)
+    again = order_search(p, None, start, 30, 3, temperature_s=temperature, window=window, critical_share=share)
     assert found.makespan <= start.makespan + 1e-9
     assert found.start.tolist() == again.start.tolist() and found.uav.tolist() == again.uav.tolist()
     assert p.is_feasible(tuple(found.uav))

@@ -67,7 +67,12 @@ schedule:
   # the last 3 h print one chunk at a time (the cap, every pair closer than D), and a plain descent
   # stalls where the walls' chains must trade places to let the cap start earlier. Moves of at most
   # 10 places, an initial temperature of 100 s (a fifth of a chunk's print), four searches of 3000
-  # schedules each, each going on from the best so far: 12 000 schedules, seeded.
+  # schedules each, each going on from the best so far: 12 000 schedules, seeded. Moves along the
+  # critical chain (order_critical_share) stay off: at 0.5 they left this plan's schedule at 10.60 h
+  # and lengthened it at D + 5 cm (10.70 h against 10.61 h; both in benchmarks/results/schedule.txt).
+  # The schedule runs back to back along a chain of conflicts and rests-on edges from the first print
+  # to the cap's last (78 chunks, benchmarks/results/schedule_gap.txt): 10.60 h against a bound of
+  # 9.04 h (17.3 %), above the 15 % of #16.
   search_evaluations: 300
   parallel_passes: 300      # the parallel scheme (heaviest compatible set at each event), seeded weights
   order_uavs: free
