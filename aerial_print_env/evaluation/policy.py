@@ -16,10 +16,13 @@ import numpy as np
 
 ALGOS = ("ppo", "sac")
 RESIDUAL_KEYS = ("residual_acceleration", "residual_position")  # what an action of +-1 means: saved with a policy
+# what the policy's action is added to and how it is smoothed: saved with it, applied to it alone (the
+# classical controllers compared with it fly their own law, unfiltered: envs.action_shaping)
+POLICY_ONLY_KEYS = ("residual_base", "residual_filter_s")
 # what the policy observes beyond the base fields (and at which rate): saved with it too
 OBSERVATION_KEYS = ("policy_rate_hz", "lookahead_points", "lookahead_dt", "error_filter_s", "error_filter_reference",
                     "observe_previous_action")
-POLICY_ENV_KEYS = RESIDUAL_KEYS + OBSERVATION_KEYS
+POLICY_ENV_KEYS = RESIDUAL_KEYS + POLICY_ONLY_KEYS + OBSERVATION_KEYS
 
 
 def stats_path(policy_path: str | Path) -> Path:

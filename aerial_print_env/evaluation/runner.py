@@ -90,6 +90,11 @@ class GymEnvMaker:
         ki = spec.ki if spec.ki > 0 else None
         kwargs = env_kwargs(scenario, ki=ki, extra=self.extra)
         env_over = dict(self.shared)
+        if spec.policy is None:  # a classical controller flies its own law: no observer base, no residual filter
+            from .policy import POLICY_ONLY_KEYS
+
+            for key in POLICY_ONLY_KEYS:
+                env_over.pop(key, None)
         if spec.observer:
             env_over = with_observer_filter(env_over, (kwargs.get("overrides") or {}).get("env", {}))
         if env_over and self.env_id.startswith("AerialPrint"):

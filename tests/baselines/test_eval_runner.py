@@ -80,3 +80,28 @@ def test_duplicate_controller_names_are_refused(tmp_path):
 def test_bad_eval_config_names_the_key(bad):
     with pytest.raises(ConfigError, match=next(iter(bad))):
         load_eval_config(None, bad)
+
+
+def test_a_policys_base_and_filter_apply_to_it_alone(tmp_path):
+    """A policy trained on the observer base with a filtered residual is evaluated so; the classical
+    controllers compared with it keep their own law (no base, no filter) in its other settings."""
+    from aerial_print_env.envs.small_world import small_world_kwargs
+    from aerial_print_env.evaluation.runner import GymEnvMaker, env_config_of, shared_env_settings
+
+    policy = tmp_path / "gen.zip"
+    policy.write_bytes(b"")
+    (tmp_path / "gen.residual.json").write_text(json.dumps({
+        "residual_acceleration": 0.1, "residual_position": 0.008, "policy_rate_hz": 10.0,
+        "error_filter_s": 1.0, "error_filter_reference": "commanded", "observe_previous_action": True,
+        "residual_base": "observer", "residual_filter_s": 0.2}))
+    specs = [ControllerSpec("se3"), ControllerSpec("se3_dob", observer=True),
+             ControllerSpec("residual", policy=str(policy))]
+    shared = shared_env_settings(specs)
+    assert shared["residual_base"] == "observer" and shared["residual_filter_s"] == 0.2
+    make = GymEnvMaker("AerialPrint-v0", extra=small_world_kwargs(env={"cache_dir": str(tmp_path / "cache")}),
+                       shared=shared)
+    cfgs = {s.name: env_config_of(make("nominal", s)) for s in specs}
+    assert (cfgs["residual"].residual_base, cfgs["residual"].residual_filter_s) == ("observer", 0.2)
+    for name in ("se3", "se3_dob"):
+        assert (cfgs[name].residual_base, cfgs[name].residual_filter_s) == ("none", 0.0)
+        assert cfgs[name].policy_rate_hz == 10.0 and cfgs[name].residual_position == 0.008  # the policy's world

@@ -180,11 +180,14 @@ def test_residual_scales_travel_with_the_policy(tmp_path):
     cfg = load_train_config(None, {"env_kwargs": {"overrides": {"env": {"residual_position": 0.003,
                                                                         "error_filter_s": 0.7,
                                                                         "error_filter_reference": "commanded",
-                                                                        "observe_previous_action": True}}}})
+                                                                        "observe_previous_action": True,
+                                                                        "residual_base": "observer",
+                                                                        "residual_filter_s": 0.2}}}})
     scales = residual_scales(cfg)
     assert scales == {"residual_acceleration": 2.0, "residual_position": 0.003, "policy_rate_hz": 50.0,
                       "lookahead_points": 5, "lookahead_dt": 0.1, "error_filter_s": 0.7,
-                      "error_filter_reference": "commanded", "observe_previous_action": True}
+                      "error_filter_reference": "commanded", "observe_previous_action": True,
+                      "residual_base": "observer", "residual_filter_s": 0.2}
     model = train(load_train_config(None, {**TINY, "total_timesteps": 64, "eval_freq": 0, "checkpoint_freq": 0}),
                   tmp_path / "run", env_factory=ToyFactory(), progress=False)
     assert policy_env_overrides(model.policy_path) == {}, "a custom env factory saves no scales"
@@ -210,3 +213,29 @@ def test_numpy_actor_matches_predict(algo):
     got = actor(obs.astype(np.float64))
     np.testing.assert_allclose(got, expected, atol=1e-5)
     assert np.all(np.abs(got) <= 1.0)
+
+
+def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
+    """``ppo_generalist.yaml`` (scenarios drawn per episode, the observer base, the residual filter,
+    the action-rate term) trains end to end on the tiny world, and its policy keeps base and filter."""
+    import yaml
+
+    from aerial_print_env.envs.small_world import small_world_kwargs
+    from aerial_print_env.evaluation.policy import policy_env_overrides
+    from aerial_print_env.geometry.plan_io import save_plan
+
+    path = ROOT / "baselines" / "configs" / "ppo_generalist.yaml"
+    data = yaml.safe_load(path.read_text())
+    env = data["env_kwargs"]["overrides"]["env"]
+    assert env["scenarios"] == ["nominal", "noisy", "disturbed"] and env["residual_base"] == "observer"
+    over = {**data["env_kwargs"]["overrides"], "env": {**env, "cache_dir": str(tmp_path / "c"), "max_episode_s": 1.0}}
+    small = small_world_kwargs(**over)
+    plan_dir = tmp_path / "plan"  # a folder, so that the run's config.yaml can name it
+    save_plan(small["plan"], plan_dir)
+    cfg = load_train_config(path, {**TINY, "scenario": data["scenario"], "n_envs": 1, "checkpoint_freq": 0,
+                                   "eval_freq": 0, "target_freq": 0, "total_timesteps": 64,
+                                   "env_kwargs": {"plan": str(plan_dir), "overrides": small["overrides"]}})
+    result = train(cfg, tmp_path / "run", progress=False)
+    assert result.timesteps >= 64 and not result.interrupted
+    saved = policy_env_overrides(result.policy_path)
+    assert saved["residual_base"] == "observer" and saved["residual_filter_s"] == 0.2
