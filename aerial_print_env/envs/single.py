@@ -52,21 +52,20 @@ from ..sim.world import FleetSim
 from . import common
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
 from .observation import ObservationMemory, obs_dim, observations
-from .assets import WorldAssets
+from .assets import WorldAssets, pipeline_settings
 from .action_shaping import ActionShaping
 from .reward import RewardTracker
 from .structures import Structure, StructurePool, check_structures, draw_structure
 from .parallel import make_assets
 
-_EXTRA = ("plan", "toolpaths", "graph", "render_mode", "assets")
+#: the env's keywords that are not config settings (resolve_config sets them aside)
+ENV_KEYWORDS = ("plan", "toolpaths", "graph", "render_mode", "assets")
 METRIC_KEYS_OF_PRINT = tuple(k for k in PrintMetrics.__dataclass_fields__ if k not in ("beads", "within"))
 
 
 def scenario_configs(cfg: Config) -> dict[str, Config]:
     """The config of each scenario of ``env.scenarios``: the named scenario's section laid over the
     config (empty when none are named); a mix that would need other tracks is refused."""
-    from .assets import pipeline_settings
-
     worlds: dict[str, Config] = {}
     for name in cfg.env.scenarios:
         try:
@@ -103,7 +102,7 @@ class AerialPrintEnv(gym.Env):
         if not any(k in kwargs for k in ("control_mode",)) and "env" not in kwargs:
             kwargs.setdefault("overrides", {})
             kwargs["overrides"] = merge({"env": {"control_mode": "residual"}}, kwargs["overrides"] or {})
-        cfg, extra = common.resolve_config(kwargs, _EXTRA)
+        cfg, extra = common.resolve_config(kwargs, ENV_KEYWORDS)
         self.render_mode = extra.get("render_mode")
         if self.render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None,"

@@ -141,11 +141,11 @@ def residual_scales(cfg: TrainConfig) -> dict[str, float | int | bool]:
     if not cfg.env_id.startswith("AerialPrint"):
         return {}
     from ..envs.common import resolve_config
-    from ..envs.single import _EXTRA
+    from ..envs.single import ENV_KEYWORDS
     from ..evaluation.policy import POLICY_ENV_KEYS
 
     kwargs = default_env_factory(cfg).kwargs if cfg.scenario else dict(cfg.env_kwargs)
-    env_cfg = resolve_config(kwargs, _EXTRA)[0].env  # the env's own non-config keywords (plan=...) set aside
+    env_cfg = resolve_config(kwargs, ENV_KEYWORDS)[0].env  # the env's own non-config keywords (plan=...) set aside
     return {k: getattr(env_cfg, k) for k in POLICY_ENV_KEYS}
 
 
