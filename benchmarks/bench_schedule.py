@@ -165,7 +165,8 @@ def main() -> None:
           " colouring of such sets, conflicts and ancestry counted); gap = parallel / LB - 1;"
           " seq/LB caps the ratio any schedule can reach;"
           " most: chunks printing at once at most; shared: print time spent alongside another print;"
-          " print times from the G-code; plan s: chunk + slice + schedule for the configured row, schedule"
+          " print times as each case's config says (schedule.print_time); plan s: chunk + slice + schedule"
+          " for the configured row, schedule"
           " alone for the others (wall times, inflated by other load on the machine).")
     tank = next((r for r in rows if r["case"] == "tank"), None)
     for r in rows:

@@ -43,14 +43,14 @@ BENCHMARKS: dict[str, list[str]] = {
     "multidof_overhang": ["bench_multidof_overhang.py", "--slice"],
     "multidof": ["bench_multidof.py"],
     "recording": ["bench_recording.py", "--seconds", "40", "--repeat", "5"],
-    # the whole shelter print (plans it first: ~15 min; its first setup builds 156 tracks, then ~1 h of print)
+    # the whole shelter print (plans it first: ~7 min; then 17 simulated hours, about 2 h of wall time on one core)
     "shelter_print": ["bench_shelter_print.py", "--plan", "/tmp/shelter_print_plan"],
     # where the shelter's schedule gap comes from (reads the plan shelter_print made: run that first)
     "schedule_gap": ["schedule_gap.py", "--plan", "/tmp/shelter_print_plan",
                      "--config", str(HERE.parent / "configs" / "shelter.yaml")],
-    # why the shelter print crashes: chunk pairs whose material rises into the other's rotors (after shelter_print)
+    # chunk pairs whose material would rise into the other's rotors, and the print's crashes (after shelter_print)
     "shelter_clearance": ["shelter_clearance.py", "--plan", "/tmp/shelter_print_plan",
-                          "--sim", "/tmp/shelter_print_plan/sim_nominal", "--arms", "0.65", "0.7", "0.75", "0.85"],
+                          "--sim", "/tmp/shelter_print_plan/sim_nominal", "--arms", "0.65", "0.75", "0.85"],
     "base_cut": ["bench_base_cut.py"],  # the Stanford bunny: repaired, base cut flat, planned, sliced, printed
     "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }

@@ -38,9 +38,11 @@ def info_metrics(info: Mapping[str, Any]) -> tuple[Mapping[str, Any], int]:
     return metrics, int(metrics.get("crashes", 0))
 
 
-def run_episode(env: gym.Env, actor: Actor, seed: int, metrics_fn: MetricsFn = info_metrics) -> dict[str, float]:
-    """Run one episode from ``reset(seed=seed)`` to its end and return its compared metrics."""
-    obs, info = env.reset(seed=int(seed))
+def run_episode(env: gym.Env, actor: Actor, seed: int, metrics_fn: MetricsFn = info_metrics,
+                options: dict[str, Any] | None = None) -> dict[str, float]:
+    """Run one episode from ``reset(seed=seed, options=options)`` to its end and return its compared
+    metrics (``options={"scenario": name}`` fixes the scenario of an env that draws one per episode)."""
+    obs, info = env.reset(seed=int(seed), options=options)
     while True:
         obs, _, terminated, truncated, info = env.step(actor(obs))
         if terminated or truncated:

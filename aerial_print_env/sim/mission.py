@@ -117,6 +117,7 @@ class Mission:
         self.slots = {s.chunk_id: s for s in graph.schedule.slots}
         self.jobs_template = {u: [s.chunk_id for s in slots] for u, slots in graph.schedule.by_uav().items()}
         self._transit: dict[int, float] = {}
+        self._bound: dict[int, float] = {}  # transit_bound by chunk (its UAV's pad and the toolpath's start)
         self._holds: dict[bytes, Track] = {}  # hold tracks by point (the docks: every reset holds there)
         self.reset()
 
@@ -135,10 +136,13 @@ class Mission:
     def transit_bound(self, cid: int) -> float:
         """An upper bound on :meth:`transit_estimate` from where the chunk's toolpath starts (no track
         built): a docked UAV first wakes this long before its chunk, and only then is its track built."""
-        u = self.slots[cid].uav
-        xy, slack, low = start_bounds(self.tracks, cid)
-        horizontal = float(np.linalg.norm(xy - self.docks[u][:2])) + slack
-        return self._legs_time([self.cruise_z[u] - self.docks[u][2], horizontal, max(0.0, self.cruise_z[u] - low)])
+        if cid not in self._bound:  # asked every step while a woken UAV waits on its pad for its chunk
+            u = self.slots[cid].uav
+            xy, slack, low = start_bounds(self.tracks, cid)
+            horizontal = float(np.linalg.norm(xy - self.docks[u][:2])) + slack
+            self._bound[cid] = self._legs_time([self.cruise_z[u] - self.docks[u][2], horizontal,
+                                                max(0.0, self.cruise_z[u] - low)])
+        return self._bound[cid]
 
     def _legs_time(self, lengths: list[float]) -> float:
         fl = self.cfg.flight

@@ -9,6 +9,12 @@ One batched env runs on one core; :class:`BatchedSubprocVecEnv` runs P of them, 
 worker processes (SB3's ``SubprocVecEnv`` pattern, one pipe per worker) and joins them into one
 VecEnv of P * N slots: slot ``p * N + i`` is lane ``i`` of worker ``p``, seeded ``seed + p * N + i``
 as ``VecEnv.seed`` numbers P * N slots.
+
+One world flies one scenario, so a batched env refuses ``env.scenarios``; training over a mix of
+worlds gives each worker its own (:func:`worker_kwargs`): with scenarios ``s_0 .. s_{k-1}`` and P a
+multiple of k, worker ``p`` flies ``s_{p mod k}`` laid over the config, as the single env lays the
+scenario it draws, so every scenario gets P / k workers of N lanes (the mix is fixed per slot, not
+drawn per episode).
 """
 
 from __future__ import annotations
@@ -85,6 +91,30 @@ def _unbatch(info: dict, i: int) -> dict:
     return out
 
 
+def worker_kwargs(kwargs: dict[str, Any], procs: int) -> list[dict[str, Any]]:
+    """The env keywords of each of ``procs`` batched workers: ``kwargs`` itself, or with
+    ``overrides.env.scenarios`` set, worker p's scenario (the p mod k-th) laid over the rest."""
+    from ..config import ConfigError
+    from ..config.schema import merge
+    from ..envs.common import scenario_overrides
+
+    overrides = kwargs.get("overrides") or {}
+    names = list((overrides.get("env") or {}).get("scenarios") or ())
+    if not names:
+        return [dict(kwargs) for _ in range(procs)]
+    if procs % len(names):
+        raise ConfigError(f"config key 'batched_procs' ({procs}) must be a multiple of the {len(names)} scenarios"
+                          f" of env.scenarios ({names}): each batched worker flies one of them")
+    env = {k: v for k, v in overrides["env"].items() if k != "scenarios"}
+    base = {**overrides, "env": env}
+    out = []
+    for p in range(procs):
+        kw = dict(kwargs)
+        kw["overrides"] = merge(base, scenario_overrides(names[p % len(names)]))
+        out.append(kw)
+    return out
+
+
 def _batched(kwargs: dict[str, Any], num_envs: int, env_id: str) -> BatchedVecEnv:
     """One batched env of ``num_envs`` sub-envs, as an (unseeded) SB3 VecEnv."""
     import gymnasium as gym
@@ -150,9 +180,9 @@ class BatchedSubprocVecEnv(VecEnv):
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(start_method)
         self.remotes, self.processes = [], []
-        for _ in range(self.procs):
+        for kw in worker_kwargs(kwargs, self.procs):
             remote, work = ctx.Pipe()
-            proc = ctx.Process(target=_worker, args=(work, remote, dict(kwargs), self.lanes, env_id), daemon=True)
+            proc = ctx.Process(target=_worker, args=(work, remote, kw, self.lanes, env_id), daemon=True)
             proc.start()
             work.close()
             self.remotes.append(remote)
@@ -263,7 +293,7 @@ def make_batched_vec_env(kwargs: dict[str, Any], num_envs: int, seed: int, env_i
     from stable_baselines3.common.vec_env import VecMonitor
 
     if procs == 1:
-        out = VecMonitor(_batched(kwargs, num_envs, env_id))
+        out = VecMonitor(_batched(worker_kwargs(kwargs, 1)[0], num_envs, env_id))
     else:
         out = VecMonitor(BatchedSubprocVecEnv(kwargs, num_envs, procs, env_id))
     out.seed(seed)

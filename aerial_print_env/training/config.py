@@ -80,7 +80,10 @@ class TrainConfig:
     target_freq: int = bounded(0, lo=0, doc="env steps between RMS-vs-SE(3) target checks (0: none)")
     target_seeds: tuple[int, ...] = bounded((20000, 20001, 20002, 20003), lo=0,
                                             doc="held-out seeds of the target check")
-    target_goal: float = bounded(0.8, lo=0.0, lo_open=True, doc="RMS ratio policy / SE(3) that counts as reached")
+    target_goal: float = bounded(0.8, lo=0.0, lo_open=True,
+                                 doc="RMS ratio policy / zero residual (the env's base law) that counts as reached")
+    target_scenario: str = bounded("", doc="the scenario every target check flies, for an env that draws one per"
+                                   " episode (env.scenarios); empty: the env's own")
     tensorboard: bool = True
     torch_threads: int = bounded(1, lo=1, hi=256)
     device: str = choice("cpu", ("cpu", "cuda", "auto"))
@@ -94,10 +97,12 @@ class TrainConfig:
         if self.batched_procs > 1 and not self.batched:
             raise ConfigError(f"config key 'batched_procs' ({self.batched_procs}) needs 'batched' (sub-envs per"
                               " process) > 0")
-        if self.algo == "ppo" and self.ppo.batch_size > self.ppo.n_steps * self.n_envs:
+        envs, named = ((self.batched * self.batched_procs, "batched * batched_procs") if self.batched
+                       else (self.n_envs, "n_envs"))
+        if self.algo == "ppo" and self.ppo.batch_size > self.ppo.n_steps * envs:
             raise ConfigError(
-                f"config key 'ppo.batch_size' must be <= ppo.n_steps * n_envs"
-                f" = {self.ppo.n_steps * self.n_envs}, got {self.ppo.batch_size}"
+                f"config key 'ppo.batch_size' must be <= ppo.n_steps * {named}"
+                f" = {self.ppo.n_steps * envs}, got {self.ppo.batch_size}"
             )
 
 

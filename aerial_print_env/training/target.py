@@ -4,7 +4,10 @@ Every ``freq`` environment steps the current policy (deterministic, with the cur
 normalisation statistics) prints the same held-out episodes that the zero residual printed at the
 start; the ratio of mean RMS deviations, and the coverage change, go to the logger
 (``target/rms_ratio``, ``target/rms_mm``, ``target/coverage_change``) and to ``target.csv``, and
-the wall time at which the ratio first reaches ``goal`` (0.8: 20% lower) is kept.
+the wall time at which the ratio first reaches ``goal`` (0.8: 20% lower) is kept. The zero residual
+is the env's own base law: plain SE(3), or ``se3_dob`` with ``env.residual_base: observer``. With
+``scenario`` set, every check episode flies that scenario (``reset(options={"scenario": ...})``), so
+a policy trained over a mix of worlds is measured where the issue's target lies.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ class TargetCallback(BaseCallback):
     """Periodically compare the policy's bead RMS deviation with the zero residual's on fixed seeds."""
 
     def __init__(self, env_factory: Callable[[], Any], seeds: Sequence[int], freq: int, csv_path: str | Path,
-                 goal: float = 0.8, metrics_fn: Callable = info_metrics) -> None:
+                 goal: float = 0.8, metrics_fn: Callable = info_metrics, scenario: str = "") -> None:
         super().__init__()
         if not seeds:
             raise ValueError("the target evaluation needs at least one seed")
@@ -34,6 +37,7 @@ class TargetCallback(BaseCallback):
         self.csv_path = Path(csv_path)
         self.goal = float(goal)
         self.metrics_fn = metrics_fn
+        self.options = {"scenario": scenario} if scenario else None
         self.env: Any = None
         self.baseline: dict[str, float] = {}
         self.history: list[dict[str, float]] = []
@@ -43,7 +47,7 @@ class TargetCallback(BaseCallback):
         self._next = 0
 
     def _run(self, actor: Callable[[np.ndarray], np.ndarray]) -> dict[str, float]:
-        recs = [run_episode(self.env, actor, s, self.metrics_fn) for s in self.seeds]
+        recs = [run_episode(self.env, actor, s, self.metrics_fn, self.options) for s in self.seeds]
         return {k: float(np.mean([r[k] for r in recs])) for k in ("rms_mm", "coverage", "crashes")}
 
     def _policy_actor(self) -> Callable[[np.ndarray], np.ndarray]:

@@ -244,7 +244,8 @@ def train(
         from .target import TargetCallback
 
         target = TargetCallback(env_factory or default_env_factory(cfg), cfg.target_seeds, cfg.target_freq,
-                                run / "target.csv", goal=cfg.target_goal)
+                                run / "target.csv", goal=cfg.target_goal,
+                                scenario=cfg.target_scenario)
         callbacks.append(target)
 
     interrupted = False

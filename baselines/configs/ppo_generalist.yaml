@@ -3,8 +3,9 @@
 # disturbed (passive arm, motor lag, gusts, payload falling), the mean wind turned to a random
 # heading and scaled by 0 to 2 (calm to twice disturbed's); on the observer base, so a zero action
 # flies se3_dob and the policy learns a correction of the best classical controller; the residual
-# low-pass filtered (0.2 s) and its changes penalised, against chatter. The batched env cannot mix
-# scenarios (one world), so this trains on SubprocVecEnv workers of single envs.
+# low-pass filtered (0.2 s) and its changes penalised, against chatter. One batched world flies one
+# scenario, so the mix is spread over batched workers: 3 processes (one per scenario) of 16 lanes,
+# 48 envs in all (training/batched.py: worker_kwargs).
 algo: ppo
 seed: 0
 total_timesteps: 2000000     # an upper bound: the time limit ends the run first on 2 cores
@@ -30,8 +31,9 @@ env_kwargs:
     # and motor lag as in disturbed): the policy must read the wind from its observation, not learn
     # disturbed's one wind by heart, and so leaves calm air alone
     scenario: {wind: {random_heading: true, mean_scale: [0.0, 2.0]}}
-n_envs: 2                   # one SubprocVecEnv worker per core
-vec_env: subproc
+batched: 16                 # lanes per batched worker (one MuJoCo world each)
+batched_procs: 3            # one worker per scenario of env.scenarios
+target_scenario: disturbed  # the target check flies disturbed, against the zero residual (se3_dob here)
 net_arch: [64, 64]
 activation: tanh
 normalize_obs: true
@@ -47,8 +49,8 @@ torch_threads: 1
 device: cpu
 ppo:
   learning_rate: 3.0e-4
-  n_steps: 512               # 1024 samples per update (2 envs)
-  batch_size: 128
+  n_steps: 64                # 3072 samples per update (48 envs)
+  batch_size: 256
   n_epochs: 10
   gamma: 0.9                 # 1 s horizon: a residual's effect on the beads shows within tenths of a second
   gae_lambda: 0.95

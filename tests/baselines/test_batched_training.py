@@ -117,3 +117,34 @@ def test_batched_procs_needs_batched() -> None:
 
     with pytest.raises(ConfigError, match="batched_procs"):
         load_train_config(None, {"batched_procs": 2})
+
+
+def test_batched_workers_each_fly_one_scenario_of_the_mix(kwargs) -> None:
+    """env.scenarios with batched workers: worker p flies the p mod k-th scenario, laid over the config
+    as the single env lays the one it draws; a worker count that would unbalance the mix is refused."""
+    from aerial_print_env.config import ConfigError
+    from aerial_print_env.config.schema import merge, to_mapping
+    from aerial_print_env.envs.single import AerialPrintEnv, scenario_configs
+    from aerial_print_env.training.batched import worker_kwargs
+
+    mix = merge(kwargs, {"overrides": {"env": {"scenarios": ["nominal", "noisy"]},
+                                       "scenario": {"wind": {"random_heading": True}}}})
+    venv = make_batched_vec_env(mix, 2, seed=3, procs=4)
+    try:
+        worlds = venv.get_attr("config")
+    finally:
+        venv.close()
+    single = AerialPrintEnv(**mix)
+    expected = scenario_configs(single.config)
+    single.close()
+    for slot, world in enumerate(worlds):
+        name = ["nominal", "noisy"][(slot // 2) % 2]
+        assert world.scenario.name == name and world.env.scenarios == ()
+        want = to_mapping(expected[name])
+        want["env"]["scenarios"] = []
+        assert to_mapping(world) == want  # the single env's world for that scenario, setting for setting
+    assert (worlds[2].scenario.noise.position_std, worlds[0].scenario.noise.position_std) == (0.002, 0.0)
+    assert all(w.scenario.wind.random_heading for w in worlds)  # what the mix leaves alone stays
+    with pytest.raises(ConfigError, match="batched_procs.*multiple of the 2 scenarios"):
+        worker_kwargs(mix, 3)
+    assert worker_kwargs(kwargs, 2) == [kwargs, kwargs]

@@ -141,6 +141,38 @@ def test_target_check_compares_with_the_zero_residual(tmp_path):
     assert base == pytest.approx(expected, rel=1e-5)
 
 
+class _ScenarioToy(ToyPrintEnv):
+    """The toy with a calm world and a pushed one, picked as env.scenarios picks: by reset options."""
+
+    seen: list = []
+
+    def __init__(self):
+        super().__init__(push=0.8)
+
+    def reset(self, *, seed=None, options=None):
+        _ScenarioToy.seen.append((options or {}).get("scenario"))
+        obs, info = super().reset(seed=seed)
+        if (options or {}).get("scenario") == "calm":
+            self.bias = 0.0
+        return obs, info
+
+
+def test_target_check_flies_its_scenario(tmp_path):
+    # a policy trained over a mix of worlds is measured in the one named by target_scenario
+    _ScenarioToy.seen = []
+    cfg = load_train_config(None, {**TINY, "target_freq": 128, "target_seeds": [5, 6], "eval_freq": 0,
+                                   "target_scenario": "calm"})
+    train(cfg, tmp_path, env_factory=_ScenarioToy, progress=False)
+    assert "calm" in _ScenarioToy.seen
+    calm = float((tmp_path / "target.csv").read_text().splitlines()[1].split(",")[3])
+    _ScenarioToy.seen = []
+    train(load_train_config(None, {**TINY, "target_freq": 128, "target_seeds": [5, 6], "eval_freq": 0}),
+          tmp_path / "own", env_factory=_ScenarioToy, progress=False)
+    assert "calm" not in _ScenarioToy.seen
+    pushed = float((tmp_path / "own" / "target.csv").read_text().splitlines()[1].split(",")[3])
+    assert calm < pushed
+
+
 def test_zero_init_mean_starts_at_the_classical_controller(tmp_path):
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -232,7 +264,8 @@ def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
     small = small_world_kwargs(**over)
     plan_dir = tmp_path / "plan"  # a folder, so that the run's config.yaml can name it
     save_plan(small["plan"], plan_dir)
-    cfg = load_train_config(path, {**TINY, "scenario": data["scenario"], "n_envs": 1, "checkpoint_freq": 0,
+    assert data["batched_procs"] % len(env["scenarios"]) == 0  # one batched worker per scenario of the mix
+    cfg = load_train_config(path, {**TINY, "scenario": data["scenario"], "batched": 2, "checkpoint_freq": 0,
                                    "eval_freq": 0, "target_freq": 0, "total_timesteps": 64,
                                    "env_kwargs": {"plan": str(plan_dir), "overrides": small["overrides"]}})
     result = train(cfg, tmp_path / "run", progress=False)
