@@ -51,6 +51,9 @@ BENCHMARKS: dict[str, list[str]] = {
     # chunk pairs whose material would rise into the other's rotors, and the print's crashes (after shelter_print)
     "shelter_clearance": ["shelter_clearance.py", "--plan", "/tmp/shelter_print_plan",
                           "--sim", "/tmp/shelter_print_plan/sim_nominal", "--arms", "0.65", "0.75", "0.85"],
+    # how far behind its plan the shelter print ran, chunk by chunk (after shelter_print)
+    "shelter_lateness": ["shelter_lateness.py", "--plan", "/tmp/shelter_print_plan",
+                         "--sim", "/tmp/shelter_print_plan/sim_nominal"],
     "base_cut": ["bench_base_cut.py"],  # the Stanford bunny: repaired, base cut flat, planned, sliced, printed
     "rllib": ["bench_rllib.py", "--out", str(RESULTS / "rllib_smoke.json")],  # needs the [rllib] extra
 }
