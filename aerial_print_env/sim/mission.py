@@ -5,12 +5,17 @@ Each UAV works through its chunks in the schedule's order. For one chunk it is d
 chunk may start: every chunk it rests on is done, and no chunk in conflict with it (too close to
 print at the same time, from the task graph) is claimed, printing, or scheduled earlier and not
 yet done. (It waits on the ground rather than in the air: hovering over the site, its rotor wake
-would blow on the UAVs printing below, ``sim.aero``.) It then climbs to its own cruise altitude
-above the pad (cruise altitudes are staggered by more than a UAV's height, so crossing transits
-keep clear) and holds there, the safe point, should another UAV have claimed a conflicting chunk
+would blow on the UAVs printing below, ``sim.aero``.) It then climbs to its cruise altitude above
+the pad and holds there, the safe point, should another UAV have claimed a conflicting chunk
 meanwhile; when the chunk may start it claims the chunk, flies over the chunk's first point,
 descends, prints the chunk's track, climbs back to cruise altitude (only then is the chunk done,
-so that nobody descends into its path), flies over its pad and lands. A chunk whose UAV failed is
+so that nobody descends into its path), flies over its pad and lands.
+
+Cruise altitudes are levels above the highest body reference, staggered by more than a UAV's
+height so that crossing transits keep clear. A UAV takes the lowest level no other airborne UAV
+holds when it takes off and keeps it until it lands: the levels in use grow with the UAVs in the
+air at once, not with the fleet (a fixed level per UAV put the 64th of a 64-UAV fleet 88 m above
+the part, and its flights up and down took ten minutes each). A chunk whose UAV failed is
 abandoned, and so is every chunk that rests on it, directly or not; their UAVs skip them.
 
 Everything per tick is vectorised (one gather of pool rows for the whole fleet); the Python loop
@@ -108,6 +113,7 @@ class Mission:
         self.docks = pads + np.array([0.0, 0.0, TAKEOFF_CLEARANCE + hang])
         top = highest_body(tracks)
         stagger = hang + 2 * fleet.uav.rotor_radius + 0.1
+        #: the cruise levels (m), lowest first: at most one per UAV (each airborne UAV holds one)
         self.cruise_z = top + fleet.uav.rotor_radius + 0.2 + stagger * np.arange(self.n)
         self.dag = graph.graph()
         self.conflicts: dict[int, set[int]] = {t.id: set() for t in graph.tasks}
@@ -116,33 +122,50 @@ class Mission:
             self.conflicts[b].add(a)
         self.slots = {s.chunk_id: s for s in graph.schedule.slots}
         self.jobs_template = {u: [s.chunk_id for s in slots] for u, slots in graph.schedule.by_uav().items()}
-        self._transit: dict[int, float] = {}
-        self._bound: dict[int, float] = {}  # transit_bound by chunk (its UAV's pad and the toolpath's start)
+        self._transit: dict[tuple[int, int], float] = {}  # by chunk and cruise level
+        self._bound: dict[tuple[int, int], float] = {}  # transit_bound by chunk and cruise level
         self._holds: dict[bytes, Track] = {}  # hold tracks by point (the docks: every reset holds there)
         self.reset()
 
+    def free_level(self) -> int:
+        """The lowest cruise level no airborne UAV holds: the one a UAV taking off now gets."""
+        held = set(self.level[self.level >= 0].tolist())
+        return next(k for k in range(self.n) if k not in held)
+
+    def cruise(self, u: int) -> float:
+        """UAV ``u``'s cruise altitude (m): its level's while airborne, else the one it would get now."""
+        k = int(self.level[u])
+        return float(self.cruise_z[k if k >= 0 else self.free_level()])
+
+    def _level_of(self, cid: int) -> int:
+        k = int(self.level[self.slots[cid].uav])
+        return k if k >= 0 else self.free_level()
+
     def transit_estimate(self, cid: int) -> float:
         """How long chunk ``cid``'s UAV flies from its pad to the chunk's start (s), at rest at each
-        turn: it takes off this much before the chunk's scheduled start (needs the chunk's track)."""
-        if cid not in self._transit:
-            u = self.slots[cid].uav
+        turn, at the cruise level it holds or would get now: it takes off this much before the
+        chunk's scheduled start (needs the chunk's track)."""
+        key = (cid, self._level_of(cid))
+        if key not in self._transit:
+            u, z = self.slots[cid].uav, float(self.cruise_z[key[1]])
             start = np.array(self.summary[cid].start_body)
-            hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
-            over = np.array([*start[:2], self.cruise_z[u]])
-            self._transit[cid] = self._legs_time(
+            hold = np.array([*self.docks[u][:2], z])
+            over = np.array([*start[:2], z])
+            self._transit[key] = self._legs_time(
                 [np.linalg.norm(hold - self.docks[u]), np.linalg.norm(over - hold), np.linalg.norm(start - over)])
-        return self._transit[cid]
+        return self._transit[key]
 
     def transit_bound(self, cid: int) -> float:
-        """An upper bound on :meth:`transit_estimate` from where the chunk's toolpath starts (no track
-        built): a docked UAV first wakes this long before its chunk, and only then is its track built."""
-        if cid not in self._bound:  # asked every step while a woken UAV waits on its pad for its chunk
-            u = self.slots[cid].uav
+        """An upper bound on :meth:`transit_estimate` at the same cruise level, from where the chunk's
+        toolpath starts (no track built): a docked UAV first wakes this long before its chunk, and
+        only then is its track built."""
+        key = (cid, self._level_of(cid))
+        if key not in self._bound:  # asked every step while a woken UAV waits on its pad for its chunk
+            u, z = self.slots[cid].uav, float(self.cruise_z[key[1]])
             xy, slack, low = start_bounds(self.tracks, cid)
             horizontal = float(np.linalg.norm(xy - self.docks[u][:2])) + slack
-            self._bound[cid] = self._legs_time([self.cruise_z[u] - self.docks[u][2], horizontal,
-                                                max(0.0, self.cruise_z[u] - low)])
-        return self._bound[cid]
+            self._bound[key] = self._legs_time([z - self.docks[u][2], horizontal, max(0.0, z - low)])
+        return self._bound[key]
 
     def _legs_time(self, lengths: list[float]) -> float:
         fl = self.cfg.flight
@@ -156,6 +179,7 @@ class Mission:
         self._leg = np.full(n, -1, dtype=np.int64)  # first pool row of the transit leg each UAV holds
         self._print = np.full(n, -1, dtype=np.int64)  # first pool row of the print track each UAV fetched
         self.phase = np.full(n, Phase.DOCKED, dtype=np.int64)
+        self.level = np.full(n, -1, dtype=np.int64)  # the cruise level each airborne UAV holds (-1: none)
         self.track = np.zeros((n, TRACK_WIDTH), dtype=np.int64)
         self.track[:, TRACK_LENGTH] = 1
         # named views of the block's columns (written in place, so the block stays current)
@@ -181,6 +205,7 @@ class Mission:
         self.length[u] = rows
         self.start_tick[u] = -row
         self.phase[u] = Phase.PRINT
+        self.level[u] = self.free_level()
         self.chunk[u] = cid
         for dep in nx.ancestors(self.dag, cid):
             self.log[dep].state = ChunkState.DONE
@@ -279,6 +304,7 @@ class Mission:
             abandoned += self.abandon_from(c)
         self.jobs[u] = []
         self.chunk[u] = -1
+        self.level[u] = -1  # a wreck cruises nowhere: its level is free
         self._drop_print(u)
         self.wake[:] = 0.0  # jobs may have been abandoned: every docked UAV looks again
         return abandoned
@@ -320,7 +346,8 @@ class Mission:
                 # it waits on its pad, not in the air, until the chunk may start: hovering over the
                 # site, its wake would blow on the UAVs printing below (sim.aero's downwash)
                 if t + 1e-9 >= self.wake[u] and self._ready(cid):
-                    hold = np.array([*self.docks[u][:2], self.cruise_z[u]])
+                    self.level[u] = self.free_level()
+                    hold = np.array([*self.docks[u][:2], self.cruise(u)])
                     self._legs(u, [self.docks[u], hold], tick)
                     self.phase[u] = _TAKEOFF
                     self.chunk[u] = cid
@@ -337,7 +364,7 @@ class Mission:
                 elif self._ready(cid):
                     start = np.array(self.summary[cid].start_body)
                     here = self.pool.data[self.rows(tick)[u], BODY].copy()
-                    over = np.array([*start[:2], self.cruise_z[u]])
+                    over = np.array([*start[:2], self.cruise(u)])
                     self._legs(u, [here, over, start], tick)
                     self.phase[u] = _APPROACH
                     self.log[cid].state = ChunkState.CLAIMED
@@ -356,7 +383,7 @@ class Mission:
             elif ph == _PRINT and done[u]:
                 cid = int(self.chunk[u])
                 end = np.array(self.summary[cid].end_body)
-                self._legs(u, [end, np.array([*end[:2], self.cruise_z[u]])], tick)
+                self._legs(u, [end, np.array([*end[:2], self.cruise(u)])], tick)
                 self._drop_print(u)  # printed: its rows go back to the pool
                 self.phase[u] = _CLIMB_OUT
                 self.log[cid].state = ChunkState.CLIMBING
@@ -372,6 +399,7 @@ class Mission:
             elif ph == _RETURN and done[u]:
                 self._hold_at(u, self.docks[u], tick)
                 self.phase[u] = _DOCKED
+                self.level[u] = -1  # landed: its level is free
                 self.chunk[u] = -1
                 self.wake[u] = 0.0
                 events.append((u, "docked", -1))
@@ -379,8 +407,8 @@ class Mission:
 
     def _go_home(self, u: int, tick: int) -> None:
         here = self.pool.data[self.rows(tick)[u], BODY].copy()
-        up = np.array([*here[:2], self.cruise_z[u]])
-        over = np.array([*self.docks[u][:2], self.cruise_z[u]])
+        up = np.array([*here[:2], self.cruise(u)])
+        over = np.array([*self.docks[u][:2], self.cruise(u)])
         self._legs(u, [here, up, over, self.docks[u]], tick)
         self._drop_print(u)  # a chunk given up before its print (abandoned)
         self.phase[u] = _RETURN

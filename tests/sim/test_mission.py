@@ -61,6 +61,39 @@ def test_cruise_altitudes_are_staggered(plan, tmp_path) -> None:
     assert np.all(gap > arm.length_to_joint + arm.length_to_nozzle)
 
 
+def levels_flown(m: Mission, until_s: float) -> list[tuple[int, int]]:
+    """Play ``m`` and check at every step that the airborne UAVs hold distinct cruise levels, the
+    lowest free one each when it took off, and the others none; returns (uav, level) per take-off."""
+    got, tick = [], 0
+    while tick * 0.01 < until_s and not m.all_done:
+        tick += 2
+        held = {int(m.level[u]) for u in range(m.n) if m.level[u] >= 0}
+        for u, what, _ in m.update(tick, tick * 0.01):
+            if what == "takeoff":  # (several may take off at one step: each takes the lowest left)
+                assert m.level[u] == min(set(range(m.n)) - held)
+                held.add(int(m.level[u]))
+                got.append((u, int(m.level[u])))
+        airborne = [u for u in range(m.n) if m.flying[u]]
+        assert sorted(int(m.level[u]) for u in airborne) == sorted({int(m.level[u]) for u in airborne})
+        assert all(m.level[u] == -1 for u in range(m.n) if not m.flying[u])
+    return got
+
+
+def test_cruise_levels_follow_the_uavs_in_the_air_not_their_index(plan, tmp_path) -> None:
+    """Two UAVs in the air at once cruise at different levels; a UAV alone in the air, whatever its
+    index, cruises at the lowest (a level per index put a large fleet's last UAV tens of metres up)."""
+    together = mission(plan, tmp_path, lambda g: replace(g, edges=(), conflicts=()))
+    together.dag.remove_edges_from(list(together.dag.edges))
+    got = levels_flown(together, 500.0)
+    assert together.all_done and sorted(k for _, k in got) == [0, 1]
+    alone = mission(plan, tmp_path)
+    slots = {s.uav for s in alone.graph.schedule.slots}
+    got = levels_flown(alone, 500.0)
+    assert alone.all_done and len(got) == 2
+    first, second = got  # chunk 1 rests on chunk 0: its UAV takes off once chunk 0 is done
+    assert first[1] == 0 and second[1] in (0, 1) and len(slots) == 2
+
+
 def test_failure_abandons_dependants(plan, tmp_path) -> None:
     m = mission(plan, tmp_path)
     play(m, 5.0)
