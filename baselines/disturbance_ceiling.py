@@ -28,6 +28,13 @@ with the residual at the 100 Hz controller rate (but one):
   form on the true nozzle error measured from where the setpoint offset sent the nozzle (the
   env's filter would also subtract a_acc / kx for the oracle's acceleration, which here cancels a
   force rather than moving the equilibrium).
+- ``wind force one tick late + nozzle DOB``: what an ideal force sensor (an accelerometer with the
+  thrust and the vehicle's mass known exactly, no noise) could give: the force the previous tick
+  applied (MuJoCo's ``xfrc_applied`` on body and arm body, as it stands after the step) fed forward,
+  plus the DOB; once at the controller rate and once at the evaluation's 10 Hz (the force of the
+  step's last tick, held for the next step: a residual policy's rate).
+- ``wind force low-passed over 0.2 s + nozzle DOB``: the late force through a first-order filter of
+  0.2 s, as a noisy accelerometer's estimate would need.
 - ``SE(3) + integral + nozzle DOB``: no oracle: the DOB at 100 Hz on the SE(3) law with the
   integral gain of the evaluation's ``se3_integral`` (``flight.ki`` = 4), which estimates the force
   on the body from its position error (a residual could integrate the same error itself).
@@ -65,7 +72,8 @@ RESIDUAL_ACC = 3.0  # m/s^2 at |a| = 1: room for the oracle (the drag asks ~0.02
 RESIDUAL_POS = 0.008  # m at |a| = 1: the evaluation's (baselines/configs/eval.yaml), so the DOB clips where it does
 SE3_DOB_EVAL_MM = 0.71  # se3_dob in disturbed in baselines/results/summary.md (10 Hz, the same seeds)
 EVAL_RATE_HZ = 10.0  # the evaluation's policy rate (baselines/configs/eval.yaml)
-MODES = ("none", "dob", "oracle", "oracle_dob")
+MODES = ("none", "dob", "oracle", "oracle_dob", "late_dob", "smooth_dob")
+SMOOTH_S = 0.2  # the low-pass of the smooth_dob row's force, s
 
 
 def overrides(extra: dict | None = None, rate_hz: float | None = None) -> dict:
@@ -109,6 +117,12 @@ def external_force(sim: FleetSim) -> np.ndarray:
     return xfrc[sim.index.body[0], :3] + xfrc[sim._arm_body[0], :3]
 
 
+def applied_force(sim: FleetSim) -> np.ndarray:
+    """The external force (3,) N the last controller tick applied to UAV 0 (body plus arm body)."""
+    x = sim.data.xfrc_applied
+    return x[sim.index.body[0], :3] + x[sim._arm_body[0], :3]
+
+
 class NozzleFilter:
     """The DOB's filter on the true nozzle error, measured from where the setpoint offset sent it:
     f += (1 - exp(-dt / tau)) (e - f), f = 0 at reset (the env's ``filtered_error``, less a_acc / kx)."""
@@ -131,13 +145,17 @@ def episode(env: gym.Env, seed: int, mode: str) -> tuple[float, int, int]:
     dob = observer_actor(env.action_space, cfg) if mode == "dob" else None
     layout = observation_structure(cfg)
     rot, err = layout["rotation"], layout["filtered_error"]
-    filt = NozzleFilter(base.dt, cfg.error_filter_s) if mode == "oracle_dob" else None
+    filt = NozzleFilter(base.dt, cfg.error_filter_s) if mode.endswith("_dob") and mode != "dob" else None
+    late = np.zeros(3)  # the force the last tick applied (late_dob), or its low-pass (smooth_dob)
+    keep = np.exp(-base.dt / SMOOTH_S) if mode == "smooth_dob" else 0.0
     clipped = ticks = 0
     while True:
         raw = np.zeros(6)
         if mode in ("oracle", "oracle_dob"):
             raw[:3] = -external_force(sim) / vehicle_mass(sim) / RESIDUAL_ACC
-        if mode == "oracle_dob":
+        if mode in ("late_dob", "smooth_dob"):
+            raw[:3] = -late / vehicle_mass(sim) / RESIDUAL_ACC
+        if filt is not None:
             raw[3:] = -filt.f / RESIDUAL_POS
         action = np.clip(raw, -1.0, 1.0).astype(np.float32)
         if dob is not None:
@@ -148,6 +166,7 @@ def episode(env: gym.Env, seed: int, mode: str) -> tuple[float, int, int]:
         obs, _, terminated, truncated, info = env.step(action)
         if filt is not None:
             filt.fold(sim, action[3:].astype(float) * RESIDUAL_POS)
+        late = keep * late + (1.0 - keep) * applied_force(sim)
         if terminated or truncated:
             return float(info["metrics"]["rms_mm"]), clipped, ticks
 
@@ -163,6 +182,10 @@ def rows_of() -> list[tuple[str, str, dict | None, str, float | None]]:
             ("SE(3) + nozzle DOB (se3_dob) at 100 Hz", "disturbed", None, "dob", None),
             ("wind force fed forward (oracle)", "disturbed", None, "oracle", None),
             ("oracle + nozzle DOB", "disturbed", None, "oracle_dob", None),
+            ("wind force one tick late + nozzle DOB (an ideal accelerometer)", "disturbed", None, "late_dob", None),
+            ("wind force one step late + nozzle DOB at 10 Hz (the policy's rate)", "disturbed", None, "late_dob",
+             EVAL_RATE_HZ),
+            (f"wind force low-passed over {SMOOTH_S} s + nozzle DOB", "disturbed", None, "smooth_dob", None),
             ("SE(3) + integral + nozzle DOB (no oracle)", "disturbed", integral, "dob", None),
             ("disturbed without wind, plain SE(3)", "disturbed", calm, "none", None),
             ("nominal, plain SE(3) (floor)", "nominal", None, "none", None)]
@@ -177,7 +200,7 @@ def summary(results: list[tuple[str, list[float], int, int]], n_seeds: int) -> l
     for label, rms, clipped, ticks in results:
         lines.append(f"| {label} | {np.mean(rms):.2f} ± {np.std(rms):.2f} | {np.mean(rms) / ref:.2f}"
                      f" | {clipped} / {ticks} |")
-    residual = results[1:6]  # the rows with a residual in the windy world
+    residual = results[1:-2]  # the rows with a residual in the windy world
     best = min(residual, key=lambda r: np.mean(r[1]))
     low, floor, target = float(np.mean(best[1])), float(np.mean(results[-1][1])), 0.8 * ref
     lines += ["", f"se3_dob as evaluated: {ref:.3f} mm in these windows (baselines/results/summary.md:"

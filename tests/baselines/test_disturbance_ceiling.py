@@ -65,3 +65,15 @@ def test_the_summary_states_the_ratio_and_the_verdict(script) -> None:
     rows[-1] = (rows[-1][0], [0.3], 0, 10)
     text = "\n".join(script.summary(rows, 1))
     assert "| 0.90 |" in text and "not reached" in text and "within the bound" in text
+
+
+def test_the_late_force_is_what_the_last_tick_applied(script, env) -> None:
+    """The ideal accelerometer's rows feed forward the force the previous tick applied: the one the
+    oracle predicted for it."""
+    env.reset(seed=1000)
+    sim = env.unwrapped.sim
+    for _ in range(5):
+        predicted = script.external_force(sim)
+        env.step(np.zeros(6, np.float32))
+        np.testing.assert_allclose(script.applied_force(sim), predicted, atol=1e-9)
+    assert np.linalg.norm(predicted) > 0.05  # a strong breeze: the test sees a force
