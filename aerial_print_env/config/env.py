@@ -40,15 +40,19 @@ class EnvConfig:
     error_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
                                     doc="time constant of the low-pass filtered nozzle error observed"
                                         " after the base fields, s (0: not observed)")
-    error_filter_reference: str = choice("plan", ("plan", "commanded"),
-                                         doc="what the filtered error is measured from: the planned nozzle, or"
-                                             " the planned nozzle moved by the residual's setpoint offset")
+    error_filter_reference: str = choice("plan", ("plan", "commanded", "setpoint"),
+                                         doc="what the filtered error is measured from: the planned nozzle, the"
+                                             " planned nozzle moved by the residual (setpoint offset, and the"
+                                             " acceleration over kx), or moved by the setpoint offset alone (an"
+                                             " acceleration residual that cancels a force: se3_fob)")
     observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
-    residual_base: str = choice("none", ("none", "observer"),
-                                doc="what a zero action flies: the SE(3) law ('none'), or SE(3) with the nozzle"
+    observe_disturbance: bool = False  # the last tick's external force per kg (sim.force_sensor), body frame
+    residual_base: str = choice("none", ("none", "observer", "force_observer"),
+                                doc="what a zero action flies: the SE(3) law ('none'), SE(3) with the nozzle"
                                     " disturbance observer ('observer', se3_dob's rule inside the env: the"
-                                    " setpoint offset by minus the filtered commanded nozzle error), which the"
-                                    " action then corrects")
+                                    " setpoint offset by minus the filtered commanded nozzle error), or that"
+                                    " with the observed external force fed forward ('force_observer', se3_fob's"
+                                    " rule), which the action then corrects")
     residual_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
                                        doc="time constant of a first-order low-pass on the residual the controller"
                                            " receives, s (0: applied as given; envs.action_shaping)")
@@ -116,7 +120,14 @@ class EnvConfig:
                                   f" got {entry!r}")
             if entry in self.scenarios[:i]:
                 raise ConfigError(f"config key 'env.scenarios[{i}]' = {entry!r} is listed twice")
-        observed = self.error_filter_s > 0 and self.error_filter_reference == "commanded"
+        observed = self.error_filter_s > 0 and self.error_filter_reference in ("commanded", "setpoint")
+        if self.residual_base == "force_observer" and not (
+                self.error_filter_s > 0 and self.error_filter_reference == "setpoint" and self.observe_disturbance):
+            raise ConfigError("config key 'env.residual_base' = 'force_observer' needs the filtered nozzle error"
+                              " measured from the setpoint offset and the external force: env.error_filter_s > 0"
+                              f" (got {self.error_filter_s!r}), env.error_filter_reference = 'setpoint' (got"
+                              f" {self.error_filter_reference!r}) and env.observe_disturbance = true (got"
+                              f" {self.observe_disturbance!r})")
         if self.residual_base == "observer" and not observed:
             raise ConfigError("config key 'env.residual_base' = 'observer' needs the filtered, commanded-referenced"
                               f" nozzle error: env.error_filter_s > 0 (got {self.error_filter_s!r}) and"

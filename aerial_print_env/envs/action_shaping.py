@@ -17,6 +17,9 @@ next, held for the step) shakes the nozzle it means to steady. Two settings, bot
   world frame), is added to the (filtered) action and the sum clipped to [-1, 1]; the policy learns
   a correction of the best classical controller instead of a replacement for it. ``se3_dob`` reads
   the same f through the float32 observation, so the two agree to float32 rounding.
+* ``env.residual_base = "force_observer"``: as ``observer``, and the acceleration residual also
+  gets ``clip(-d / residual_acceleration, -1, 1)`` (d: the observed external force per kg, world
+  frame, ``sim.force_sensor``): a zero action flies ``se3_fob``.
 
 One object holds all of these for N UAVs (the single env's one, a fleet's, or the batched vector env's
 lanes, whose sub-envs view its rows as they view its observation memory).
@@ -29,7 +32,7 @@ import math
 import numpy as np
 
 from ..config.env import EnvConfig
-from .common import ACTION_DIM, ACTION_POS
+from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
 
 
 class ActionShaping:
@@ -39,8 +42,9 @@ class ActionShaping:
         tau = cfg.residual_filter_s
         self.alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
         self.weight = cfg.reward_action_rate
-        self.observer = cfg.residual_base == "observer"
-        self.position_scale = cfg.residual_position
+        self.observer = cfg.residual_base in ("observer", "force_observer")
+        self.feed_forward = cfg.residual_base == "force_observer"
+        self.position_scale, self.acceleration_scale = cfg.residual_position, cfg.residual_acceleration
         self.applied = np.zeros((n, ACTION_DIM))  # the filter's state: the residual last applied
         self.last = np.zeros((n, ACTION_DIM))  # the policy's last action (for the rate term)
 
@@ -61,9 +65,11 @@ class ActionShaping:
         self.applied[sel] = 0.0
         self.last[sel] = 0.0
 
-    def apply(self, action: np.ndarray, error: np.ndarray | None = None) -> np.ndarray:
+    def apply(self, action: np.ndarray, error: np.ndarray | None = None, force: np.ndarray | None = None
+              ) -> np.ndarray:
         """The residual (N, 6) the controller receives for the policy's ``action`` (N, 6) (with the
-        observer base, ``error`` (N, 3) is the filtered nozzle error, world frame); the action
+        observer base, ``error`` (N, 3) is the filtered nozzle error, world frame; with the force
+        observer's, ``force`` (N, 3) the observed external force per kg, world frame); the action
         itself when nothing shapes it."""
         if not self.filters:
             return action
@@ -75,6 +81,8 @@ class ActionShaping:
             return self.applied.copy()
         u = self.applied.copy()
         u[:, ACTION_POS] += np.clip(-error / self.position_scale, -1.0, 1.0)
+        if self.feed_forward:
+            u[:, ACTION_ACC] += np.clip(-force / self.acceleration_scale, -1.0, 1.0)
         return np.clip(u, -1.0, 1.0, out=u)
 
     def rate_term(self, action: np.ndarray) -> np.ndarray | None:

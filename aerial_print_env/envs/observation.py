@@ -8,13 +8,16 @@ taken from the same declaration, and the README's table is generated from it
 (:func:`observation_table`, ``python docs/observation_table.py``).
 
 The lookahead field has ``3 L`` values (L = ``env.lookahead_points``): the reference nozzle at
-``t + j * lookahead_dt`` (j = 1..L) minus the measured nozzle. The two memory fields are there only
+``t + j * lookahead_dt`` (j = 1..L) minus the measured nozzle. The three memory fields are there only
 when enabled and need an :class:`ObservationMemory` updated by the environment after each step:
 ``filtered_error`` (``env.error_filter_s`` > 0): f_k = f_{k-1} + (1 - exp(-dt / error_filter_s))
 (e_k - f_{k-1}), f_0 = 0, with e_k the measured world-frame nozzle error after policy step k (with
 ``env.error_filter_reference = "commanded"`` taken from the reference moved by step k's setpoint
 offset, a_pos * residual_position + a_acc * residual_acceleration / kx: where the residual sent
-the nozzle); ``previous_action`` (``env.observe_previous_action``): a_{k-1}, 0 at reset. With
+the nozzle; with ``"setpoint"`` by a_pos * residual_position alone, for an acceleration residual
+that cancels a force rather than moving the equilibrium); ``previous_action``
+(``env.observe_previous_action``): a_{k-1}, 0 at reset; ``disturbance`` (``env.observe_disturbance``):
+the external force per kg the last tick applied (:mod:`aerial_print_env.sim.force_sensor`), 0 at reset. With
 ``env.residual_filter_s`` set, a stands for the filtered residual the controller received
 (:mod:`aerial_print_env.envs.action_shaping`), in both fields.
 """
@@ -49,9 +52,12 @@ FIELDS: tuple[tuple[str, int | str, str, str, str | None], ...] = (
     ("material", 1, "material left / tank capacity", "–", None),
     ("filtered_error", 3, "nozzle error low-pass filtered over `error_filter_s` (an estimate of a slow bias"
      " such as the wind); with `env.error_filter_reference: commanded` measured from where the residual sent"
-     " the nozzle", "m", "error_filter_s"),
+     " the nozzle (`setpoint`: where its setpoint offset alone sent it)", "m", "error_filter_s"),
     ("previous_action", "action", "the previous action (the residual applied, with `env.residual_filter_s`)", "–",
      "observe_previous_action"),
+    ("disturbance", 3, "the external force (wind, drag, downwash) the last controller tick applied, over the"
+     " vehicle's mass: an ideal accelerometer's, with thrust and mass known (`sim.force_sensor`; exact, no noise)",
+     "m/s²", "observe_disturbance"),
 )
 
 
@@ -119,7 +125,8 @@ def lookahead_ticks(points: int, lookahead_dt: float, dt: float) -> np.ndarray:
 
 
 def memory_dim(cfg: EnvConfig) -> int:
-    """Number of optional memory fields in the observation (filtered nozzle error, previous action)."""
+    """Number of values of the optional memory fields in the observation (filtered nozzle error,
+    previous action, disturbance)."""
     return sum(_width(w, cfg) for _, w, _, _, setting in FIELDS if setting is not None and _enabled(setting, cfg))
 
 
@@ -152,25 +159,36 @@ class ObservationMemory:
         # the nozzle shift an action of 1 commands, per component (setpoint offset; acceleration / kx)
         self.shift = np.empty(ACTION_DIM)
         self.shift[ACTION_ACC], self.shift[ACTION_POS] = cfg.residual_acceleration / kx, cfg.residual_position
-        self.commanded = cfg.error_filter_reference == "commanded"
+        self.commanded = cfg.error_filter_reference in ("commanded", "setpoint")
+        if cfg.error_filter_reference == "setpoint":  # the acceleration residual cancels a force: no shift
+            self.shift[ACTION_ACC] = 0.0
         self.error = np.zeros((n, 3))
         self.action = np.zeros((n, ACTION_DIM))
+        self.force = np.zeros((n, 3))  # the last tick's external force per kg, world frame
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Forget the past of all UAVs (or of those where ``mask`` holds): they start on the reference."""
         sel = slice(None) if mask is None else np.asarray(mask, bool)
         self.error[sel] = 0.0
         self.action[sel] = 0.0
+        self.force[sel] = 0.0
 
     def update(self, sim: FleetSim, action: np.ndarray | None) -> None:
         """Fold in the state after one policy step and the action (N, 6) that led to it (None: zero)."""
         self.fold(sim.measured.nozzle if self.alpha > 0 else None,
-                  sim.reference_rows()[:, NOZZLE] if self.alpha > 0 else None, action)
+                  sim.reference_rows()[:, NOZZLE] if self.alpha > 0 else None, action,
+                  sim.external_acceleration() if self.cfg.observe_disturbance else None)
 
-    def fold(self, nozzle: np.ndarray | None, reference: np.ndarray | None, action: np.ndarray | None) -> None:
+    def fold(self, nozzle: np.ndarray | None, reference: np.ndarray | None, action: np.ndarray | None,
+             force: np.ndarray | None = None) -> None:
         """:meth:`update` from the measured nozzles (N, 3) and their reference nozzles (N, 3) (both
-        unused, may be None, without the error filter): the batched vector env folds all its lanes
+        unused, may be None, without the error filter) and the last tick's external force per kg
+        (N, 3; needed with ``env.observe_disturbance``): the batched vector env folds all its lanes
         in at once."""
+        if self.cfg.observe_disturbance:
+            if force is None:
+                raise ValueError("env.observe_disturbance needs the last tick's external force per kg")
+            self.force[:] = force
         if self.alpha > 0:
             e = nozzle - reference
             if self.commanded and action is not None:
@@ -186,6 +204,8 @@ class ObservationMemory:
             parts.append(np.einsum("nij,nj->ni", rt, self.error[uavs]))
         if self.cfg.observe_previous_action:
             parts.append(self.action[uavs])
+        if self.cfg.observe_disturbance:
+            parts.append(np.einsum("nij,nj->ni", rt, self.force[uavs]))
         return np.concatenate(parts, axis=1) if parts else np.zeros((len(uavs), 0))
 
 

@@ -213,7 +213,8 @@ class AerialPrintParallelEnv(ParallelEnv):
         applied = taken
         if taken is not None and self.shaping.filters:  # the residuals the controllers receive
             env = self.config.env
-            applied = self.shaping.apply(taken, None if self.memory is None else self.memory.error)
+            applied = self.shaping.apply(taken, None if self.memory is None else self.memory.error,
+                                           None if self.memory is None else self.memory.force)
             acc = applied[:, ACTION_ACC] * env.residual_acceleration
             pos = applied[:, ACTION_POS] * env.residual_position
         printing = self.sim.mission.phase == _PRINT if self.memory is not None else None

@@ -245,7 +245,8 @@ class AerialPrintEnv(gym.Env):
         u = None
         if a is not None:
             env = self.config.env
-            u = self.shaping.apply(a, self.memory.error)  # what the controller receives (a unless shaped)
+            # what the controller receives (a unless shaped)
+            u = self.shaping.apply(a, self.memory.error, self.memory.force)
             out = self.sim.step(u[:, ACTION_ACC] * env.residual_acceleration, u[:, ACTION_POS] * env.residual_position)
         else:
             out = self.sim.step()

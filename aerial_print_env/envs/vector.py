@@ -98,6 +98,7 @@ class AerialPrintVectorEnv(VectorEnv):
         self.shaping = ActionShaping(n, self.config.env, first.dt)
         for i, env in enumerate(self.envs):
             env.memory.error, env.memory.action = self.memory.error[i:i + 1], self.memory.action[i:i + 1]
+            env.memory.force = self.memory.force[i:i + 1]
             env.shaping.applied, env.shaping.last = self.shaping.applied[i:i + 1], self.shaping.last[i:i + 1]
         # every chunk's extrusion path, to score all lanes' beads in one call
         w = self.config.slicer.bead_width
@@ -159,7 +160,8 @@ class AerialPrintVectorEnv(VectorEnv):
         residual = u = None
         if a is not None:
             env = self.config.env
-            u = self.shaping.apply(a, self.memory.error)  # what the controllers receive (a unless shaped)
+            # what the controllers receive (a unless shaped)
+            u = self.shaping.apply(a, self.memory.error, self.memory.force)
             residual = self._residual
             residual[:, RES_ACC] = u[:, ACTION_ACC] * env.residual_acceleration
             residual[:, RES_POS] = u[:, ACTION_POS] * env.residual_position
@@ -175,7 +177,8 @@ class AerialPrintVectorEnv(VectorEnv):
             world.sync(i)
             rows[i] = sims[i].reference_rows()[0]
         meas = world.measured
-        self.memory.fold(meas.nozzle, rows[:, NOZZLE], u)
+        self.memory.fold(meas.nozzle, rows[:, NOZZLE], u,
+                         world.external_acceleration() if self.config.env.observe_disturbance else None)
         block = world.bead_block  # every lane's new beads, when they are all the world's (the usual step)
         beads = [] if block is not None else [(i, r["beads"]) for i, r in enumerate(reports) if len(r["beads"])]
         if beads:

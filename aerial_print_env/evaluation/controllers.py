@@ -1,12 +1,15 @@
 """The compared controllers: plain SE(3), SE(3) with integral action, SE(3) with a nozzle
-disturbance observer, and SE(3) plus a learned residual.
+disturbance observer, the same with the measured external force fed forward, and SE(3) plus a
+learned residual.
 
 All run the same residual-mode environment: ``se3`` and ``se3_integral`` send a zero residual
 (which reproduces the SE(3) controller exactly; the integral controller differs only by
 ``flight.ki``), ``se3_dob`` offsets the position setpoint by minus the environment's own
 filtered, commanded-referenced nozzle error (a disturbance observer on the nozzle: the integral
 term acts on the body, so it cannot remove the offset the wind's tilt puts at the end of the
-arm), and a learned controller sends its policy's action.
+arm), ``se3_fob`` adds to ``se3_dob`` the residual acceleration minus the observation's
+``disturbance`` (the external force per kg the last tick applied: an ideal accelerometer's, see
+:mod:`aerial_print_env.sim.force_sensor`), and a learned controller sends its policy's action.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ class ControllerSpec:
     ki: float = 0.0
     policy: str | None = None
     observer: bool = False  # the nozzle disturbance observer (se3_dob)
+    feed_forward: bool = False  # with the observer, the measured external force fed forward (se3_fob)
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -37,6 +41,8 @@ class ControllerSpec:
             raise ValueError(f"controller {self.name!r}: ki must be finite and >= 0, got {self.ki!r}")
         if self.observer and self.policy is not None:
             raise ValueError(f"controller {self.name!r}: a disturbance observer and a policy cannot be combined")
+        if self.feed_forward and not self.observer:
+            raise ValueError(f"controller {self.name!r}: the force feed-forward needs the observer (observer=True)")
 
     @property
     def learned(self) -> bool:
@@ -46,6 +52,10 @@ class ControllerSpec:
 #: the env settings the disturbance observer needs: the filtered nozzle error, measured from where
 #: the residual sent the nozzle (observation only: they never change a rollout)
 OBSERVER_ENV = {"error_filter_s": 1.0, "error_filter_reference": "commanded"}
+#: what the force feed-forward (se3_fob) sees besides: the last tick's external force per kg, and the
+#: filtered error measured from where the setpoint offset alone sent the nozzle (its acceleration
+#: residual cancels a force, it does not move the equilibrium by a / kx)
+FEED_FORWARD_ENV = {"observe_disturbance": True, "error_filter_reference": "setpoint"}
 
 
 def with_observer_filter(env: Mapping[str, Any], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -61,30 +71,40 @@ def with_observer_filter(env: Mapping[str, Any], base: Mapping[str, Any] | None 
 
 def classical_controllers(ki: float = DEFAULT_KI, observer: bool = True) -> list[ControllerSpec]:
     """Plain SE(3) (``se3``), SE(3) with integral action on the position error (``se3_integral``)
-    and, unless ``observer`` is False, SE(3) with the nozzle disturbance observer (``se3_dob``)."""
+    and, unless ``observer`` is False, SE(3) with the nozzle disturbance observer (``se3_dob``) and
+    that with the measured external force fed forward (``se3_fob``)."""
     specs = [ControllerSpec("se3", 0.0), ControllerSpec("se3_integral", float(ki))]
-    return specs + ([ControllerSpec("se3_dob", observer=True)] if observer else [])
+    return specs + ([ControllerSpec("se3_dob", observer=True),
+                     ControllerSpec("se3_fob", observer=True, feed_forward=True)] if observer else [])
 
 
-def observer_actor(action_space: Any, env_cfg: Any) -> Actor:
+def observer_actor(action_space: Any, env_cfg: Any, feed_forward: bool = False) -> Actor:
     """The nozzle disturbance observer: the setpoint offset by minus the observation's filtered
-    nozzle error turned into the world frame, ``a[3:6] = clip(-R f / residual_position)``."""
+    nozzle error turned into the world frame, ``a[3:6] = clip(-R f / residual_position)``; with
+    ``feed_forward`` also the residual acceleration minus the observed external force per kg,
+    ``a[0:3] = clip(-R d / residual_acceleration)`` (``se3_fob``)."""
     from ..envs.observation import observation_structure
 
     layout = observation_structure(env_cfg)
-    if "filtered_error" not in layout or env_cfg.error_filter_reference != "commanded":
+    if feed_forward and "disturbance" not in layout:
+        raise ValueError("se3_fob needs the env's disturbance field (env.observe_disturbance: true), got"
+                         f" observe_disturbance={env_cfg.observe_disturbance!r}")
+    if "filtered_error" not in layout or env_cfg.error_filter_reference not in ("commanded", "setpoint"):
         raise ValueError("se3_dob needs the env's filtered, commanded-referenced nozzle error"
                          f" (env.error_filter_s > 0 and env.error_filter_reference='commanded'), got"
                          f" error_filter_s={env_cfg.error_filter_s!r},"
                          f" error_filter_reference={env_cfg.error_filter_reference!r}")
     rot, err = layout["rotation"], layout["filtered_error"]
-    scale = float(env_cfg.residual_position)
+    force = layout.get("disturbance") if feed_forward else None
+    scale, acc_scale = float(env_cfg.residual_position), float(env_cfg.residual_acceleration)
     dtype = action_space.dtype
 
     def act(obs: np.ndarray) -> np.ndarray:
         a = np.zeros(action_space.shape, dtype=dtype)
         r = np.asarray(obs[rot], dtype=np.float64).reshape(3, 3)
         a[3:6] = np.clip(-(r @ np.asarray(obs[err], dtype=np.float64)) / scale, -1.0, 1.0)
+        if force is not None:
+            a[0:3] = np.clip(-(r @ np.asarray(obs[force], dtype=np.float64)) / acc_scale, -1.0, 1.0)
         return a
 
     return act
@@ -102,7 +122,7 @@ def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None) -> 
     if spec.observer:
         if env_cfg is None:
             raise ValueError(f"controller {spec.name!r} needs the env's EnvConfig")
-        return observer_actor(action_space, env_cfg)
+        return observer_actor(action_space, env_cfg, feed_forward=spec.feed_forward)
     if spec.policy is None:
         return zero_actor(action_space)
     from .policy import load_policy

@@ -21,7 +21,7 @@ RESIDUAL_KEYS = ("residual_acceleration", "residual_position")  # what an action
 POLICY_ONLY_KEYS = ("residual_base", "residual_filter_s")
 # what the policy observes beyond the base fields (and at which rate): saved with it too
 OBSERVATION_KEYS = ("policy_rate_hz", "lookahead_points", "lookahead_dt", "error_filter_s", "error_filter_reference",
-                    "observe_previous_action")
+                    "observe_previous_action", "observe_disturbance")
 POLICY_ENV_KEYS = RESIDUAL_KEYS + POLICY_ONLY_KEYS + OBSERVATION_KEYS
 
 

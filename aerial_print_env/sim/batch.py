@@ -54,6 +54,7 @@ from .deposition import extrusion_state, lay_beads
 from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
+from .force_sensor import external_acceleration
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
 from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
@@ -550,6 +551,11 @@ class BatchWorld:
     def uav_position(self, i: int) -> np.ndarray:
         """Lane ``i``'s UAV position in the world (its own frame plus its offset), m."""
         return self.data.qpos[self._bq[i][:3]].copy()
+
+    def external_acceleration(self) -> np.ndarray:
+        """Every lane's external force of the last tick over its UAV's mass (N, 3), m/s^2, world frame
+        (:mod:`aerial_print_env.sim.force_sensor`)."""
+        return external_acceleration(self.model, self.data, self.index.body, self._arm_body)
 
     def reference_rows(self) -> np.ndarray:
         """Every lane's reference row (N, width) now on the print track it flew this step, one gather

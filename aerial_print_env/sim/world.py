@@ -69,6 +69,7 @@ from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_
                    gather_rows, step_masks)
 from .tick import MASK_ALIVE, MASK_HELD, MASK_PINNED, MASK_PRINTING
 from .mission import ChunkState, Mission, Phase
+from .force_sensor import external_acceleration
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
 from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDING, NOZZLE, OMEGA_D, PATH_S,
@@ -586,6 +587,11 @@ class FleetSim:
         out = np.empty((self.n, len(ahead), 3))
         gather_columns_ahead(self.pool.data, ms.track, int(self.tick), ahead, NOZZLE.start, out)
         return out
+
+    def external_acceleration(self) -> np.ndarray:
+        """The external force the last tick applied to each UAV over its mass (N, 3), m/s^2, world frame
+        (:mod:`aerial_print_env.sim.force_sensor`: an ideal accelerometer's, one tick late)."""
+        return external_acceleration(self.model, self.data, self.index.body, self._arm_body)
 
     def reference_rows(self) -> np.ndarray:
         """Every UAV's reference row now (N, width), gathered once per tick and track state (the reward

@@ -23,9 +23,9 @@ env_kwargs:
     # corrects) and the previous action. The reward weighs the deviation against a tenth of the
     # progress term, which the residual barely changes. Saved with the policy.
     env: {start: segment, max_episode_s: 5.0, policy_rate_hz: 10.0, residual_position: 0.008,
-          residual_acceleration: 0.1, error_filter_s: 1.0, error_filter_reference: commanded,
-          observe_previous_action: true, reward_progress: 0.1,
-          scenarios: [nominal, noisy, disturbed], residual_base: observer, residual_filter_s: 0.2,
+          residual_acceleration: 0.1, error_filter_s: 1.0, error_filter_reference: setpoint,
+          observe_previous_action: true, observe_disturbance: true, reward_progress: 0.1,
+          scenarios: [nominal, noisy, disturbed], residual_base: force_observer, residual_filter_s: 0.2,
           reward_action_rate: 0.1}
     # the mean wind turned to a random heading and scaled by 0 to 2 per episode (gusts, arm, payload
     # and motor lag as in disturbed): the policy must read the wind from its observation, not learn

@@ -49,3 +49,23 @@ def test_the_observer_saturates_on_the_rotor_drags_larger_offset(tmp_path) -> No
     se3, _ = _rms(env, ControllerSpec("se3"))
     dob, _ = _rms(env, ControllerSpec("se3_dob", observer=True))
     assert se3 > 8.0 and se3 - 8.0 - 1.0 < dob < se3
+
+
+def test_the_force_observer_needs_its_field(tmp_path) -> None:
+    env = env_for(tmp_path)
+    with pytest.raises(ValueError, match="observe_disturbance"):
+        make_actor(ControllerSpec("se3_fob", observer=True, feed_forward=True), env.action_space,
+                   env.unwrapped.config.env)
+    with pytest.raises(ValueError, match="needs the observer"):
+        ControllerSpec("x", feed_forward=True)
+
+
+def test_the_force_fed_forward_lowers_the_observers_error_in_gusts(tmp_path) -> None:
+    """In the disturbed gusts (no rotor drag: within the observer's reach) feeding the last tick's
+    force forward lowers what the 1 s nozzle filter alone leaves (baselines/results: -20 %)."""
+    from aerial_print_env.evaluation.controllers import FEED_FORWARD_ENV
+
+    dob, _ = _rms(env_for(tmp_path), ControllerSpec("se3_dob", observer=True))
+    fob, _ = _rms(env_for(tmp_path, residual_acceleration=0.1, **FEED_FORWARD_ENV),
+                  ControllerSpec("se3_fob", observer=True, feed_forward=True))
+    assert fob < 0.95 * dob, (dob, fob)

@@ -219,7 +219,7 @@ def test_residual_scales_travel_with_the_policy(tmp_path):
     assert scales == {"residual_acceleration": 2.0, "residual_position": 0.003, "policy_rate_hz": 50.0,
                       "lookahead_points": 5, "lookahead_dt": 0.1, "error_filter_s": 0.7,
                       "error_filter_reference": "commanded", "observe_previous_action": True,
-                      "residual_base": "observer", "residual_filter_s": 0.2}
+                      "observe_disturbance": False, "residual_base": "observer", "residual_filter_s": 0.2}
     model = train(load_train_config(None, {**TINY, "total_timesteps": 64, "eval_freq": 0, "checkpoint_freq": 0}),
                   tmp_path / "run", env_factory=ToyFactory(), progress=False)
     assert policy_env_overrides(model.policy_path) == {}, "a custom env factory saves no scales"

@@ -165,3 +165,46 @@ def test_a_zero_action_on_the_observer_base_flies_se3_dob(kwargs) -> None:
         np.testing.assert_allclose(base_env.sim.nozzle, dob_env.sim.nozzle, atol=2e-6)
         moved = max(moved, float(np.abs(base_env.shaping.applied).max()), float(np.abs(base_env.memory.action).max()))
     assert moved > 0.05  # the observer did act
+
+
+def test_the_force_observer_base_needs_the_setpoint_filter_and_the_force() -> None:
+    with pytest.raises(ConfigError, match="'force_observer' needs.*error_filter_reference = 'setpoint' .got"
+                                          " 'commanded'.*observe_disturbance = true .got False"):
+        load_config(None, {"env": {"residual_base": "force_observer", "error_filter_s": 1.0,
+                                   "error_filter_reference": "commanded"}})
+
+
+def test_the_force_observer_base_feeds_the_force_forward_and_clips() -> None:
+    cfg = EnvConfig(residual_base="force_observer", error_filter_s=1.0, error_filter_reference="setpoint",
+                    observe_disturbance=True, residual_position=0.01, residual_acceleration=0.1)
+    s = ActionShaping(2, cfg, 0.1)
+    err = np.array([[0.002, -0.004, 0.0], [0.0, 0.0, 0.0]])
+    force = np.array([[0.02, -0.05, 0.0], [0.3, 0.0, -0.01]])
+    u = s.apply(np.zeros((2, 6)), err, force)
+    np.testing.assert_allclose(u[0], [-0.2, 0.5, 0.0, -0.2, 0.4, 0.0])
+    np.testing.assert_allclose(u[1], [-1.0, 0.0, 0.1, 0.0, 0.0, 0.0])  # -3 clipped
+
+
+def test_a_zero_action_on_the_force_observer_base_flies_se3_fob(kwargs) -> None:
+    """As for se3_dob: the in-env force observer with a zero action and se3_fob (reading the float32
+    observation) fly the same episode, to float32 rounding, in a wind whose force they feed forward."""
+    from aerial_print_env.evaluation.controllers import observer_actor
+
+    memory = dict(error_filter_s=0.5, error_filter_reference="setpoint", observe_disturbance=True, start="segment",
+                  max_episode_s=3.0, residual_acceleration=0.1)
+    fob_env = AerialPrintEnv(**kwargs(**memory), scenario="disturbed")
+    base_env = AerialPrintEnv(**kwargs(residual_base="force_observer", **memory), scenario="disturbed")
+    act = observer_actor(fob_env.action_space, fob_env.config.env, feed_forward=True)
+    obs, _ = fob_env.reset(seed=7)
+    base_env.reset(seed=7)
+    zero = np.zeros(6, np.float32)
+    fed = 0.0
+    for _ in range(100):
+        a = act(obs)
+        fed = max(fed, float(np.abs(a[:3]).max()))
+        obs, _, te, tr, _ = fob_env.step(a)
+        base_env.step(zero)
+        if te or tr:
+            break
+        np.testing.assert_allclose(base_env.sim.nozzle, fob_env.sim.nozzle, atol=2e-6)
+    assert fed > 0.01  # the force was fed forward

@@ -95,10 +95,10 @@ def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
 
 
 def test_memory_fields_are_the_single_envs(kwargs) -> None:
-    """The observation's memory (filtered nozzle error from the commanded reference, previous action),
-    folded for all lanes at once, is each single env's, bit for bit."""
+    """The observation's memory (filtered nozzle error from the commanded reference, previous action,
+    the last tick's external force), folded for all lanes at once, is each single env's, bit for bit."""
     _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, error_filter_s=0.2, observe_previous_action=True,
-                                         error_filter_reference="commanded")
+                                         error_filter_reference="commanded", observe_disturbance=True)
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
