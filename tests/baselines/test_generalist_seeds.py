@@ -1,0 +1,43 @@
+"""baselines/generalist_seeds.py: a run's policy is the checkpoint of its lowest held-out check."""
+
+from __future__ import annotations
+
+import pytest
+
+from .scripts import load_script
+
+
+@pytest.fixture(scope="module")
+def script():
+    return load_script("generalist_seeds")
+
+
+def _run(tmp_path, checks: list[tuple[int, float]], saved: list[int], final: bool = True):
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "target.csv").write_text("timesteps,rms_mm,rms_ratio\n" + "".join(f"{s},{r},{r}\n" for s, r in checks))
+    for s in saved:
+        (run / "checkpoints" / f"policy_{s}_steps.zip").write_bytes(b"")
+    if final:
+        (run / "policy.zip").write_bytes(b"")
+    return run
+
+
+def test_the_lowest_check_with_a_checkpoint_is_chosen(script, tmp_path) -> None:
+    run = _run(tmp_path, [(100, 0.99), (200, 0.93), (300, 0.95), (400, 0.95)], saved=[100, 300, 400])
+    best, path = script.chosen(run, script.read_checks(run))
+    assert best["timesteps"] == 300 and path.name == "policy_300_steps.zip"  # 200 has no checkpoint; 300 < 400
+    assert script.stats_of(path).name == "policy_vecnormalize_300_steps.pkl"
+
+
+def test_the_final_policy_counts_for_the_last_check(script, tmp_path) -> None:
+    run = _run(tmp_path, [(100, 0.99), (250, 0.9)], saved=[100])
+    best, path = script.chosen(run, script.read_checks(run))
+    assert best["timesteps"] == 250 and path == run / "policy.zip"
+    assert script.stats_of(path) == run / "policy.vecnormalize.pkl"
+
+
+def test_no_checkpoint_is_refused(script, tmp_path) -> None:
+    run = _run(tmp_path, [(100, 0.99), (200, 0.9)], saved=[], final=False)
+    with pytest.raises(ValueError, match="no held-out check has a checkpoint"):
+        script.chosen(run, script.read_checks(run))
