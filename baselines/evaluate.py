@@ -1,7 +1,7 @@
 """Evaluate plain SE(3), SE(3) with integral action and trained residual policies.
 
     python baselines/evaluate.py --out out/evaluate                       # the classical pair
-    python baselines/evaluate.py --policy baselines/policies/residual_ppo_disturbed.zip
+    python baselines/evaluate.py --policy baselines/policies/residual_ppo_generalist.zip
 
 The same as ``aerial-print evaluate``; the protocol (seeds, scenarios, episode window, ki) is in
 baselines/configs/eval.yaml.

@@ -27,7 +27,7 @@ COLUMNS = (  # key, header, digits, with spread
     ("crashes", "crashes", 0, False),
 )
 NAMES = {"se3": "SE(3)", "se3_integral": "SE(3) + integral", "se3_dob": "SE(3) + nozzle DOB",
-         "residual": "residual PPO"}
+         "se3_fob": "SE(3) + nozzle DOB + force", "residual": "residual PPO"}
 
 
 def table(data: dict) -> str:

@@ -16,7 +16,7 @@ def test_configs_scenarios_protocol_and_policy_are_package_data() -> None:
     assert {"dome", "shelter", "nominal", "disturbed", "noisy"} <= set(config_names())
     assert EVAL_CONFIG.is_file() and SHIPPED_POLICY.is_file() and HELD_OUT_RESULTS.is_file()
     assert SHIPPED_POLICY.with_suffix(".residual.json").is_file()
-    assert (SHIPPED_POLICY.parent / "residual_ppo_disturbed.vecnormalize.pkl").is_file()
+    assert (SHIPPED_POLICY.parent / "residual_ppo_generalist.vecnormalize.pkl").is_file()
     assert Path(str(CONFIG_DIR)).is_relative_to(ROOT / "aerial_print_env")
 
 

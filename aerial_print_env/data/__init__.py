@@ -17,7 +17,7 @@ CONFIG_DIR = DATA_DIR / "configs"
 #: the evaluation protocol of ``aerial-print evaluate`` and ``baselines/evaluate.py``
 EVAL_CONFIG = DATA_DIR / "eval.yaml"
 #: the shipped residual policy (SB3 zip; its VecNormalize statistics and env settings beside it)
-SHIPPED_POLICY = DATA_DIR / "policies" / "residual_ppo_disturbed.zip"
+SHIPPED_POLICY = DATA_DIR / "policies" / "residual_ppo_generalist.zip"
 #: the held-out evaluation of the shipped policy against the classical controllers (``results.md``)
 HELD_OUT_RESULTS = DATA_DIR / "evaluation.md"
 #: names that ``--policy`` accepts for the shipped policy
