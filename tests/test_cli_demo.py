@@ -32,3 +32,22 @@ def test_quick_demo_writes_the_report(tmp_path):
     data = json.loads((tmp_path / "results.json").read_text())
     assert {c["controller"] for c in data["results"]} >= {"se3"}
     assert json.loads((tmp_path / "print_se3" / "metrics.json").read_text())["sim_seconds"] >= 59.0
+
+
+def test_the_classical_prints_fly_their_own_law_in_the_policys_settings():
+    """The shipped policy's base (se3_fob's rule) and residual filter are its own: the demo's se3 and
+    se3_dob prints get its rate, scales and observation fields, not them (a DOB action on the
+    force-observer base would apply the observer twice)."""
+    from aerial_print_env.config import load_config
+    from aerial_print_env.data import SHIPPED_POLICY
+    from aerial_print_env.report.demo import _policy_config, shared_settings
+
+    shared = shared_settings(SHIPPED_POLICY)
+    assert shared["residual_base"] == "force_observer"
+    cfg = load_config("dome")
+    classical = _policy_config(cfg, shared, learned=False).env
+    learned = _policy_config(cfg, shared).env
+    assert classical.residual_base == "none" and classical.residual_filter_s == 0.0
+    assert learned.residual_base == "force_observer" and learned.residual_filter_s == shared["residual_filter_s"]
+    assert classical.policy_rate_hz == learned.policy_rate_hz == shared["policy_rate_hz"]
+    assert classical.observe_disturbance and classical.error_filter_s == learned.error_filter_s

@@ -147,11 +147,14 @@ def shared_settings(policy: Path | None) -> dict[str, Any]:
     return shared
 
 
-def _policy_config(cfg: Config, shared: Mapping[str, Any]) -> Config:
-    """``cfg`` in the demo's shared env settings."""
+def _policy_config(cfg: Config, shared: Mapping[str, Any], learned: bool = True) -> Config:
+    """``cfg`` in the demo's shared env settings; a classical controller (not ``learned``) flies its
+    own law, without the policy's base and residual filter (as in the evaluation)."""
     from ..config.schema import from_mapping, merge, to_mapping
+    from ..evaluation.policy import POLICY_ONLY_KEYS
 
-    return from_mapping(Config, merge(to_mapping(cfg), {"env": dict(shared)}))
+    env = {k: v for k, v in shared.items() if learned or k not in POLICY_ONLY_KEYS}
+    return from_mapping(Config, merge(to_mapping(cfg), {"env": env}))
 
 
 def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = SHIPPED_POLICY,
@@ -225,7 +228,8 @@ def run_demo(out: str | Path, quick: bool = False, policy: str | Path | None = S
         controllers: list[tuple[str, Any]] = [("se3", None), ("se3_dob", OBSERVER)]
         controllers += [("residual", policy_path)] if policy_path is not None else []
         shared = shared_settings(policy_path)
-        jobs = [(name, _policy_config(cfg, shared), ppath) for name, ppath in controllers]
+        jobs = [(name, _policy_config(cfg, shared, learned=ppath not in (None, OBSERVER)), ppath)
+                for name, ppath in controllers]
         t0 = stage("print " + " + ".join(name for name, _ in controllers)
                    + (f" ({min(workers, len(jobs))} processes)" if workers > 1 and len(jobs) > 1 else ""))
         shown = "residual" if policy_path is not None else "se3"
