@@ -248,8 +248,9 @@ def test_numpy_actor_matches_predict(algo):
 
 
 def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
-    """``ppo_generalist.yaml`` (scenarios drawn per episode, the observer base, the residual filter,
-    the action-rate term) trains end to end on the tiny world, and its policy keeps base and filter."""
+    """``ppo_generalist.yaml`` (scenarios drawn per episode, the force-observer base and its field,
+    the residual filter, the action-rate term) trains end to end on the tiny world, and its policy
+    keeps base, filter and field."""
     import yaml
 
     from aerial_print_env.envs.small_world import small_world_kwargs
@@ -259,7 +260,7 @@ def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
     path = ROOT / "baselines" / "configs" / "ppo_generalist.yaml"
     data = yaml.safe_load(path.read_text())
     env = data["env_kwargs"]["overrides"]["env"]
-    assert env["scenarios"] == ["nominal", "noisy", "disturbed"] and env["residual_base"] == "observer"
+    assert env["scenarios"] == ["nominal", "noisy", "disturbed"] and env["residual_base"] == "force_observer"
     over = {**data["env_kwargs"]["overrides"], "env": {**env, "cache_dir": str(tmp_path / "c"), "max_episode_s": 1.0}}
     small = small_world_kwargs(**over)
     plan_dir = tmp_path / "plan"  # a folder, so that the run's config.yaml can name it
@@ -271,4 +272,5 @@ def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
     result = train(cfg, tmp_path / "run", progress=False)
     assert result.timesteps >= 64 and not result.interrupted
     saved = policy_env_overrides(result.policy_path)
-    assert saved["residual_base"] == "observer" and saved["residual_filter_s"] == 0.2
+    assert saved["residual_base"] == "force_observer" and saved["residual_filter_s"] == 0.2
+    assert saved["observe_disturbance"] and saved["error_filter_reference"] == "setpoint"
