@@ -10,7 +10,7 @@ from __future__ import annotations
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -23,6 +23,12 @@ POLICY_ONLY_KEYS = ("residual_base", "residual_filter_s")
 OBSERVATION_KEYS = ("policy_rate_hz", "lookahead_points", "lookahead_dt", "error_filter_s", "error_filter_reference",
                     "observe_previous_action", "observe_disturbance")
 POLICY_ENV_KEYS = RESIDUAL_KEYS + POLICY_ONLY_KEYS + OBSERVATION_KEYS
+
+
+def classical_settings(shared: Mapping[str, Any]) -> dict[str, Any]:
+    """The shared env settings a classical controller flies in: the policy's, less what applies to
+    the policy alone (its base law and residual filter, :data:`POLICY_ONLY_KEYS`)."""
+    return {k: v for k, v in shared.items() if k not in POLICY_ONLY_KEYS}
 
 
 def stats_path(policy_path: str | Path) -> Path:

@@ -91,12 +91,10 @@ class GymEnvMaker:
             import aerial_print_env.envs  # noqa: F401  (registers the envs)
         ki = spec.ki if spec.ki > 0 else None
         kwargs = env_kwargs(scenario, ki=ki, extra=self.extra)
-        env_over = dict(self.shared)
-        if spec.policy is None:  # a classical controller flies its own law: no observer base, no residual filter
-            from .policy import POLICY_ONLY_KEYS
+        from .policy import classical_settings
 
-            for key in POLICY_ONLY_KEYS:
-                env_over.pop(key, None)
+        # a classical controller flies its own law: no observer base, no residual filter
+        env_over = dict(self.shared) if spec.policy is not None else classical_settings(self.shared)
         if spec.observer:
             env_over = with_observer_filter(env_over, (kwargs.get("overrides") or {}).get("env", {}))
         if spec.feed_forward:

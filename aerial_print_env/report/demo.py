@@ -151,9 +151,9 @@ def _policy_config(cfg: Config, shared: Mapping[str, Any], learned: bool = True)
     """``cfg`` in the demo's shared env settings; a classical controller (not ``learned``) flies its
     own law, without the policy's base and residual filter (as in the evaluation)."""
     from ..config.schema import from_mapping, merge, to_mapping
-    from ..evaluation.policy import POLICY_ONLY_KEYS
+    from ..evaluation.policy import classical_settings
 
-    env = {k: v for k, v in shared.items() if learned or k not in POLICY_ONLY_KEYS}
+    env = dict(shared) if learned else classical_settings(shared)
     return from_mapping(Config, merge(to_mapping(cfg), {"env": env}))
 
 

@@ -132,20 +132,20 @@ class Mission:
         held = set(self.level[self.level >= 0].tolist())
         return next(k for k in range(self.n) if k not in held)
 
-    def cruise(self, u: int) -> float:
-        """UAV ``u``'s cruise altitude (m): its level's while airborne, else the one it would get now."""
+    def _level(self, u: int) -> int:
+        """UAV ``u``'s cruise level: the one it holds while airborne, else the one it would get now."""
         k = int(self.level[u])
-        return float(self.cruise_z[k if k >= 0 else self.free_level()])
-
-    def _level_of(self, cid: int) -> int:
-        k = int(self.level[self.slots[cid].uav])
         return k if k >= 0 else self.free_level()
+
+    def cruise(self, u: int) -> float:
+        """UAV ``u``'s cruise altitude (m), at :meth:`_level`."""
+        return float(self.cruise_z[self._level(u)])
 
     def transit_estimate(self, cid: int) -> float:
         """How long chunk ``cid``'s UAV flies from its pad to the chunk's start (s), at rest at each
         turn, at the cruise level it holds or would get now: it takes off this much before the
         chunk's scheduled start (needs the chunk's track)."""
-        key = (cid, self._level_of(cid))
+        key = (cid, self._level(self.slots[cid].uav))
         if key not in self._transit:
             u, z = self.slots[cid].uav, float(self.cruise_z[key[1]])
             start = np.array(self.summary[cid].start_body)
@@ -159,7 +159,7 @@ class Mission:
         """An upper bound on :meth:`transit_estimate` at the same cruise level, from where the chunk's
         toolpath starts (no track built): a docked UAV first wakes this long before its chunk, and
         only then is its track built."""
-        key = (cid, self._level_of(cid))
+        key = (cid, self._level(self.slots[cid].uav))
         if key not in self._bound:  # asked every step while a woken UAV waits on its pad for its chunk
             u, z = self.slots[cid].uav, float(self.cruise_z[key[1]])
             xy, slack, low = start_bounds(self.tracks, cid)
