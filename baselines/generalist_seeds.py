@@ -11,7 +11,8 @@ lowest held-out ratio (the earliest of equals): the evaluation's seeds 1000-1009
 The held-out episodes are also flown by ``se3`` and ``se3_dob`` (the same windows and worlds), so
 the curve shows the policy against all three. Writes ``seeds.md`` (per run: checks, best ratio and
 when, wall time and steps/s) and ``curve.png``; ``--ship`` copies the first run's chosen checkpoint
-(``.zip``, ``.vecnormalize.pkl``, ``.residual.json``) to the given stem.
+(``.zip``, ``.vecnormalize.pkl``, ``.residual.json``) to the given stem; ``--also POLICY`` flies
+a saved policy (the one shipped, say) on the same held-out episodes, to compare it with the runs.
 """
 
 from __future__ import annotations
@@ -83,6 +84,27 @@ def classical_on_checks(run: Path) -> dict[str, float]:
     return out
 
 
+def policy_on_checks(run: Path, policy: Path) -> float:
+    """Mean RMS (mm) of a saved policy (its own env settings) on the run's held-out episodes."""
+    from aerial_print_env.evaluation.policy import load_policy, policy_env_overrides, scales_path, stats_path
+    from aerial_print_env.evaluation.runner import run_episode
+    from aerial_print_env.training.config import load_train_config
+    from aerial_print_env.training.train import default_env_factory
+
+    for need in (stats_path(policy), scales_path(policy)):
+        if not need.is_file():  # a bare checkpoint: copy it with --ship, or name a shipped stem
+            raise FileNotFoundError(f"--also {policy}: no {need.name} beside it (its statistics and settings)")
+    cfg = load_train_config(run / "config.yaml")
+    over = dict(cfg.env_kwargs.get("overrides") or {})
+    over["env"] = {**(over.get("env") or {}), **policy_env_overrides(policy)}
+    env = default_env_factory(cfg, {"overrides": over})()
+    act = load_policy(policy)
+    options = {"scenario": cfg.target_scenario} if cfg.target_scenario else None
+    rms = float(np.mean([run_episode(env, act, s, options=options)["rms_mm"] for s in cfg.target_seeds]))
+    env.close()
+    return rms
+
+
 def plot(runs: list[tuple[str, list[dict[str, float]]]], laws: dict[str, float], path: Path) -> None:
     """The held-out RMS of each run against steps, with the classical controllers' as lines."""
     import matplotlib
@@ -110,6 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("runs", nargs="+", type=Path, help="train_residual.py run folders, one per seed")
     p.add_argument("--out", type=Path, required=True, help="folder for seeds.md and curve.png")
     p.add_argument("--ship", type=Path, default=None, help="copy the first run's chosen policy to this stem")
+    p.add_argument("--also", type=Path, action="append", default=[],
+                   help="a saved policy (.zip) to fly on the same held-out episodes, e.g. the shipped one")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     laws = classical_on_checks(args.runs[0])
@@ -136,6 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["", f"Chosen checkpoints' held-out ratio to the base (`se3_fob`): mean {np.mean(ratios):.3f},"
               f" spread (std) {np.std(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f} over"
               f" {len(ratios)} seeds."]
+    for policy in args.also:
+        rms = policy_on_checks(args.runs[0], policy)
+        lines.append(f"- `{policy}` on the same episodes: {rms:.3f} mm, {rms / laws['se3_fob']:.3f} of `se3_fob`,"
+                     f" {rms / laws['se3_dob']:.3f} of `se3_dob`.")
     if args.ship is not None:
         src = picks[0]
         stem = args.ship

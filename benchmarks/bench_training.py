@@ -1,23 +1,31 @@
 """Training throughput and the wall time to the residual-policy target.
 
     python benchmarks/bench_training.py                       # steps/s: raw env, and PPO training on 2 envs
-    python benchmarks/bench_training.py --to-target           # full run: wall time until RMS <= 0.8 x SE(3)
+    python benchmarks/bench_training.py --config baselines/configs/ppo_generalist.yaml --to-target --seed 1 \
+        --run runs/gen_s1                                     # a whole run: time from a fresh start to the target
     python benchmarks/bench_training.py --from-run runs/ppo   # read the time to target of a finished run
 
-Figures are wall-clock on this machine; other processes on the same cores inflate them.
+The target is the config's ``target_goal``: the held-out check's RMS ratio to the zero residual (the
+base controller) at most that, with no coverage lost. ``--to-target`` counts from this process's
+start (imports, the envs and the model built, the base's check flown) and trains the config's whole
+budget, so its run folder also serves ``baselines/generalist_seeds.py``. Figures are wall-clock on
+this machine; other processes on the same cores inflate them.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+STARTED = time.perf_counter()  # a fresh start: before numpy, torch and the package are imported
+
+import numpy as np  # noqa: E402  (after STARTED: the fresh start counts the imports)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,16 +62,26 @@ def main() -> int:
     p.add_argument("--config", type=Path, default=ROOT / "baselines" / "configs" / "ppo.yaml")
     p.add_argument("--steps", type=int, default=8192, help="training steps for the throughput figure")
     p.add_argument("--raw-steps", type=int, default=2000, help="env steps for the raw figure")
-    p.add_argument("--to-target", action="store_true", help="train with the config's budget, report time to target")
+    p.add_argument("--to-target", action="store_true",
+                   help="train with the config's budget, report the time to target from a fresh start")
+    p.add_argument("--seed", type=int, default=None, help="with --to-target: the run's seed (default the config's)")
+    p.add_argument("--run", type=Path, default=None, help="with --to-target: keep the run in this folder")
     p.add_argument("--from-run", type=Path, default=None, help="report the time to target of this run folder")
+    p.add_argument("--goal", type=float, default=None, help="the target's RMS ratio (default the config's target_goal)")
     args = p.parse_args()
 
     from aerial_print_env.training.config import load_train_config
     from aerial_print_env.training.train import train
 
-    cfg = load_train_config(args.config)
-    print(f"machine: {os.cpu_count()} cores; config {args.config.name}: {cfg.algo}, {cfg.n_envs} x {cfg.vec_env}")
-    if args.from_run is None:
+    seed = args.seed
+    if args.from_run is not None and (args.from_run / "config.yaml").is_file():  # the run's own seed
+        import yaml
+
+        seed = yaml.safe_load((args.from_run / "config.yaml").read_text()).get("seed", seed)
+    cfg = load_train_config(args.config, {} if seed is None else {"seed": seed})
+    print(f"machine: {os.cpu_count()} cores; config {args.config.name}: {cfg.algo}, seed {cfg.seed}, "
+          + (f"{cfg.batched_procs} x {cfg.batched}-lane batched" if cfg.batched else f"{cfg.n_envs} x {cfg.vec_env}"))
+    if args.from_run is None and not args.to_target:
         rate, rtf = raw_env_rate(cfg, args.raw_steps)
         print(f"raw env (1 env, zero residual): {rate:8.0f} steps/s   real-time factor {rtf:6.1f}x")
         quick = load_train_config(args.config, {"total_timesteps": args.steps, "eval_freq": 0, "checkpoint_freq": 0,
@@ -72,22 +90,34 @@ def main() -> int:
             res = train(quick, tmp, progress=False)
         print(f"training ({cfg.algo}, {cfg.n_envs} envs, incl. updates): {res.steps_per_s:8.0f} steps/s"
               f"   ({res.timesteps} steps in {res.wall_time_s:.1f} s)")
-    run = args.from_run
+    run, offset = args.from_run, None
     if args.to_target:
-        run = Path(tempfile.mkdtemp(prefix="bench_target_"))
-        full = load_train_config(args.config, {"target_freq": cfg.target_freq or 20000})
+        run = args.run or Path(tempfile.mkdtemp(prefix="bench_target_"))
+        full = cfg if cfg.target_freq else load_train_config(args.config, {"target_freq": 20000, "seed": cfg.seed})
+        entered = time.perf_counter()
         res = train(full, run, progress=True)
+        offset = entered - STARTED + (res.setup_s or 0.0)  # process start -> the target clock's start
         print(f"full run: {res.timesteps} steps in {res.wall_time_s:.0f} s ({res.steps_per_s:.0f} steps/s) -> {run}")
+        print(f"fresh start to training: {offset:.0f} s (imports {entered - STARTED:.0f} s, envs, model and the"
+              f" base's held-out check {res.setup_s or 0.0:.0f} s)")
+        (run / "fresh_start.json").write_text(json.dumps({"offset_s": offset}))  # for --from-run
+    elif run is not None and (run / "fresh_start.json").is_file():
+        offset = float(json.loads((run / "fresh_start.json").read_text())["offset_s"])
+    goal = cfg.target_goal if args.goal is None else args.goal
     if run is not None:
-        (hit_s, hit_steps), last = time_to_target(run, cfg.target_goal)
+        (hit_s, hit_steps), last = time_to_target(run, goal)
         if last is not None:
             rms, base = float(last["rms_mm"]), float(last["baseline_rms_mm"])
-            print(f"last target check: RMS {rms:.2f} mm vs SE(3) {base:.2f} mm"
+            print(f"last target check: RMS {rms:.3f} mm vs the base {base:.3f} mm"
                   f" (ratio {float(last['rms_ratio']):.3f}) at {int(float(last['timesteps']))} steps")
         if hit_s is None:
-            print(f"target (RMS ratio <= {cfg.target_goal}, no coverage loss): not reached")
+            print(f"target (RMS ratio <= {goal}, no coverage loss): not reached")
+        elif offset is None:
+            print(f"wall time to target (RMS ratio <= {goal}): {hit_s:.0f} s of training"
+                  f" ({hit_steps} steps)")
         else:
-            print(f"wall time to target (RMS ratio <= {cfg.target_goal}): {hit_s:.0f} s ({hit_steps} steps)")
+            print(f"time to target (RMS ratio <= {goal}, no coverage loss) from a fresh start:"
+                  f" {offset + hit_s:.0f} s ({hit_steps} steps; {hit_s:.0f} s of training)")
     return 0
 
 

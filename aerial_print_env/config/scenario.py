@@ -103,6 +103,12 @@ class NoiseConfig:
     angular_velocity_std: float = bounded(0.0, lo=0.0, hi=10.0, doc="body rates, rad/s")
     arm_angle_std: float = bounded(0.0, lo=0.0, hi=1.0, doc="arm joint angle, rad")
     arm_rate_std: float = bounded(0.0, lo=0.0, hi=10.0, doc="arm joint rate, rad/s")
+    acceleration_std: float = bounded(0.0, lo=0.0, hi=100.0,
+                                      doc="the force sensor's external force per kg, white, each controller tick"
+                                          " (a policy step's mean: this / sqrt(ticks)), m/s^2")
+    acceleration_bias_std: float = bounded(0.0, lo=0.0, hi=100.0,
+                                           doc="its constant bias per UAV and episode, body frame (accelerometer"
+                                               " bias and thrust-model error left after calibration), m/s^2")
 
 
 @dataclass(frozen=True)

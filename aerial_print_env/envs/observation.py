@@ -17,7 +17,7 @@ offset, a_pos * residual_position + a_acc * residual_acceleration / kx: where th
 the nozzle; with ``"setpoint"`` by a_pos * residual_position alone, for an acceleration residual
 that cancels a force rather than moving the equilibrium); ``previous_action``
 (``env.observe_previous_action``): a_{k-1}, 0 at reset; ``disturbance`` (``env.observe_disturbance``):
-the external force per kg the last tick applied (:mod:`aerial_print_env.sim.force_sensor`), 0 at reset. With
+the mean external force per kg of the last policy step (:mod:`aerial_print_env.sim.force_sensor`), 0 at reset. With
 ``env.residual_filter_s`` set, a stands for the filtered residual the controller received
 (:mod:`aerial_print_env.envs.action_shaping`), in both fields.
 """
@@ -55,8 +55,9 @@ FIELDS: tuple[tuple[str, int | str, str, str, str | None], ...] = (
      " the nozzle (`setpoint`: where its setpoint offset alone sent it)", "m", "error_filter_s"),
     ("previous_action", "action", "the previous action (the residual applied, with `env.residual_filter_s`)", "–",
      "observe_previous_action"),
-    ("disturbance", 3, "the external force (wind, drag, downwash) the last controller tick applied, over the"
-     " vehicle's mass: an ideal accelerometer's, with thrust and mass known (`sim.force_sensor`; exact, no noise)",
+    ("disturbance", 3, "the mean external force (wind, drag, downwash) of the last policy step, over the"
+     " vehicle's mass: an accelerometer's, with thrust and mass subtracted (`sim.force_sensor`; exact but in"
+     " `noisy`, which adds a bias and white noise)",
      "m/s²", "observe_disturbance"),
 )
 
@@ -164,7 +165,7 @@ class ObservationMemory:
             self.shift[ACTION_ACC] = 0.0
         self.error = np.zeros((n, 3))
         self.action = np.zeros((n, ACTION_DIM))
-        self.force = np.zeros((n, 3))  # the last tick's external force per kg, world frame
+        self.force = np.zeros((n, 3))  # the last step's mean external force per kg, world frame
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Forget the past of all UAVs (or of those where ``mask`` holds): they start on the reference."""
@@ -182,12 +183,12 @@ class ObservationMemory:
     def fold(self, nozzle: np.ndarray | None, reference: np.ndarray | None, action: np.ndarray | None,
              force: np.ndarray | None = None) -> None:
         """:meth:`update` from the measured nozzles (N, 3) and their reference nozzles (N, 3) (both
-        unused, may be None, without the error filter) and the last tick's external force per kg
+        unused, may be None, without the error filter) and the last step's mean external force per kg
         (N, 3; needed with ``env.observe_disturbance``): the batched vector env folds all its lanes
         in at once."""
         if self.cfg.observe_disturbance:
             if force is None:
-                raise ValueError("env.observe_disturbance needs the last tick's external force per kg")
+                raise ValueError("env.observe_disturbance needs the last step's mean external force per kg")
             self.force[:] = force
         if self.alpha > 0:
             e = nozzle - reference

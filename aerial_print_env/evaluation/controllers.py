@@ -8,7 +8,7 @@ All run the same residual-mode environment: ``se3`` and ``se3_integral`` send a 
 filtered, commanded-referenced nozzle error (a disturbance observer on the nozzle: the integral
 term acts on the body, so it cannot remove the offset the wind's tilt puts at the end of the
 arm), ``se3_fob`` adds to ``se3_dob`` the residual acceleration minus the observation's
-``disturbance`` (the external force per kg the last tick applied: an ideal accelerometer's, see
+``disturbance`` (the mean external force per kg of the last policy step: an accelerometer's, see
 :mod:`aerial_print_env.sim.force_sensor`), and a learned controller sends its policy's action.
 """
 
@@ -52,7 +52,7 @@ class ControllerSpec:
 #: the env settings the disturbance observer needs: the filtered nozzle error, measured from where
 #: the residual sent the nozzle (observation only: they never change a rollout)
 OBSERVER_ENV = {"error_filter_s": 1.0, "error_filter_reference": "commanded"}
-#: what the force feed-forward (se3_fob) sees besides: the last tick's external force per kg, and the
+#: what the force feed-forward (se3_fob) sees besides: the last step's mean external force per kg, and the
 #: filtered error measured from where the setpoint offset alone sent the nozzle (its acceleration
 #: residual cancels a force, it does not move the equilibrium by a / kx)
 FEED_FORWARD_ENV = {"observe_disturbance": True, "error_filter_reference": "setpoint"}

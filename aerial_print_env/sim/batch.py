@@ -54,7 +54,7 @@ from .deposition import extrusion_state, lay_beads
 from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
-from .force_sensor import external_acceleration
+from .force_sensor import StepForce, step_acceleration
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
 from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
@@ -151,6 +151,7 @@ class BatchWorld:
         self.tick = 0  # the world's tick count; lane i's own is tick - origin[i]
         self.origin = np.zeros(n, dtype=np.int64)
         self.sims: list[FleetSim | None] = [None] * n
+        self.step_force = StepForce(n)  # every lane's force-sensor sum over the step's ticks
         # the lanes' state between steps, every lane's at once (the source of truth; a lane's own
         # simulator holds it once synced, see ``sync``): the true state (N, STATE_WIDTH), the measured
         # state, the print tracks (N, TRACK_WIDTH) in the world's pool and tick, the wind, the chunk
@@ -224,6 +225,7 @@ class BatchWorld:
         self._copy_masses(i, sim)
         self.origin[i] = self.tick - sim.tick
         self.sims[i] = sim
+        self.step_force.sum[i], self.step_force.ticks[i] = sim.step_force.sum[0], sim.step_force.ticks[0]
         sl = slice(i, i + 1)
         ctrl = sim.controller
         self._integral[i], self._saturated[i] = ctrl.integral[0], ctrl._last_saturated[0]
@@ -398,6 +400,7 @@ class BatchWorld:
         rows = np.empty((n, pool.shape[1]))  # each tick's rows (the last tick's are kept)
         out = np.empty((n, OUT_WIDTH))
         pinned = masks[MASK_PINNED]
+        self.step_force.start()
         for k in range(k_ticks):
             if len(gusty):
                 lanes_gust_step(gusty, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
@@ -410,6 +413,7 @@ class BatchWorld:
                           d.xfrc_applied, self._aero_scalars, self.airspeed)
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, s0.nstep)
+            self.step_force.add(d, self.index.body, self._arm_body)
             self.tick += 1
             st = np.empty((n, STATE_WIDTH))
             read_fleet(d.qpos, d.qvel, self._qadr, self._vadr, self._arm_q, self._arm_v, tilt, l_ex, l_g, st)
@@ -553,9 +557,17 @@ class BatchWorld:
         return self.data.qpos[self._bq[i][:3]].copy()
 
     def external_acceleration(self) -> np.ndarray:
-        """Every lane's external force of the last tick over its UAV's mass (N, 3), m/s^2, world frame
-        (:mod:`aerial_print_env.sim.force_sensor`)."""
-        return external_acceleration(self.model, self.data, self.index.body, self._arm_body)
+        """Every lane's mean external force of the last policy step over its UAV's mass (N, 3), m/s^2,
+        world frame (:mod:`aerial_print_env.sim.force_sensor`), each lane's with its own simulator's
+        sensor error; 0 for a lane not stepped since its reset."""
+        f = self.step_force
+        out = step_acceleration(self.model, self.index.body, f)
+        for i, s in enumerate(self.sims):
+            if s is not None and s.force_error.enabled:
+                rot = self.data.xmat[self.index.body[i]].reshape(1, 3, 3)
+                out[i] = s.force_error.read(out[i:i + 1], rot, f.ticks[i:i + 1],
+                                            (s._episode, self.tick - int(self.origin[i])))[0]
+        return out
 
     def reference_rows(self) -> np.ndarray:
         """Every lane's reference row (N, width) now on the print track it flew this step, one gather

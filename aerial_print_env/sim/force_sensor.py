@@ -1,11 +1,14 @@
-"""An ideal force sensor: the external force the last controller tick applied to each UAV, per kg.
+"""The force sensor: the mean external force of the last policy step on each UAV, per kg.
 
-What an accelerometer on the vehicle would give, one tick late, were the rotors' thrust and the
-vehicle's mass known exactly: the wind's and the drag's loads on the body and on the arm body (and
-the other UAVs' downwash), as MuJoCo's ``xfrc_applied`` holds them after the tick, over the whole
-vehicle's mass (body, tank with the material left, arm). It is exact in every scenario (no sensor
-noise: an upper bound on what a real accelerometer and thrust model give). The observation's
-``disturbance`` field (``env.observe_disturbance``) shows it in the body frame.
+What an accelerometer on the vehicle gives, averaged over the step's controller ticks, with the
+rotors' thrust and the vehicle's mass subtracted: the wind's and the drag's loads on the body and on
+the arm body (and the other UAVs' downwash), as MuJoCo's ``xfrc_applied`` holds them at each tick
+(:class:`StepForce` sums them), over the whole vehicle's mass (body, tank with the material left,
+arm). :func:`step_acceleration` is the exact value; :class:`ForceSensorError` adds what a real sensor
+and thrust model get wrong (the scenario's ``noise.acceleration_std`` per tick and
+``noise.acceleration_bias_std``; both 0, and the reading exact, outside ``noisy``). The observation's
+``disturbance`` field (``env.observe_disturbance``) shows it in the body frame; 0 before the first
+step of an episode.
 """
 
 from __future__ import annotations
@@ -13,16 +16,66 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from ..config.scenario import NoiseConfig
+
 
 def vehicle_masses(model: mujoco.MjModel, body: np.ndarray) -> np.ndarray:
     """Each UAV's whole mass (N,) kg: its tree's, from the root of its body ``body`` (N,)."""
     return np.asarray(model.body_subtreemass[model.body_rootid[np.asarray(body, np.int64)]], float)
 
 
-def external_acceleration(model: mujoco.MjModel, data: mujoco.MjData, body: np.ndarray, arm_body: np.ndarray
-                          ) -> np.ndarray:
-    """The external force of the last tick on each UAV's body plus arm body, over its mass (N, 3),
-    m/s^2, world frame."""
-    x = data.xfrc_applied
-    force = x[body, :3] + x[arm_body, :3]
-    return force / vehicle_masses(model, body)[:, None]
+class StepForce:
+    """The external force on each UAV's body plus arm body, summed over the ticks of the current
+    policy step (the simulator calls :meth:`start` before a step's first tick and :meth:`add` after
+    each ``mj_step``; a lane of the batched world is a row)."""
+
+    def __init__(self, n: int) -> None:
+        self.sum = np.zeros((n, 3))
+        self.ticks = np.zeros(n, dtype=np.int64)
+
+    def start(self) -> None:
+        """A new step: nothing summed yet."""
+        self.sum[:] = 0.0
+        self.ticks[:] = 0
+
+    def add(self, data: mujoco.MjData, body: np.ndarray, arm_body: np.ndarray) -> None:
+        """Add the tick's loads (``data.xfrc_applied`` of ``body`` and ``arm_body``, (N,) each)."""
+        x = data.xfrc_applied
+        self.sum += x[body, :3] + x[arm_body, :3]
+        self.ticks += 1
+
+
+def step_acceleration(model: mujoco.MjModel, body: np.ndarray, force: StepForce) -> np.ndarray:
+    """The mean external force of the step ``force`` summed on each UAV, over its mass (N, 3), m/s^2,
+    world frame; 0 for a UAV with no tick summed yet."""
+    ticks = np.maximum(force.ticks, 1)[:, None]
+    return np.where(force.ticks[:, None] > 0, force.sum / ticks, 0.0) / vehicle_masses(model, body)[:, None]
+
+
+class ForceSensorError:
+    """A real force sensor's error on :func:`step_acceleration`: a constant bias per UAV and episode
+    in the body frame (accelerometer bias and the thrust model's error left after calibration) plus
+    white noise of ``acceleration_std`` per tick, so ``acceleration_std / sqrt(ticks)`` on a step's
+    mean, drawn from its own generator so that no other draw of the episode moves. Readings are
+    cached per ``key`` (the tick): asking twice in a tick reads the same value."""
+
+    def __init__(self, cfg: NoiseConfig, n: int, rng: np.random.Generator) -> None:
+        self.std = float(cfg.acceleration_std)
+        self.enabled = self.std > 0 or cfg.acceleration_bias_std > 0
+        self.rng = rng
+        self.bias = rng.standard_normal((n, 3)) * cfg.acceleration_bias_std if self.enabled else np.zeros((n, 3))
+        self._key: object = None
+        self._reading = np.zeros((n, 3))
+
+    def read(self, exact: np.ndarray, rotation: np.ndarray, ticks: np.ndarray, key: object) -> np.ndarray:
+        """The reading (N, 3), m/s^2, world frame, of the exact step mean ``exact`` (N, 3) over ``ticks``
+        (N,) ticks on UAVs whose body rotations are ``rotation`` (N, 3, 3); the exact value itself when
+        disabled, and 0 where no tick was summed (no reading yet)."""
+        if not self.enabled:
+            return exact
+        if key != self._key:
+            self._key = key
+            t = np.asarray(ticks)
+            white = self.rng.standard_normal(exact.shape) * (self.std / np.sqrt(np.maximum(t, 1)))[:, None]
+            self._reading = np.where(t[:, None] > 0, np.einsum("nij,nj->ni", rotation, self.bias + white), 0.0)
+        return exact + self._reading

@@ -69,7 +69,7 @@ from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_
                    gather_rows, step_masks)
 from .tick import MASK_ALIVE, MASK_HELD, MASK_PINNED, MASK_PRINTING
 from .mission import ChunkState, Mission, Phase
-from .force_sensor import external_acceleration
+from .force_sensor import ForceSensorError, StepForce, step_acceleration
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
 from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDING, NOZZLE, OMEGA_D, PATH_S,
@@ -260,6 +260,9 @@ class FleetSim:
         self.payload = PayloadFollower(self.tank, self.config.fleet, self.controller)
         self.wind = Wind(sc.wind, self.n, self.rng)
         self.noise = SensorNoise(sc.noise, self.n, self.rng)
+        # the force sensor's error, from a stream of its own: no other draw of the episode moves
+        self.force_error = ForceSensorError(sc.noise, self.n,
+                                            np.random.default_rng(self.rng.bit_generator.seed_seq.spawn(1)[0]))
         calm = not self.wind.enabled_gusts and not np.any(self.wind.mean)
         self._drag = not calm or sc.wind.drag_area > 0
         self.mission.reset()
@@ -274,6 +277,7 @@ class FleetSim:
         self.failure_other = np.full(self.n, -1, dtype=np.int64)  # whom a HIT_UAV UAV hit (-1: none)
         self.falling = np.zeros(self.n, dtype=bool)  # wrecks not yet come to rest
         self.nan_reason = ""
+        self.step_force = StepForce(self.n)  # the force sensor's sum over a policy step's ticks
         self.extruded = np.zeros(self.n)
         self.axis_sq[:], self.axis_count[:], self.axis_max[:] = 0.0, 0, 0.0
         self._bad = self._bad_count()
@@ -399,6 +403,7 @@ class FleetSim:
         scalars[SC_ARM_MASS], scalars[SC_L_EX], scalars[SC_L_G] = self._arm_scalars
         gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
+        self.step_force.start()
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))
@@ -417,6 +422,7 @@ class FleetSim:
             self.last_rows = rows
             ref_s[k] = rows[:, PATH_S]
             mujoco.mj_step(m, d, self.nstep)
+            self.step_force.add(d, self.index.body, self._arm_body)
             self.tick += 1
             self.time = self.tick * self.dt
             self._read_state()
@@ -589,9 +595,12 @@ class FleetSim:
         return out
 
     def external_acceleration(self) -> np.ndarray:
-        """The external force the last tick applied to each UAV over its mass (N, 3), m/s^2, world frame
-        (:mod:`aerial_print_env.sim.force_sensor`: an ideal accelerometer's, one tick late)."""
-        return external_acceleration(self.model, self.data, self.index.body, self._arm_body)
+        """The mean external force of the last policy step on each UAV over its mass (N, 3), m/s^2, world
+        frame (:mod:`aerial_print_env.sim.force_sensor`: an accelerometer's, with the scenario's sensor
+        error); 0 before the episode's first step."""
+        exact = step_acceleration(self.model, self.index.body, self.step_force)
+        rot = self.data.xmat[self.index.body].reshape(-1, 3, 3)
+        return self.force_error.read(exact, rot, self.step_force.ticks, (self._episode, self.tick))
 
     def reference_rows(self) -> np.ndarray:
         """Every UAV's reference row now (N, width), gathered once per tick and track state (the reward

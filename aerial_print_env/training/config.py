@@ -19,6 +19,7 @@ class PPOConfig:
     """stable-baselines3 PPO settings (``n_steps`` is per environment)."""
 
     learning_rate: float = bounded(3e-4, lo=0.0, lo_open=True)
+    lr_schedule: str = choice("constant", ("constant", "linear"))  # linear: down to 0 at total_timesteps
     n_steps: int = bounded(512, lo=2, hi=1_000_000)
     batch_size: int = bounded(128, lo=2, hi=1_000_000)
     n_epochs: int = bounded(10, lo=1, hi=1000)

@@ -59,6 +59,11 @@ class TargetCallback(BaseCallback):
 
         return act
 
+    @property
+    def started(self) -> float:
+        """The ``time.perf_counter()`` at which the check's clock (``wall_s``) started; 0 before."""
+        return self._t0
+
     def _on_training_start(self) -> None:
         self.env = self.env_factory()
         zero = np.zeros(self.env.action_space.shape, dtype=self.env.action_space.dtype)

@@ -46,6 +46,9 @@ class TrainResult:
     final_rms_ratio: float | None = None
     time_to_target_s: float | None = None
     steps_to_target: int | None = None
+    #: seconds from the call to the start of the target clock (envs and model built, the base's
+    #: held-out check flown): what a fresh start adds to ``time_to_target_s``
+    setup_s: float | None = None
 
 
 def tensorboard_available() -> bool:
@@ -110,8 +113,13 @@ def _build_model(cfg: TrainConfig, venv: Any) -> Any:
     common = dict(seed=cfg.seed, device=cfg.device, verbose=cfg.verbose)
     if cfg.algo == "ppo":
         p = cfg.ppo
+        lr: Any = p.learning_rate
+        if p.lr_schedule == "linear":  # the step size shrinks to 0 with the budget: no late drift of the mean
+            from stable_baselines3.common.utils import LinearSchedule
+
+            lr = LinearSchedule(p.learning_rate, 0.0, 1.0)
         model = PPO(
-            "MlpPolicy", venv, learning_rate=p.learning_rate, n_steps=p.n_steps, batch_size=p.batch_size,
+            "MlpPolicy", venv, learning_rate=lr, n_steps=p.n_steps, batch_size=p.batch_size,
             n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
             ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
             target_kl=p.target_kl or None,
@@ -198,6 +206,7 @@ def train(
     progress: bool = True,
 ) -> TrainResult:
     """Run one training; Ctrl-C or the wall-clock limit end it early and the latest policy is saved."""
+    entered = time.perf_counter()
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -272,6 +281,7 @@ def train(
         final_rms_ratio=final_ratio,
         time_to_target_s=target.time_to_goal_s if target is not None else None,
         steps_to_target=target.steps_to_goal if target is not None else None,
+        setup_s=(target.started if target is not None and target.started else t0) - entered,
     )
     (run / "train_result.json").write_text(json.dumps(
         {k: (str(v) if isinstance(v, Path) else v) for k, v in result.__dict__.items()}, indent=2) + "\n")

@@ -36,7 +36,12 @@ env_kwargs:
     scenario: {wind: {random_heading: true, mean_scale: [0.0, 2.0]}}
 batched: 16                 # lanes per batched worker (one MuJoCo world each)
 batched_procs: 3            # one worker per scenario of env.scenarios
-target_scenario: disturbed  # the target check flies disturbed, against the zero residual (se3_dob here)
+target_scenario: disturbed  # the target check flies disturbed, against the zero residual (se3_fob here)
+# the target of benchmarks/bench_training.py: 3 % below the base, the best classical controller, on the
+# held-out check with no coverage lost (beyond the checks' scatter of about 2 %, which a policy still at
+# the base crosses by chance; the issue's 20 % lies beyond the disturbance ceiling,
+# baselines/results/disturbance_ceiling.md). It only reports: training does not stop at it
+target_goal: 0.97
 net_arch: [64, 64]
 activation: tanh
 normalize_obs: true

@@ -139,6 +139,8 @@ def test_target_check_compares_with_the_zero_residual(tmp_path):
     from aerial_print_env.evaluation.runner import run_episode
     expected = np.mean([run_episode(ToyPrintEnv(push=0.8), zero, s)["rms_mm"] for s in (5, 6)])
     assert base == pytest.approx(expected, rel=1e-5)
+    # the setup before the check's clock (envs, model, the base's check) is counted apart, for a fresh start
+    assert result.setup_s is not None and 0.0 < result.setup_s < result.wall_time_s + 60.0
 
 
 class _ScenarioToy(ToyPrintEnv):

@@ -94,10 +94,12 @@ def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
     assert state_diff == 0.0 and obs_diff == 0.0
 
 
-def test_memory_fields_are_the_single_envs(kwargs) -> None:
+@pytest.mark.parametrize("scenario", ["disturbed", "noisy"])
+def test_memory_fields_are_the_single_envs(kwargs, scenario: str) -> None:
     """The observation's memory (filtered nozzle error from the commanded reference, previous action,
-    the last tick's external force), folded for all lanes at once, is each single env's, bit for bit."""
-    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, error_filter_s=0.2, observe_previous_action=True,
+    the last tick's external force, in ``noisy`` with each lane's own force-sensor error), folded for
+    all lanes at once, is each single env's, bit for bit."""
+    _, state_diff, ends, obs_diff = _run(kwargs, scenario, 60, error_filter_s=0.2, observe_previous_action=True,
                                          error_filter_reference="commanded", observe_disturbance=True)
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
