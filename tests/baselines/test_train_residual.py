@@ -276,3 +276,19 @@ def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
     saved = policy_env_overrides(result.policy_path)
     assert saved["residual_base"] == "force_observer" and saved["residual_filter_s"] == 0.2
     assert saved["observe_disturbance"] and saved["error_filter_reference"] == "setpoint"
+
+
+def test_a_linear_lr_schedule_falls_to_zero_with_the_budget():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from aerial_print_env.training.train import _build_model
+
+    venv = DummyVecEnv([ToyFactory()])
+    lr = TINY["ppo"].get("learning_rate", 3e-4)
+    flat = _build_model(load_train_config(None, TINY), venv)
+    falling = _build_model(load_train_config(None, {**TINY, "ppo": {**TINY["ppo"], "lr_schedule": "linear"}}), venv)
+    assert flat.lr_schedule(0.5) == pytest.approx(lr)
+    # progress_remaining runs from 1 at the start to 0 at total_timesteps
+    assert [falling.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([lr, lr / 2, 0.0])
+    with pytest.raises(Exception, match="lr_schedule"):
+        load_train_config(None, {**TINY, "ppo": {**TINY["ppo"], "lr_schedule": "cosine"}})
