@@ -8,8 +8,10 @@
 The target is the config's ``target_goal``: the held-out check's RMS ratio to the zero residual (the
 base controller) at most that, with no coverage lost. ``--to-target`` counts from this process's
 start (imports, the envs and the model built, the base's check flown) and trains the config's whole
-budget, so its run folder also serves ``baselines/generalist_seeds.py``. Figures are wall-clock on
-this machine; other processes on the same cores inflate them.
+budget, so its run folder also serves ``baselines/generalist_seeds.py``; it also reports the peak
+of the machine's memory in use during the run (``MemTotal - MemAvailable``, sampled every second:
+the training process and its batched workers together, shared pages once). Figures are wall-clock
+on this machine; other processes on the same cores inflate them.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import json
 import os
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -46,6 +49,39 @@ def raw_env_rate(cfg, steps: int) -> tuple[float, float]:
     wall = time.perf_counter() - t0
     env.close()
     return steps / wall, steps * dt / wall
+
+
+def memory_in_use_gb() -> float | None:
+    """The machine's memory in use now, GB (``/proc/meminfo``: MemTotal - MemAvailable), or None off Linux."""
+    try:
+        info = dict(line.split(":", 1) for line in Path("/proc/meminfo").read_text().splitlines())
+    except OSError:
+        return None
+    kb = int(info["MemTotal"].split()[0]) - int(info["MemAvailable"].split()[0])
+    return kb * 1024 / 1e9
+
+
+class PeakMemory:
+    """The peak of :func:`memory_in_use_gb` while the ``with`` block runs (a sampling thread)."""
+
+    def __init__(self, every_s: float = 1.0) -> None:
+        self.every_s, self.start, self.peak = every_s, memory_in_use_gb(), memory_in_use_gb()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+
+    def _sample(self) -> None:
+        while not self._stop.wait(self.every_s):
+            now = memory_in_use_gb()
+            if now is not None and (self.peak is None or now > self.peak):
+                self.peak = now
+
+    def __enter__(self) -> "PeakMemory":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
 
 
 def time_to_target(run_dir: Path, goal: float) -> tuple[float | None, int | None, dict | None]:
@@ -95,11 +131,15 @@ def main() -> int:
         run = args.run or Path(tempfile.mkdtemp(prefix="bench_target_"))
         full = cfg if cfg.target_freq else load_train_config(args.config, {"target_freq": 20000, "seed": cfg.seed})
         entered = time.perf_counter()
-        res = train(full, run, progress=True)
+        with PeakMemory() as memory:
+            res = train(full, run, progress=True)
         offset = entered - STARTED + (res.setup_s or 0.0)  # process start -> the target clock's start
         print(f"full run: {res.timesteps} steps in {res.wall_time_s:.0f} s ({res.steps_per_s:.0f} steps/s) -> {run}")
         print(f"fresh start to training: {offset:.0f} s (imports {entered - STARTED:.0f} s, envs, model and the"
               f" base's held-out check {res.setup_s or 0.0:.0f} s)")
+        if memory.peak is not None:
+            print(f"memory in use on the machine: peak {memory.peak:.1f} GB during the run"
+                  f" ({memory.start:.1f} GB before it)")
         (run / "fresh_start.json").write_text(json.dumps({"offset_s": offset}))  # for --from-run
     elif run is not None and (run / "fresh_start.json").is_file():
         offset = float(json.loads((run / "fresh_start.json").read_text())["offset_s"])

@@ -4,10 +4,11 @@
     python benchmarks/vector_memory.py --lanes 4 --steps 1000
 
 Steps one batched env (``baselines/configs/ppo_generalist.yaml``'s env settings, one scenario) with
-the zero residual and prints the process's resident memory every ``--every`` steps: each lane's
-sub-env builds and keeps one simulator per chunk it draws, so memory climbs until every lane has
-met every chunk, then stays flat. A training worker is one such env; ``batched_procs`` of them run
-at once.
+the zero residual and prints the process's resident memory every ``--every`` steps, and how many
+chunk simulators the env holds: the lanes share their idle ones (``envs/sim_shelf.py``), so the
+count climbs to the most lanes that flew each chunk at once, summed over the chunks, then stays
+flat (``--idle-simulators 1``: about lanes + chunks, rebuilding the ones closed). A training worker
+is one such env; ``batched_procs`` of them run at once.
 """
 
 from __future__ import annotations
@@ -36,21 +37,25 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--every", type=int, default=500)
     ap.add_argument("--scenario", default="disturbed")
+    ap.add_argument("--idle-simulators", default="all",
+                    help="idle simulators the lanes' shared shelf keeps per chunk: a number, or 'all' (the default)")
     args = ap.parse_args()
+    idle = None if args.idle_simulators == "all" else int(args.idle_simulators)
     cfg = load_train_config(ROOT / "baselines" / "configs" / "ppo_generalist.yaml")
     over = dict(cfg.env_kwargs["overrides"])
     over["env"] = {k: v for k, v in over["env"].items() if k != "scenarios"}  # one world per batched env
     venv = gym.make_vec("AerialPrint-v0", num_envs=args.lanes, vectorization_mode="vector_entry_point",
-                        scenario=args.scenario, **{**cfg.env_kwargs, "overrides": over})
+                        scenario=args.scenario, idle_simulators=idle, **{**cfg.env_kwargs, "overrides": over})
     venv.reset(seed=0)
-    sims = venv.unwrapped.envs if hasattr(venv, "unwrapped") else venv.envs
+    batched = venv.unwrapped if hasattr(venv, "unwrapped") else venv
     zero = np.zeros((args.lanes, 6), np.float32)
     t0 = time.perf_counter()
-    print(f"{args.lanes} lanes, {args.scenario}, the generalist's env settings")
+    print(f"{args.lanes} lanes, {args.scenario}, the generalist's env settings, idle simulators per chunk:"
+          f" {args.idle_simulators}")
     print("steps  resident GB  simulators kept  wall s")
     for k in range(args.steps + 1):
         if k % args.every == 0:
-            kept = sum(len(e._sims) for e in sims)
+            kept = batched.simulators_kept
             print(f"{k:5d} {rss_gb():12.2f} {kept:16d} {time.perf_counter() - t0:7.0f}", flush=True)
         if k < args.steps:
             venv.step(zero)

@@ -55,11 +55,12 @@ from .observation import ObservationMemory, obs_dim, observations
 from .assets import WorldAssets, pipeline_settings
 from .action_shaping import ActionShaping
 from .reward import RewardTracker
+from .sim_shelf import SimShelf
 from .structures import Structure, StructurePool, check_structures, draw_structure
 from .parallel import make_assets
 
 #: the env's keywords that are not config settings (resolve_config sets them aside)
-ENV_KEYWORDS = ("plan", "toolpaths", "graph", "render_mode", "assets")
+ENV_KEYWORDS = ("plan", "toolpaths", "graph", "render_mode", "assets", "shelf")
 METRIC_KEYS_OF_PRINT = tuple(k for k in PrintMetrics.__dataclass_fields__ if k not in ("beads", "within"))
 
 
@@ -133,7 +134,11 @@ class AerialPrintEnv(gym.Env):
         self.scenario = cfg.scenario.name
         self.observation_space = spaces.Box(-np.inf, np.inf, (obs_dim(cfg.env),), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
-        self._sims: dict[int, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] = {}
+        # the chunk simulators: the one this env flies (``_held``: key and entry) and the idle ones on
+        # the shelf, its own (every one built is kept) or the batched env's, shared by its sub-envs
+        self._own_shelf = extra.get("shelf") is None
+        self._shelf: SimShelf = SimShelf() if self._own_shelf else extra["shelf"]
+        self._held: tuple[Any, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] | None = None
         self.sim: FleetSim | None = None
         self.dt = 1.0 / cfg.env.policy_rate_hz
         self.memory = ObservationMemory(1, cfg.env, self.dt, cfg.flight.kx)
@@ -141,12 +146,19 @@ class AerialPrintEnv(gym.Env):
         self.time_limit = cfg.env.max_episode_s if cfg.env.max_episode_s > 0 else np.inf
 
     def _sim_for(self, cid: int, world: str | None = None) -> tuple[FleetSim, dict[int, PathDistance], RewardTracker]:
-        """The simulator of one chunk (in scenario ``world`` of ``env.scenarios``), built once."""
+        """The simulator of one chunk (in scenario ``world`` of ``env.scenarios``): the one flown last if
+        it is that chunk's, else one off the shelf (the one flown last goes onto it), else a new one."""
         key = (self.assets.key, cid) if self.pool is not None else cid
         base = self.config if world is None else self.worlds[world]
         if world is not None:
             key = (world, key)
-        if key not in self._sims:
+        if self._held is not None and self._held[0] == key:
+            return self._held[1]
+        if self._held is not None:
+            self._shelf.put(*self._held)
+            self._held = None
+        entry = self._shelf.take(key)
+        if entry is None:
             graph, uav = single_chunk_graph(self.assets.graph, cid)
             cap_l = graph.capacities_m3[0] * 1e3
             fleet = to_mapping(base.fleet)
@@ -155,8 +167,14 @@ class AerialPrintEnv(gym.Env):
             meshes = {c.id: c.mesh for c in self.assets.plan.chunks}
             sim = FleetSim(cfg, graph, {cid: self.assets.tracks[cid]}, meshes)
             paths = {cid: PathDistance(self.assets.toolpaths[cid], cfg.slicer.bead_width)}
-            self._sims[key] = (sim, paths, RewardTracker(sim, paths, cfg.env))
-        return self._sims[key]
+            entry = (sim, paths, RewardTracker(sim, paths, cfg.env))
+        self._held = (key, entry)
+        return entry
+
+    @property
+    def simulators_kept(self) -> int:
+        """How many chunk simulators this env holds: the one it flies and, on its own shelf, the idle."""
+        return (self._held is not None) + (len(self._shelf) if self._own_shelf else 0)
 
     def _draw_structure(self, rng: np.random.Generator) -> None:
         """Draw this episode's structure and take its assets from the pool (built when new); the
@@ -164,10 +182,15 @@ class AerialPrintEnv(gym.Env):
         self.structure = draw_structure(self.config, rng)
         self.assets = self.pool.get(self.structure)
         self.chunk_ids = [t.id for t in self.assets.graph.tasks]
-        for key in [k for k in self._sims if (k[1] if self.worlds else k)[0] not in self.pool]:
-            if self.sim is self._sims[key][0]:
+        def evicted(key: Any) -> bool:
+            return (key[1] if self.worlds else key)[0] not in self.pool
+
+        self._shelf.evict(evicted)
+        if self._held is not None and evicted(self._held[0]):
+            if self.sim is self._held[1][0]:
                 self.sim = None
-            self._sims.pop(key)[0].close()
+            self._held[1][0].close()
+            self._held = None
 
     def _start_row(self, cid: int, rng: np.random.Generator) -> int:
         """The track row where the episode starts (per ``env.start``)."""
@@ -338,8 +361,11 @@ class AerialPrintEnv(gym.Env):
         return self.sim.render(env.render_width, env.render_height)
 
     def close(self) -> None:
-        for sim, _, _ in self._sims.values():
-            sim.close()
+        if self._held is not None:
+            self._held[1][0].close()
+            self._held = None
+        if self._own_shelf:
+            self._shelf.close()
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None

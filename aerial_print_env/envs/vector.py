@@ -24,6 +24,11 @@ is the new episode's first, and ``info["final_obs"]`` / ``info["final_info"]`` (
 ``info["_final_obs"]``, ``info["_final_info"]``) hold the ended episode's last observation and
 info. Seeds: ``reset(seed=s)`` seeds sub-env i with ``s + i``; a list gives one seed per sub-env.
 ``render()`` renders sub-env ``render_env`` (default 0) with ``render_mode``.
+
+Memory: the sub-envs share one shelf of idle chunk simulators (:mod:`~aerial_print_env.envs.sim_shelf`),
+so the env holds, per chunk, only as many simulators as lanes ever flew it at once, not one per lane
+and chunk; ``idle_simulators`` caps the idle ones per chunk (default None: no cap, nothing rebuilt;
+1: about N + chunks simulators, each lane that finds none idle builds one) (``benchmarks/vector_memory.py``).
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ from .action_shaping import ActionShaping
 from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
 from .observation import ObservationMemory, lookahead_ticks, observations_of
 from .reward import REWARD_TERMS, step_rewards
+from .sim_shelf import SimShelf
 from .single import AerialPrintEnv
 
 _PRINT, _NONE = int(Phase.PRINT), int(Failure.NONE)
@@ -58,13 +64,16 @@ class AerialPrintVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25, "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 1, *, render_env: int = 0, env_spacing: float = 0.0,
-                 **kwargs: Any) -> None:
+                 idle_simulators: int | None = None, **kwargs: Any) -> None:
         self.envs: list[AerialPrintEnv] = []  # nothing for close() if the checks below refuse
+        self.shelf: SimShelf | None = None
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if not 0 <= render_env < num_envs:
             raise ValueError(f"render_env must index one of the {num_envs} sub-envs, got {render_env!r}")
-        kwargs = dict(kwargs)
+        # the sub-envs' idle chunk simulators, shared: at most ``idle_simulators`` per chunk (None: all)
+        self.shelf = SimShelf(idle_simulators)
+        kwargs = dict(kwargs, shelf=self.shelf)
         self.render_mode = kwargs.pop("render_mode", None)
         self.render_env = int(render_env)
         first = AerialPrintEnv(**kwargs, render_mode=self.render_mode if render_env == 0 else None)
@@ -253,3 +262,10 @@ class AerialPrintVectorEnv(VectorEnv):
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
             env.close()
+        if self.shelf is not None:
+            self.shelf.close()
+
+    @property
+    def simulators_kept(self) -> int:
+        """How many chunk simulators the env holds: one per lane flying and the idle on the shelf."""
+        return sum(env.simulators_kept for env in self.envs) + (len(self.shelf) if self.shelf is not None else 0)

@@ -659,8 +659,9 @@ def _search_count(ctx: _Context, solid: manifold3d.Manifold, k_target: int, star
                 break  # the paper's rule: every tree of the beam is feasible
         elif best_feasible is not None and (not beam or best_feasible[0].cost <= beam[0].cost):
             break
-        if not beam:
-            stop_reason = "no tree could be extended further"
+        if not beam:  # a round the time bound cut short may leave nothing to extend: name the bound then
+            stop_reason = (f"the opt-in time bound time_limit_s={config.time_limit_s:g}"
+                           if time.monotonic() > ctx.deadline else "no tree could be extended further")
             break
     if best_feasible is None:
         best = best_open

@@ -202,7 +202,7 @@ class BatchWorld:
         #: the last step's new beads of every lane (centre, chunk, lane, volume, ref; lane by lane), as
         #: each lane's deposition recorded them, or None (none, or a lane's own code reported beads)
         self.bead_block: tuple | None = None
-        self._screens: dict[int, tuple] = {}  # per lane simulator: its failure check's constants and scratch
+        self._screens: dict[int, tuple] = {}  # per lane: its simulator, its failure check's constants and scratch
 
     def _bad_count(self) -> int:
         a, b, c = self._warnings
@@ -522,7 +522,7 @@ class BatchWorld:
         """Whether lane ``i``'s due failure check finds nothing: ``s._failure_codes`` of its one UAV,
         which prints and is alive (the step's masks), so it is checked and no obstacle, straight
         through the compiled check with the lane's constants kept (the same inputs, the same code)."""
-        args = self._screens.get(id(s))
+        args = self._screens.get(i)
         if args is None or args[0] is not s:
             fc, shape = s.failure_config, s.shape
             consts = (shape.fixed, shape.fixed_radius, shape.arm_fraction, float(shape.arm_radius),
@@ -530,7 +530,7 @@ class BatchWorld:
                       math.cos(math.radians(fc.max_tilt_deg)), float(fc.ground_penetration), float(fc.ground_drop))
             scratch = (np.empty((1, len(shape.fixed) + len(shape.arm_fraction), 3)), np.zeros(1, dtype=np.int64),
                        np.full(1, -1, dtype=np.int64))
-            args = self._screens[id(s)] = (s, consts, scratch)
+            args = self._screens[i] = (s, consts, scratch)
         _, consts, (centres, code, other) = args
         grid, sl = s.grid, slice(i, i + 1)
         failure_kernel(st[sl, S_POS], rot[sl], st[sl, S_NOZZLE], _ONE_TRUE, _ONE_FALSE, nozzle_from_rows(rows[sl]),

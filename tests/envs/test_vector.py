@@ -45,12 +45,14 @@ def test_make_vec_gives_the_batched_env(kwargs) -> None:
     assert min(gaps) >= 100.0 - 1e-9
 
 
-def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, **env) -> tuple[float, float, int, float]:
+def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: dict | None = None,
+         idle: int | None = None, **env) -> tuple[float, float, int, float]:
     """Step the batched env and N single envs with the same seeds and actions (``env``: more env
     settings); the largest observation difference beyond the allowance, the largest difference of
     the float64 state and rewards, the number of episode ends, and the largest observation difference."""
     kw = kwargs(max_episode_s=0.6, start="segment", **env)
-    venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario, **kw)
+    venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario,
+                                idle_simulators=idle, **kw)
     singles = [AerialPrintEnv(scenario=scenario, **kw) for _ in range(N)]
     acts = np.random.default_rng(1).uniform(-0.3, 0.3, (steps, N, 6)).astype(np.float32)
     vo, _ = venv.reset(seed=SEED)
@@ -76,6 +78,9 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, **env)
                     state_diff = max(state_diff, float(np.abs(getattr(lane, name) - getattr(e.sim, name)).max()))
                 state_diff = max(state_diff, float(np.abs(lane.measured.nozzle - e.sim.measured.nozzle).max()))
             assert vi["chunk"][i] == info["chunk"] and vi["phase"][i] == info["phase"]
+            if seen is not None:  # which lanes flew each simulator, and how many the env holds
+                seen.setdefault(id(venv.envs[i].sim), set()).add(i)
+                seen["kept"] = max(seen.get("kept", 0), venv.simulators_kept)
             obs_excess = max(obs_excess, _excess(vo[i], o))
             obs_diff = max(obs_diff, float(np.abs(vo[i] - o).max()))
     return obs_excess, state_diff, ends, obs_diff
@@ -139,3 +144,17 @@ def test_seeds_actions_and_render(kwargs) -> None:
     assert img.shape == (64, 96, 3) and img.std() > 0
     assert venv.envs[0].render() is None  # only the chosen sub-env renders
 
+
+
+@pytest.mark.parametrize("idle", [None, 1])
+def test_lanes_share_idle_simulators_and_still_fly_the_single_env(kwargs, idle: int | None) -> None:
+    """A lane takes the idle simulator another lane shelved, and each sub-env is still the single env
+    bit for bit. Uncapped, no lane keeps a simulator per chunk of its own (at most lanes x chunks,
+    fewer as lanes share: tests/envs/test_sim_shelf.py); with one idle simulator per chunk, at most
+    lanes + chunks."""
+    seen: dict = {}
+    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 150, seen=seen, idle=idle)
+    chunks = len(AerialPrintEnv(**kwargs()).chunk_ids)
+    assert ends >= 2 * N and state_diff == 0.0 and obs_diff == 0.0
+    assert any(len(lanes) > 1 for key, lanes in seen.items() if key != "kept")
+    assert seen["kept"] <= (N * chunks if idle is None else N + chunks)

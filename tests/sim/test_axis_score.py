@@ -1,4 +1,6 @@
-"""The compiled tool-axis score reproduces the numpy formulation it replaced, to the bit."""
+"""The compiled tool-axis score reproduces the numpy formulation it replaced: the counts exactly, the
+angles to the last bit or two (numpy's SIMD math, chosen per processor, may round an ulp apart from
+the compiled loop's: bit for bit on one machine, 1 ulp apart on another)."""
 
 from __future__ import annotations
 
@@ -43,5 +45,6 @@ def test_the_compiled_score_equals_the_numpy_one(seed: int, n: int) -> None:
         printing = rng.random(n) < 0.8
         score_axis(printing, rows, rot, arm, EXTRUDING, TOOL_AXIS.start, *sums)
         numpy_score(printing, rows, rot, arm, *ref)
-        for fast, slow in zip(sums, ref):
-            np.testing.assert_array_equal(fast, slow)
+        np.testing.assert_array_equal(sums[1], ref[1])
+        for fast, slow in (sums[0], ref[0]), (sums[2], ref[2]):
+            np.testing.assert_allclose(fast, slow, rtol=4e-15, atol=0.0)
