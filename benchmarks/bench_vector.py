@@ -5,7 +5,11 @@ actions, episodes of ``--episode-s`` simulated seconds started at a random segme
 part of the timing, as in training), in the ``--scenario``. A batched step counts N env steps.
 Before timing, every (sub-)env is reset once on each chunk (``options={"chunk": c}``), so the
 timing holds no one-time building of a sub-env's simulator for a chunk (as in a long training run,
-where that cost is spent in the first episodes), then warmed up for a few steps.
+where that cost is spent in the first episodes), then warmed up for a few steps. The default window,
+12800 env steps, is one whole episode for each of 64 lanes (64 x 200 steps of 4 s at 50 Hz): every
+run, single or batched at any N, then meets the episodes' ends and resets at the same rate, one per
+200 env steps (a shorter window gives the large N fewer resets than the single env, and the batched
+run's few calls time a few hundred microseconds, so its fastest round is noisy).
 Timings per wall second and per CPU second of the process (``time.process_time``; less inflated
 on a shared machine); the ratio is to the single env's, per CPU second; ``us/step`` is CPU
 microseconds per env step, ``mj_step us/step`` the share of it that MuJoCo's ``mj_step`` of the
@@ -13,7 +17,7 @@ batched world takes alone (timed apart, on a copy of the world's data). All runs
 ``--repeats`` interleaved rounds and each keeps its fastest (as ``timeit`` does: the least
 disturbed by other work on the machine). Usage::
 
-    python benchmarks/bench_vector.py [--steps 3000] [--sizes 1 4 16 64] [--scenario disturbed] [--repeats 5]
+    python benchmarks/bench_vector.py [--steps 12800] [--sizes 1 4 16 64] [--scenario disturbed] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -82,7 +86,7 @@ def time_batched(args: argparse.Namespace, n: int) -> tuple[int, float, float, f
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=3000, help="env steps per run (a batched run: steps // N calls)")
+    ap.add_argument("--steps", type=int, default=12800, help="env steps per run (a batched run: steps // N calls)")
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64])
     ap.add_argument("--scenario", default="disturbed")
     ap.add_argument("--episode-s", type=float, default=4.0, help="simulated seconds per episode")
