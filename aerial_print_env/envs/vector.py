@@ -72,6 +72,10 @@ class AerialPrintVectorEnv(VectorEnv):
         if not 0 <= render_env < num_envs:
             raise ValueError(f"render_env must index one of the {num_envs} sub-envs, got {render_env!r}")
         # the sub-envs' idle chunk simulators, shared: at most ``idle_simulators`` per chunk (None: all)
+        whole = isinstance(idle_simulators, (int, np.integer)) and not isinstance(idle_simulators, bool)
+        if idle_simulators is not None and not (whole and idle_simulators >= 0):
+            raise ValueError(f"idle_simulators must be None (keep every idle simulator) or an integer >= 0,"
+                             f" got {idle_simulators!r}")
         self.shelf = SimShelf(idle_simulators)
         kwargs = dict(kwargs, shelf=self.shelf)
         self.render_mode = kwargs.pop("render_mode", None)

@@ -279,7 +279,9 @@ class FleetSim:
         self.nan_reason = ""
         self.step_force = StepForce(self.n)  # the force sensor's sum over a policy step's ticks
         self.extruded = np.zeros(self.n)
-        self.axis_sq[:], self.axis_count[:], self.axis_max[:] = 0.0, 0, 0.0
+        # fresh arrays, not zeroed in place: a batched world's lane views them as rows of its own,
+        # and a simulator another lane flew before must not clear that lane's row
+        self.axis_sq, self.axis_count, self.axis_max = np.zeros(self.n), np.zeros(self.n, np.int64), np.zeros(self.n)
         self._bad = self._bad_count()
         self._steps = 0
         for u, (cid, row) in (print_start or {}).items():

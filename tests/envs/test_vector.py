@@ -10,6 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
 from aerial_print_env.envs.single import AerialPrintEnv
+from aerial_print_env.envs.reward import tool_axis_metrics
 from aerial_print_env.envs.vector import AerialPrintVectorEnv
 
 N, SEED = 3, 10
@@ -50,11 +51,15 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: 
     """Step the batched env and N single envs with the same seeds and actions (``env``: more env
     settings); the largest observation difference beyond the allowance, the largest difference of
     the float64 state and rewards, the number of episode ends, and the largest observation difference."""
-    kw = kwargs(max_episode_s=0.6, start="segment", **env)
+    kw = kwargs(**{"max_episode_s": 0.6, "start": "segment", **env})
     venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario,
                                 idle_simulators=idle, **kw)
     singles = [AerialPrintEnv(scenario=scenario, **kw) for _ in range(N)]
     acts = np.random.default_rng(1).uniform(-0.3, 0.3, (steps, N, 6)).astype(np.float32)
+    axis_log: dict = {}  # each env's tool-axis sums at each episode end, read where it scores the episode
+    for kind, envs in (("lane", venv.envs), ("single", singles)):
+        for i, e in enumerate(envs):
+            e.metrics = _logging_metrics(e, axis_log.setdefault((kind, i), []))
     vo, _ = venv.reset(seed=SEED)
     so = [e.reset(seed=SEED + i)[0] for i, e in enumerate(singles)]
     np.testing.assert_array_equal(vo, np.stack(so))
@@ -77,13 +82,30 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: 
                 for name in ("pos", "vel", "nozzle", "omega"):
                     state_diff = max(state_diff, float(np.abs(getattr(lane, name) - getattr(e.sim, name)).max()))
                 state_diff = max(state_diff, float(np.abs(lane.measured.nozzle - e.sim.measured.nozzle).max()))
+                assert tool_axis_metrics(lane) == pytest.approx(tool_axis_metrics(e.sim), rel=1e-9, abs=1e-9), \
+                    f"step {t}, env {i}"
             assert vi["chunk"][i] == info["chunk"] and vi["phase"][i] == info["phase"]
             if seen is not None:  # which lanes flew each simulator, and how many the env holds
                 seen.setdefault(id(venv.envs[i].sim), set()).add(i)
                 seen["kept"] = max(seen.get("kept", 0), venv.simulators_kept)
             obs_excess = max(obs_excess, _excess(vo[i], o))
             obs_diff = max(obs_diff, float(np.abs(vo[i] - o).max()))
+    for i in range(N):  # the sums each lane's episodes ended with are the single env's
+        lane, single = axis_log["lane", i], axis_log["single", i]
+        same = all(a == pytest.approx(b, rel=1e-9, abs=1e-9) for a, b in zip(lane, single))
+        assert len(lane) == len(single) and same, f"env {i}: {lane} != {single}"
     return obs_excess, state_diff, ends, obs_diff
+
+
+def _logging_metrics(env: AerialPrintEnv, log: list):
+    """``env.metrics`` that also appends the episode's tool-axis sums to ``log`` (called as its episode ends)."""
+    metrics = env.metrics
+
+    def wrapped() -> dict:
+        log.append(tool_axis_metrics(env.sim))
+        return metrics()
+
+    return wrapped
 
 
 def _excess(a: np.ndarray, b: np.ndarray) -> float:
@@ -149,12 +171,20 @@ def test_seeds_actions_and_render(kwargs) -> None:
 @pytest.mark.parametrize("idle", [None, 1])
 def test_lanes_share_idle_simulators_and_still_fly_the_single_env(kwargs, idle: int | None) -> None:
     """A lane takes the idle simulator another lane shelved, and each sub-env is still the single env
-    bit for bit. Uncapped, no lane keeps a simulator per chunk of its own (at most lanes x chunks,
-    fewer as lanes share: tests/envs/test_sim_shelf.py); with one idle simulator per chunk, at most
-    lanes + chunks."""
+    bit for bit, its tool-axis sums too. Episodes of 1.5 s end at different steps (some at the end
+    of their print), so a lane takes a simulator whose former lane is mid-episode: its reset must
+    not touch that lane's rows of the world. Uncapped, no lane keeps a simulator per chunk of its
+    own (at most lanes x chunks, fewer as lanes share: tests/envs/test_sim_shelf.py); with one idle
+    simulator per chunk, at most lanes + chunks."""
     seen: dict = {}
-    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 150, seen=seen, idle=idle)
+    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 400, seen=seen, idle=idle, max_episode_s=1.5)
     chunks = len(AerialPrintEnv(**kwargs()).chunk_ids)
     assert ends >= 2 * N and state_diff == 0.0 and obs_diff == 0.0
     assert any(len(lanes) > 1 for key, lanes in seen.items() if key != "kept")
     assert seen["kept"] <= (N * chunks if idle is None else N + chunks)
+
+
+@pytest.mark.parametrize("idle", [-1, 1.5, "2", True])
+def test_a_bad_idle_simulators_is_refused_by_name(kwargs, idle) -> None:
+    with pytest.raises(ValueError, match=r"idle_simulators must be None .* got " + repr(idle).replace(".", r"\.")):
+        AerialPrintVectorEnv(2, idle_simulators=idle, **kwargs())
