@@ -294,9 +294,9 @@ class BatchWorld:
 
     def sync(self, i: int) -> None:
         """Give lane ``i``'s simulator the flown state of the last step (its state and measured state,
-        reference rows, and its MuJoCo mirror's ``qpos``/``qvel``, NaN where MuJoCo reset the world):
-        done for the lanes whose step runs their simulator's own code, and for the others on demand
-        (the end of an episode, rendering)."""
+        reference rows, the step's force-sensor sum, and its MuJoCo mirror's ``qpos``/``qvel``, NaN
+        where MuJoCo reset the world): done for the lanes whose step runs their simulator's own code,
+        and for the others on demand (the end of an episode, rendering)."""
         if self._synced[i] or self._last is None:
             return
         st, rot, mo, rows, bad = self._last
@@ -311,6 +311,8 @@ class BatchWorld:
             s.measured = Measured(mo[sl, M_POS], mo[sl, M_VEL], mo[sl, M_ROT].reshape(1, 3, 3), mo[sl, M_OMEGA],
                                   mo[sl, M_ARM], mo[sl, M_ARM_RATE], mo[sl, M_NOZZLE])
         s.last_rows = rows[sl]
+        s.step_force.sum[0], s.step_force.ticks[0] = self.step_force.sum[i], self.step_force.ticks[i]
+        s.data.xmat[self._lbody] = self.data.xmat[self._bbody[i]]  # the frames the force sensor's error turns in
         if self._gusty[i]:
             s.wind._velocity = self._wind[sl].copy()
         if bad:  # MuJoCo has reset the whole data: no lane's state is its own any more

@@ -73,6 +73,8 @@ class ForceSensorError:
         disabled, and 0 where no tick was summed (no reading yet)."""
         if not self.enabled:
             return exact
+        if not np.any(np.asarray(ticks) > 0):  # no reading yet: nothing drawn, so a peek moves no later reading
+            return np.zeros_like(exact)
         if key != self._key:
             self._key = key
             t = np.asarray(ticks)

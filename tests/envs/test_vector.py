@@ -84,6 +84,9 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: 
                 state_diff = max(state_diff, float(np.abs(lane.measured.nozzle - e.sim.measured.nozzle).max()))
                 assert tool_axis_metrics(lane) == pytest.approx(tool_axis_metrics(e.sim), rel=1e-9, abs=1e-9), \
                     f"step {t}, env {i}"
+                # the force sensor's reading of the step, the lane's simulator's own once synced
+                np.testing.assert_allclose(lane.external_acceleration(), e.sim.external_acceleration(),
+                                           rtol=1e-9, atol=1e-12, err_msg=f"step {t}, env {i}")
             assert vi["chunk"][i] == info["chunk"] and vi["phase"][i] == info["phase"]
             if seen is not None:  # which lanes flew each simulator, and how many the env holds
                 seen.setdefault(id(venv.envs[i].sim), set()).add(i)

@@ -95,6 +95,18 @@ def test_the_sensor_error_is_a_body_frame_bias_plus_white_noise_per_reading() ->
     np.testing.assert_array_equal(err.read(exact, rot, np.array([0, 4]), -1)[0], exact[0])  # no reading yet
 
 
+def test_a_reading_before_any_tick_draws_nothing() -> None:
+    """Peeking at the sensor before the episode's first step reads 0 and moves no later reading."""
+    from aerial_print_env.config.scenario import NoiseConfig
+    from aerial_print_env.sim.force_sensor import ForceSensorError
+
+    cfg = NoiseConfig(acceleration_std=0.02, acceleration_bias_std=0.01)
+    exact, rot = np.array([[0.02, -0.01, 0.0]]), np.eye(3)[None]
+    peeked, plain = (ForceSensorError(cfg, 1, np.random.default_rng(7)) for _ in range(2))
+    np.testing.assert_array_equal(peeked.read(exact, rot, np.array([0]), 0), 0.0)
+    np.testing.assert_array_equal(peeked.read(exact, rot, np.array([4]), 1), plain.read(exact, rot, np.array([4]), 1))
+
+
 def test_noisy_reads_the_force_with_error_and_leaves_the_other_draws_alone() -> None:
     """In ``noisy`` the field carries the sensor's error; the flight (the other noise draws) is the one
     of the same seed without it, bit for bit."""
