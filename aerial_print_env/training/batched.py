@@ -62,6 +62,8 @@ class BatchedVecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        if attr_name == "render_mode":  # the batched env's, for every slot: it renders its render_env
+            return [self.venv.render_mode for _ in self._get_indices(indices)]
         return [getattr(self.venv.envs[i], attr_name) for i in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
@@ -125,7 +127,11 @@ def _batched(kwargs: dict[str, Any], num_envs: int, env_id: str) -> BatchedVecEn
 
 
 def _worker(remote: Any, parent: Any, kwargs: dict[str, Any], num_envs: int, env_id: str) -> None:
-    """A worker process: one batched env, driven by ``(command, data)`` messages on ``remote``."""
+    """A worker process: one batched env, driven by ``(command, data)`` messages on ``remote``; it
+    ignores Ctrl-C, which the main process alone turns into a stop (``training/signals.py``)."""
+    from .signals import ignore_sigint
+
+    ignore_sigint()
     parent.close()
     env = None
     try:
@@ -180,6 +186,7 @@ class BatchedSubprocVecEnv(VecEnv):
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(start_method)
         self.remotes, self.processes = [], []
+        self._owed: set[int] = set()  # the workers whose reply to the last command is not read yet
         for kw in worker_kwargs(kwargs, self.procs):
             remote, work = ctx.Pipe()
             proc = ctx.Process(target=_worker, args=(work, remote, kw, self.lanes, env_id), daemon=True)
@@ -187,28 +194,34 @@ class BatchedSubprocVecEnv(VecEnv):
             work.close()
             self.remotes.append(remote)
             self.processes.append(proc)
+        self._owed = set(range(len(self.remotes)))  # each worker reports once its env is built
         self.closed = False
         try:
             self._gather()  # every worker built its env
-            self.remotes[0].send(("get_attr", ("observation_space", [0])))
-            obs_space = self._receive(self.remotes[0])[0]
-            self.remotes[0].send(("get_attr", ("action_space", [0])))
-            act_space = self._receive(self.remotes[0])[0]
+            self._send(0, ("get_attr", ("observation_space", [0])))
+            obs_space = self._receive(0)[0]
+            self._send(0, ("get_attr", ("action_space", [0])))
+            act_space = self._receive(0)[0]
         except BaseException:
             self.close()
             raise
         super().__init__(self.procs * self.lanes, obs_space, act_space)
         self.waiting = False
 
-    @staticmethod
-    def _receive(remote: Any) -> Any:
-        status, value = remote.recv()
+    def _send(self, p: int, message: tuple) -> None:
+        self.remotes[p].send(message)
+        self._owed.add(p)
+
+    def _receive(self, p: int) -> Any:
+        status, value = self.remotes[p].recv()
+        self._owed.discard(p)
         if status == "error":
             raise RuntimeError(f"a batched env worker failed: {value}")
         return value
 
     def _gather(self) -> list[Any]:
-        return [self._receive(r) for r in self.remotes]
+        """Every worker's reply, in order; on a worker's error the others' replies stay owed (``close``)."""
+        return [self._receive(p) for p in range(len(self.remotes))]
 
     def _split(self, indices: Any) -> dict[int, list[int]]:
         """Slot indices grouped by worker: worker -> its lane indices."""
@@ -221,7 +234,7 @@ class BatchedSubprocVecEnv(VecEnv):
         n = self.lanes
         for p, remote in enumerate(self.remotes):
             seeds = self._seeds[p * n:(p + 1) * n]
-            remote.send(("reset", None if all(s is None for s in seeds) else seeds))
+            self._send(p, ("reset", None if all(s is None for s in seeds) else seeds))
         obs = np.concatenate(self._gather())
         self._reset_seeds()
         return obs
@@ -231,8 +244,8 @@ class BatchedSubprocVecEnv(VecEnv):
         if len(actions) != self.num_envs:
             raise ValueError(f"actions must have one row per slot ({self.num_envs}), got {len(actions)}")
         n = self.lanes
-        for p, remote in enumerate(self.remotes):
-            remote.send(("step", actions[p * n:(p + 1) * n]))
+        for p in range(len(self.remotes)):
+            self._send(p, ("step", actions[p * n:(p + 1) * n]))
         self.waiting = True
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
@@ -242,11 +255,18 @@ class BatchedSubprocVecEnv(VecEnv):
         return np.concatenate(obs), np.concatenate(rewards), np.concatenate(dones), [i for part in infos for i in part]
 
     def close(self) -> None:
+        """Read the replies still owed (a step cut short by a worker's error or an interrupt), waiting
+        at most 30 s for each, then stop every worker (ended if it does not stop)."""
         if getattr(self, "closed", True):
             return
-        if getattr(self, "waiting", False):
-            for remote in self.remotes:
-                remote.recv()
+        for p in sorted(self._owed):
+            try:
+                if self.remotes[p].poll(30):
+                    self.remotes[p].recv()
+            except (BrokenPipeError, EOFError, OSError):
+                pass
+        self._owed.clear()
+        self.waiting = False
         for remote in self.remotes:
             try:
                 remote.send(("close", None))
@@ -258,11 +278,26 @@ class BatchedSubprocVecEnv(VecEnv):
                 proc.terminate()
         self.closed = True
 
+    def terminate(self) -> None:
+        """End the workers at once, owed replies unread (after an interrupt)."""
+        for proc in self.processes:
+            proc.terminate()
+        for proc in self.processes:
+            proc.join(timeout=5)
+        self._owed.clear()
+        self.closed = True
+
     def _per_worker(self, cmd: str, make: Any, indices: Any) -> list[Any]:
-        groups = self._split(indices)
+        """One command per worker for its lanes among ``indices``; the results in the order of ``indices``."""
+        slots = list(self._get_indices(indices))
+        groups = self._split(slots)
         for p, lanes in groups.items():
-            self.remotes[p].send((cmd, make(lanes)))
-        return [x for p in groups for x in self._receive(self.remotes[p])]
+            self._send(p, (cmd, make(lanes)))
+        by_slot: dict[int, list[Any]] = {}
+        for p, lanes in groups.items():
+            for lane, value in zip(lanes, self._receive(p)):
+                by_slot.setdefault(p * self.lanes + lane, []).append(value)
+        return [by_slot[k].pop(0) for k in slots]
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
         return self._per_worker("get_attr", lambda lanes: (attr_name, lanes), indices)
@@ -270,9 +305,9 @@ class BatchedSubprocVecEnv(VecEnv):
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
         groups = self._split(indices)
         for p, lanes in groups.items():
-            self.remotes[p].send(("set_attr", (attr_name, value, lanes)))
+            self._send(p, ("set_attr", (attr_name, value, lanes)))
         for p in groups:
-            self._receive(self.remotes[p])
+            self._receive(p)
 
     def env_method(self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any) -> list[Any]:
         return self._per_worker("env_method", lambda lanes: (method_name, args, kwargs, lanes), indices)
@@ -282,8 +317,8 @@ class BatchedSubprocVecEnv(VecEnv):
 
     def render(self, mode: str | None = None) -> np.ndarray | None:
         """Worker 0's batched env's frame (its ``render_env``)."""
-        self.remotes[0].send(("render", None))
-        return self._receive(self.remotes[0])
+        self._send(0, ("render", None))
+        return self._receive(0)
 
 
 def make_batched_vec_env(kwargs: dict[str, Any], num_envs: int, seed: int, env_id: str = "AerialPrint-v0",

@@ -105,6 +105,20 @@ def make_vec_env(factory: EnvFactory, n_envs: int, seed: int, subproc: bool) -> 
     return venv
 
 
+def _pass_through(venv: Any) -> Any:
+    """``venv`` under one VecEnv wrapper that changes nothing (its episodes are monitored already)."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class PassThrough(VecEnvWrapper):
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_wait(self) -> Any:
+            return self.venv.step_wait()
+
+    return PassThrough(venv)
+
+
 def _build_model(cfg: TrainConfig, venv: Any) -> Any:
     import torch
     from stable_baselines3 import PPO, SAC
@@ -236,6 +250,8 @@ def train(
         else:
             venv = make_vec_env(factory, cfg.n_envs, cfg.seed, subproc=cfg.vec_env == "subproc")
         eval_venv = make_vec_env(factory, 1, cfg.eval_seed, subproc=False) if cfg.eval_freq > 0 else None
+        if cfg.batched and eval_venv is not None:  # as deep as the training env's chain (its VecMonitor):
+            eval_venv = _pass_through(eval_venv)  # SB3 walks both, level by level, to sync the statistics
     norm = cfg.normalize_obs or cfg.normalize_reward
     if norm:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,
@@ -244,6 +260,18 @@ def train(
             eval_venv = VecNormalize(eval_venv, norm_obs=cfg.normalize_obs, norm_reward=False,
                                      clip_obs=cfg.clip_obs, training=False)
 
+    try:
+        return _train_on(cfg, run, venv, eval_venv, norm, env_factory, progress, use_tb, entered)
+    except BaseException:  # a failure before the run ends: no worker process is left behind
+        for env in (venv, eval_venv):
+            if env is not None:
+                close_vec_env(env, force=True)
+        raise
+
+
+def _train_on(cfg: TrainConfig, run: Path, venv: Any, eval_venv: Any, norm: bool, env_factory: EnvFactory | None,
+              progress: bool, use_tb: bool, entered: float) -> TrainResult:
+    """The run itself on its built envs (:func:`train`); closes them at the end."""
     model = _build_model(cfg, venv)
     model.set_logger(_split_logger(run, use_tb))
     n_envs = venv.num_envs
@@ -310,9 +338,14 @@ def close_vec_env(venv: Any, force: bool) -> None:
     """
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    from .batched import BatchedSubprocVecEnv
+
     inner = venv
-    while not isinstance(inner, SubprocVecEnv) and hasattr(inner, "venv"):
+    while not isinstance(inner, (SubprocVecEnv, BatchedSubprocVecEnv)) and hasattr(inner, "venv"):
         inner = inner.venv
+    if force and isinstance(inner, BatchedSubprocVecEnv):
+        inner.terminate()
+        return
     if force and isinstance(inner, SubprocVecEnv):
         for proc in inner.processes:
             proc.terminate()

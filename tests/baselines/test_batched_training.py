@@ -148,3 +148,54 @@ def test_batched_workers_each_fly_one_scenario_of_the_mix(kwargs) -> None:
     with pytest.raises(ConfigError, match="batched_procs.*multiple of the 2 scenarios"):
         worker_kwargs(mix, 3)
     assert worker_kwargs(kwargs, 2) == [kwargs, kwargs]
+
+
+def test_batched_training_with_periodic_evaluation_and_normalisation(tmp_path, kwargs) -> None:
+    """SB3 syncs the normalisation statistics by walking both envs' wrapper chains level by level: the
+    evaluation env mirrors the batched training env's (VecNormalize over VecMonitor)."""
+    from aerial_print_env.training.config import load_train_config
+    from aerial_print_env.training.train import _GymMaker, train
+
+    cfg = load_train_config(None, {"scenario": "", "batched": 2, "total_timesteps": 128, "eval_freq": 32,
+                                   "n_eval_episodes": 1, "checkpoint_freq": 0, "tensorboard": False,
+                                   "normalize_obs": True, "normalize_reward": True,
+                                   "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1}, "net_arch": [8]})
+    result = train(cfg, tmp_path / "run", env_factory=_GymMaker("AerialPrint-v0", kwargs), progress=False)
+    assert result.timesteps >= 128 and result.last_eval_mean_reward is not None
+
+
+def test_worker_replies_come_back_in_the_order_of_the_indices(kwargs) -> None:
+    venv = make_batched_vec_env(kwargs, 2, seed=7, procs=2)
+    try:
+        venv.reset()
+        assert venv.get_attr("np_random_seed", indices=[2, 0, 3]) == [9, 7, 10]
+        assert venv.get_attr("np_random_seed", indices=[1, 1]) == [8, 8]
+    finally:
+        venv.close()
+
+
+def test_close_after_a_worker_failed_mid_step_returns(kwargs) -> None:
+    """A worker's error leaves the other workers' replies unread; close reads them and stops every worker."""
+    import threading
+
+    venv = make_batched_vec_env(kwargs, 2, seed=7, procs=2)
+    inner = venv.venv
+    venv.reset()
+    actions = np.zeros((4, 6), np.float32)
+    actions[2] = np.nan  # worker 1 refuses a NaN action
+    with pytest.raises(RuntimeError, match="worker failed"):
+        venv.step(actions)
+    closer = threading.Thread(target=venv.close, daemon=True)
+    closer.start()
+    closer.join(timeout=60)
+    assert not closer.is_alive() and inner.closed
+    assert not any(p.is_alive() for p in inner.processes)
+
+
+def test_a_render_mode_builds_the_adapter(kwargs) -> None:
+    """Only the batched env's render_env renders; SB3 sees one render mode for every slot."""
+    venv = make_batched_vec_env({**kwargs, "render_mode": "rgb_array"}, 2, seed=0)
+    try:
+        assert venv.render_mode == "rgb_array"
+    finally:
+        venv.close()
