@@ -19,6 +19,7 @@ import hashlib
 import json
 import os
 import pickle
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,7 +30,7 @@ from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
 from ..planning.taskgraph import TaskGraph
 from ..sim.metrics import PathDistance
-from ..sim.track_store import TrackStore
+from ..sim.track_store import TRACK_VERSION, TrackStore
 from ..sim.world import rates
 from ..slicing.toolpath import Toolpath
 
@@ -108,7 +109,7 @@ def content_key(parts: dict) -> str:
 def assets_key(config: Config, plan: ChunkPlan | None) -> str:
     """The content hash of what the assets depend on."""
     return content_key({
-        "version": CACHE_VERSION,
+        "version": (CACHE_VERSION, TRACK_VERSION),  # a pickled TrackStore holds its tracks' keys
         "plan": plan_digest(plan) if plan is not None else None,
         "mesh": None if plan is not None else (_mesh_digest(config), config.mesh_units, to_mapping(config.search),
                                                *_mesh_changes_key(config)),
@@ -126,13 +127,9 @@ def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
                                     sort_keys=True).encode()).hexdigest()[:24]
     path = cache_dir(config) / f"plan-{key}.pkl"
     if use_cache and path.is_file():
-        try:
-            with path.open("rb") as fh:
-                plan = pickle.load(fh)
-            if isinstance(plan, ChunkPlan):
-                return plan
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
-            pass  # rebuilt below
+        plan = read_cached(path)
+        if isinstance(plan, ChunkPlan):
+            return plan  # else rebuilt below
     mesh = builtin_mesh(config.mesh) if config.mesh in BUILTINS else load_mesh(
         config.mesh, config.mesh_units, repair=config.mesh_repair, max_hole_share=config.mesh_repair_max_hole,
         base_cut=config.mesh_base_cut)
@@ -140,6 +137,30 @@ def _make_plan(config: Config, use_cache: bool) -> ChunkPlan:
     if use_cache:
         _write(path, plan)
     return plan
+
+
+def read_cached(path: Path) -> object | None:
+    """A cache file's pickled object, or None when it is missing, unreadable or broken (truncated,
+    corrupt, or written by other code): a broken cache is rebuilt, never an error. Touched when read,
+    so that pruning keeps it (a cache that cannot be touched only loses that)."""
+    try:
+        with path.open("rb") as fh:
+            obj = pickle.load(fh)
+    except Exception:
+        return None
+    try:
+        os.utime(path)
+    except OSError:  # read-only, or pruned by another process meanwhile: never recreated empty
+        pass
+    return obj
+
+
+def rehome_tracks(assets: WorldAssets, config: Config) -> WorldAssets:
+    """Loaded assets read and write their tracks under this config's cache folder, not the folder
+    of the process that built them (a cache moved, or mounted elsewhere on another machine)."""
+    if assets.tracks.folder is not None:
+        assets.tracks.folder = cache_dir(config) / "tracks"
+    return assets
 
 
 def _write(path: Path, obj: object) -> None:
@@ -172,15 +193,10 @@ def build_assets(config: Config, plan: ChunkPlan | None = None, toolpaths: dict[
         return _MEMORY[key]
     path = cache_dir(config) / f"assets-{key}.pkl"
     if use_cache and path.is_file():
-        try:
-            with path.open("rb") as fh:
-                assets = pickle.load(fh)
-            if isinstance(assets, WorldAssets) and assets.key == key:
-                _MEMORY[key] = assets
-                path.touch()
-                return assets
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
-            pass  # a stale or broken cache file is rebuilt below
+        assets = read_cached(path)
+        if isinstance(assets, WorldAssets) and assets.key == key:  # else a stale or broken file: rebuilt below
+            _MEMORY[key] = rehome_tracks(assets, config)
+            return assets
     from ..planning import build_task_graph
     from ..slicing.plan_slicer import slice_chunks
 
@@ -202,12 +218,20 @@ def build_assets(config: Config, plan: ChunkPlan | None = None, toolpaths: dict[
     return assets
 
 
+STALE_TMP_S = 3600.0  #: a write's temporary file older than this was left by an interrupted writer
+
+
 def _prune(folder: Path, keep: int = CACHE_KEEP) -> None:
-    """Delete all but the ``keep`` most recently used asset files."""
+    """Delete all but the ``keep`` most recently used asset files, and the temporary files of writes
+    interrupted over an hour ago (a writer's own is renamed within seconds)."""
     try:
         files = sorted(folder.glob("assets-*.pkl"), key=lambda f: f.stat().st_mtime, reverse=True)
         for f in files[keep:]:
             f.unlink(missing_ok=True)
+        now = time.time()
+        for f in folder.glob("assets-*.pkl.*.tmp"):
+            if now - f.stat().st_mtime > STALE_TMP_S:
+                f.unlink(missing_ok=True)
     except OSError:
         pass
 

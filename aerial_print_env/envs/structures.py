@@ -17,7 +17,6 @@ an episode prints are built (:class:`~aerial_print_env.sim.track_store.TrackStor
 from __future__ import annotations
 
 import hashlib
-import pickle
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -30,9 +29,9 @@ from ..config import Config, ConfigError
 from ..config.env import FAMILY_PREFIX
 from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
-from ..sim.track_store import TrackStore
+from ..sim.track_store import TRACK_VERSION, TrackStore
 from ..sim.world import rates
-from .assets import (CACHE_VERSION, WorldAssets, _prune, _write, cache_dir, content_key,
+from .assets import (CACHE_VERSION, WorldAssets, _prune, _write, cache_dir, content_key, read_cached, rehome_tracks,
                      pipeline_settings)
 
 __all__ = ["DISK_KEEP", "MESH_SUFFIXES", "Structure", "StructurePool", "check_structures", "draw_structure",
@@ -116,7 +115,7 @@ def structure_key(mesh: trimesh.Trimesh, config: Config) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(np.round(np.asarray(mesh.vertices, float), 9)).tobytes())
     h.update(np.ascontiguousarray(np.asarray(mesh.faces, np.int64)).tobytes())
-    return content_key({"version": (CACHE_VERSION, STRUCTURE_VERSION), "mesh": h.hexdigest(),
+    return content_key({"version": (CACHE_VERSION, STRUCTURE_VERSION, TRACK_VERSION), "mesh": h.hexdigest(),
                         "search": to_mapping(config.search), **pipeline_settings(config)})
 
 
@@ -201,14 +200,10 @@ class StructurePool:
         path = self._path(key)
         if not (self.use_disk and path.is_file()):
             return None
-        try:
-            with path.open("rb") as fh:
-                assets = pickle.load(fh)
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
-            return None  # a stale or broken file is rebuilt
+        assets = read_cached(path)
         if not (isinstance(assets, WorldAssets) and assets.key == key):
-            return None
-        path.touch()
+            return None  # a stale or broken file is rebuilt
+        rehome_tracks(assets, self.config)
         self._saved[key] = len(assets.tracks)
         self.loads += 1
         return assets

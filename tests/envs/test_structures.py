@@ -155,3 +155,72 @@ def test_only_the_drawn_chunks_tracks_are_built(tmp_path) -> None:
         seen.add(info["chunk"])
         assert env.assets.tracks.built == len(seen) and env.pool.builds == 1  # each chunk's once
     assert len(seen) > 1
+
+
+def _cached_file(tmp_path):
+    files = list((tmp_path / "structures").glob("assets-*.pkl"))
+    assert len(files) == 1
+    return files[0]
+
+
+@pytest.mark.parametrize("damage", ["flip", "truncate", "foreign"])
+def test_a_broken_cache_file_is_rebuilt(tmp_path, damage: str) -> None:
+    """A corrupt, truncated or foreign file in the structure cache costs a rebuild, never an error."""
+    import pickle
+
+    env = make(tmp_path)
+    obs0, _ = env.reset(seed=3)
+    path = _cached_file(tmp_path)
+    data = bytearray(path.read_bytes())
+    if damage == "flip":
+        for k in range(16, len(data), max(1, len(data) // 50)):
+            data[k] ^= 0xA5
+    elif damage == "truncate":
+        data = data[: len(data) // 3]
+    else:
+        data = bytearray(pickle.dumps({"not": "assets"}))
+    path.write_bytes(bytes(data))
+    fresh = make(tmp_path)
+    obs, _ = fresh.reset(seed=3)
+    assert fresh.pool.builds == 1 and np.array_equal(obs, obs0)
+
+
+def test_a_read_only_cache_only_costs_time(tmp_path, monkeypatch) -> None:
+    import os
+    import pathlib
+
+    env = make(tmp_path)
+    env.reset(seed=3)
+    _cached_file(tmp_path)
+
+    def refused(*args, **kwargs):
+        raise PermissionError(13, "Permission denied (a read-only cache)")
+
+    with monkeypatch.context() as m:  # as a read-only file (root ignores file modes, so the calls are refused)
+        m.setattr(os, "utime", refused)
+        m.setattr(pathlib.Path, "touch", refused)
+        fresh = make(tmp_path)
+        fresh.reset(seed=3)
+    assert fresh.pool.loads == 1
+
+
+def test_loaded_assets_use_their_own_cache_folder(tmp_path) -> None:
+    """A cache copied elsewhere reads and writes its tracks there, not in the builder's folder."""
+    import shutil
+
+    make(tmp_path / "a").reset(seed=3)
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    moved = make(tmp_path / "b")
+    moved.reset(seed=3)
+    assert moved.pool.loads == 1
+    assert moved.assets.tracks.folder == (tmp_path / "b" / "tracks")
+
+
+def test_the_key_covers_the_track_version(tmp_path, monkeypatch) -> None:
+    from aerial_print_env.envs import structures
+
+    cfg = load_config(None, {**LIGHT, "env": {"structures": ["family:wall"]}})
+    mesh = structures.structure_mesh(draw_structure(cfg, np.random.default_rng(0)), cfg)
+    before = structures.structure_key(mesh, cfg)
+    monkeypatch.setattr(structures, "TRACK_VERSION", structures.TRACK_VERSION + 1)
+    assert structures.structure_key(mesh, cfg) != before
