@@ -4,7 +4,8 @@
     python baselines/summary_table.py out/evaluate/results.json --out table.md
 
 Prints one Markdown table over every scenario and controller of the file (mean ± std over its
-seeds for the RMS deviation, the means of the other figures) with the RMS change against ``se3``;
+seeds for the RMS deviation, the means of the other figures) with the RMS change against ``se3``
+over the seeds both hold;
 ``--out`` also writes it to a file.
 """
 
@@ -24,16 +25,47 @@ COLUMNS = (  # key, header, digits, with spread
     ("coverage", "coverage", 3, False),
     ("extrusion_error", "extrusion error", 3, False),
     ("unsupported", "unsupported", 3, False),
-    ("crashes", "crashes", 0, False),
+    ("crashes", "crashes", 1, False),
 )
 NAMES = {"se3": "SE(3)", "se3_integral": "SE(3) + integral", "se3_dob": "SE(3) + nozzle DOB",
          "se3_fob": "SE(3) + nozzle DOB + force", "residual": "residual PPO"}
 
 
+def _mean_rms(cell: dict, seeds: set[int]) -> float:
+    """The cell's mean RMS over ``seeds`` (NaN episodes left out), NaN when none is left."""
+    values = [ep["rms_mm"] for ep in cell["episodes"] if ep["seed"] in seeds and ep.get("rms_mm") is not None
+              and math.isfinite(ep["rms_mm"])]
+    return sum(values) / len(values) if values else math.nan
+
+
+def _change(cell: dict, ref: dict | None) -> str:
+    """The cell's RMS change against the reference cell, over the seeds both hold with a finite RMS."""
+    if ref is None or cell is ref:
+        return "—"
+
+    def finite(c: dict) -> set[int]:
+        return {ep["seed"] for ep in c["episodes"] if ep.get("rms_mm") is not None and math.isfinite(ep["rms_mm"])}
+
+    both = finite(cell) & finite(ref)
+    r0, r1 = _mean_rms(ref, both), _mean_rms(cell, both)
+    if not both or not math.isfinite(r0) or r0 == 0:
+        return "n/a"
+    return f"{100 * (r1 - r0) / r0:+.1f} %"
+
+
+def _seed_text(seeds: list[int]) -> str:
+    """``1000–1009 (10)`` for a run of seeds, else the list."""
+    if not seeds:
+        return "none"
+    if seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}–{seeds[-1]} ({len(seeds)})"
+    return f"{', '.join(map(str, seeds))} ({len(seeds)})"
+
+
 def table(data: dict) -> str:
     """The Markdown table of a results.json document."""
     cells = data["results"]
-    ref = {c["scenario"]: c["summary"]["rms_mm"]["mean"] for c in cells if c["controller"] == "se3"}
+    ref = {c["scenario"]: c for c in cells if c["controller"] == "se3"}
     head = ["scenario", "controller", *[h for _, h, _, _ in COLUMNS], "RMS vs SE(3)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---", "---"] + ["---:"] * (len(head) - 2)) + "|"]
     for c in cells:
@@ -44,16 +76,16 @@ def table(data: dict) -> str:
             if mean is None or (isinstance(mean, float) and not math.isfinite(mean)):
                 row.append("n/a")
                 continue
-            text = f"{mean:.{digits}f}"
-            if spread:
-                text += f" ± {s[key]['std']:.{digits}f}"
+            text = f"{mean:.{digits}f}" if key != "crashes" or mean != int(mean) else f"{int(mean)}"
+            std = s[key].get("std")
+            if spread and std is not None and math.isfinite(std):
+                text += f" ± {std:.{digits}f}"
             row.append(text)
-        r0 = ref.get(c["scenario"])
-        row.append("—" if c["controller"] == "se3" or not r0 else f"{100 * (s['rms_mm']['mean'] - r0) / r0:+.1f} %")
+        row.append(_change(c, ref.get(c["scenario"])))
         lines.append("| " + " | ".join(row) + " |")
     seeds = sorted({s for c in cells for s in c["seeds"]})
     lines.append("")
-    lines.append(f"Seeds {seeds[0]}–{seeds[-1]} ({len(seeds)}); `{data['meta'].get('command', '')}`.")
+    lines.append(f"Seeds {_seed_text(seeds)}; `{data['meta'].get('command', '')}`.")
     return "\n".join(lines) + "\n"
 
 

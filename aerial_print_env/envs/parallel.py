@@ -217,7 +217,7 @@ class AerialPrintParallelEnv(ParallelEnv):
                                            None if self.memory is None else self.memory.force)
             acc = applied[:, ACTION_ACC] * env.residual_acceleration
             pos = applied[:, ACTION_POS] * env.residual_position
-        printing = self.sim.mission.phase == _PRINT if self.memory is not None else None
+        printing = self.sim.mission.phase == _PRINT
         info = self.sim.step(acc, pos)
         if self.memory is not None:
             self.memory.update(self.sim, applied)
@@ -225,6 +225,9 @@ class AerialPrintParallelEnv(ParallelEnv):
         failed = np.zeros(self.sim.n, bool)
         failed[info["failed"]] = True
         rate = self.shaping.rate_term(taken) if taken is not None else None
+        starts = ~printing & (self.sim.mission.phase == _PRINT)
+        if starts.any():  # a print starts from a clear residual filter and last action, as a single-env episode
+            self.shaping.reset(starts)
         reward, mean_dev, reward_terms = self.rewards_of.step(info["beads"], failed, rate)
         term_keys = ["reward_" + k for k in reward_terms]
         term_rows = list(zip(*[v.tolist() for v in reward_terms.values()]))  # per UAV, the terms' values

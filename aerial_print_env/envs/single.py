@@ -93,6 +93,51 @@ def single_chunk_graph(graph: TaskGraph, cid: int) -> tuple[TaskGraph, int]:
     return sub, slot.uav
 
 
+#: the options ``reset`` takes: the chunk (an id of the plan), the scenario (of ``env.scenarios``),
+#: the start row of the chunk's track
+RESET_OPTIONS = ("chunk", "scenario", "row")
+
+
+def _checked_options(options: dict | None, scenarios: bool) -> dict:
+    """``reset``'s options, refused by name when unknown or of the wrong kind."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    if unknown:
+        raise ValueError(f"unknown reset option {unknown[0]!r} (known: {', '.join(RESET_OPTIONS)})")
+    for key in ("chunk", "row"):
+        v = options.get(key)
+        if key in options and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
+            raise TypeError(f"reset option {key} must be an integer, got {v!r}")
+    if "scenario" in options and not scenarios:
+        raise ValueError(f"reset option scenario={options['scenario']!r} needs env.scenarios (a world drawn"
+                         " per episode); this env flies one scenario")
+    return options
+
+
+def _sets_control_mode(kwargs: dict) -> bool:
+    """Whether the env's keywords name ``env.control_mode`` anywhere: as a keyword, in ``env=`` or
+    ``overrides``, or in the ``config`` (a Config always holds one; a mapping or YAML file where it sets it)."""
+    from collections.abc import Mapping
+    from pathlib import Path
+
+    def names(m: Any) -> bool:
+        return isinstance(m, Mapping) and isinstance(m.get("env"), Mapping) and "control_mode" in m["env"]
+
+    if "control_mode" in kwargs or (isinstance(kwargs.get("env"), Mapping) and "control_mode" in kwargs["env"]):
+        return True
+    base = kwargs.get("config")
+    if names(kwargs.get("overrides")) or isinstance(base, Config) or names(base):
+        return True
+    if isinstance(base, (str, Path)) and Path(base).expanduser().is_file():
+        import yaml
+
+        try:
+            return names(yaml.safe_load(Path(base).expanduser().read_text()))
+        except (OSError, yaml.YAMLError):
+            return False  # the config loader reports the file's problem
+    return False
+
+
 class AerialPrintEnv(gym.Env):
     """One UAV printing one chunk; the agent's action is a residual on its SE(3) controller."""
 
@@ -100,9 +145,8 @@ class AerialPrintEnv(gym.Env):
 
     def __init__(self, **kwargs: Any) -> None:
         kwargs = dict(kwargs)
-        if not any(k in kwargs for k in ("control_mode",)) and "env" not in kwargs:
-            kwargs.setdefault("overrides", {})
-            kwargs["overrides"] = merge({"env": {"control_mode": "residual"}}, kwargs["overrides"] or {})
+        if not _sets_control_mode(kwargs):  # this env's default: the agent's action is a residual
+            kwargs["overrides"] = merge({"env": {"control_mode": "residual"}}, kwargs.get("overrides") or {})
         cfg, extra = common.resolve_config(kwargs, ENV_KEYWORDS)
         self.render_mode = extra.get("render_mode")
         if self.render_mode not in (None, *self.metadata["render_modes"]):
@@ -140,6 +184,7 @@ class AerialPrintEnv(gym.Env):
         self._shelf: SimShelf = SimShelf() if self._own_shelf else extra["shelf"]
         self._held: tuple[Any, tuple[FleetSim, dict[int, PathDistance], RewardTracker]] | None = None
         self.sim: FleetSim | None = None
+        self._ended = False  # the episode has ended: step() refuses until reset()
         self.dt = 1.0 / cfg.env.policy_rate_hz
         self.memory = ObservationMemory(1, cfg.env, self.dt, cfg.flight.kx)
         self.shaping = ActionShaping(1, cfg.env, self.dt)  # the residual's low-pass, the action-rate term
@@ -212,7 +257,7 @@ class AerialPrintEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         rng = self.np_random
-        options = options or {}
+        options = _checked_options(options, bool(self.worlds))
         if self.pool is not None:
             self._draw_structure(rng)
         world = None
@@ -229,7 +274,10 @@ class AerialPrintEnv(gym.Env):
             raise ValueError(f"chunk {cid} is not a chunk of the plan (ids: {self.chunk_ids})")
         sim, paths, tracker = self._sim_for(cid, world)
         self.sim, self.paths, self.tracker, self.cid = sim, paths, tracker, cid
-        row = int(options.get("row", self._start_row(cid, rng)))
+        rows = len(self.assets.tracks[cid].rows)
+        row = int(options["row"]) if "row" in options else self._start_row(cid, rng)
+        if not 0 <= row < rows:
+            raise ValueError(f"reset option row={row} is outside chunk {cid}'s track (rows 0 to {rows - 1})")
         tp = self.assets.toolpaths[cid]
         seg = int(self.assets.tracks[cid].rows[row, SEGMENT])
         before = {c: self.assets.toolpaths[c] for c in self._below(cid)}
@@ -242,6 +290,7 @@ class AerialPrintEnv(gym.Env):
         self._s0 = max(float(sim.reference_rows()[0, PATH_S]), 0.0)
         self.memory.reset()
         self.shaping.reset()
+        self._ended = False
         if self.pool is not None:
             self.pool.save(self.assets)  # with the track just built, if it was
         return self._obs(), self._info()
@@ -279,6 +328,8 @@ class AerialPrintEnv(gym.Env):
         """The validated action (1, 6) the step applies (None in classical mode: ignored)."""
         if self.sim is None:
             raise RuntimeError("step() called before reset()")
+        if self._ended:
+            raise RuntimeError("step() called after the episode ended (terminated or truncated); call reset()")
         env = self.config.env
         return check_action(action, env, "the agent")[None, :] if env.control_mode == "residual" else None
 
@@ -294,6 +345,7 @@ class AerialPrintEnv(gym.Env):
         sim = self.sim
         terminated = bool(failed[0] or sim.nan_reason or sim.mission.phase[0] != Phase.PRINT)
         truncated = bool(not terminated and sim.time - self._t0 >= self.time_limit - 1e-9)
+        self._ended = terminated or truncated
         info = self.step_info(float(dev[0]), {name: float(value[0]) for name, value in terms.items()},
                               terminated or truncated)
         if self.render_mode == "human":
@@ -341,7 +393,7 @@ class AerialPrintEnv(gym.Env):
             out = {k: 0.0 for k in METRIC_KEYS_OF_PRINT}
             out.update({within_key(mm): 0.0 for mm in env.within_mm})
             out["beads"] = int(mine.sum())
-        out["crashes"] = int(sim.failure[0] != Failure.NONE)
+        out["crashes"] = int(sim.failure[0] != Failure.NONE or bool(sim.nan_reason))  # a NaN state ends it as a crash
         out["sim_time_s"] = float(sim.time - self._t0)
         return out
 

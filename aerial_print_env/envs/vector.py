@@ -135,12 +135,22 @@ class AerialPrintVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict]:
         """Reset every sub-env (seeds ``seed + i``, or one per sub-env from a list)."""
-        if seed is None or isinstance(seed, (int, np.integer)):
+        def whole(x: Any) -> bool:
+            return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+        if seed is None or whole(seed):
             seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
         else:
-            seeds = list(seed)
+            try:
+                seeds = list(seed)
+            except TypeError:
+                raise TypeError(f"seed must be None, an integer or one seed per sub-env, got {seed!r}") from None
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset needs one seed per sub-env ({self.num_envs}), got {len(seeds)}")
+            bad = [x for x in seeds if x is not None and not whole(x)]
+            if bad:
+                raise TypeError(f"each sub-env's seed must be None or an integer, got {bad[0]!r}")
+            seeds = [None if x is None else int(x) for x in seeds]
         obs, infos = [], {}
         for i, (env, s) in enumerate(zip(self.envs, seeds)):
             o, info = env.reset(seed=s, options=options)

@@ -116,7 +116,7 @@ def zero_actor(action_space: Any) -> Actor:
     return lambda obs: zero
 
 
-def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None) -> Actor:
+def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None, observation_space: Any = None) -> Actor:
     """The action function of a controller for an env with ``action_space`` (and ``env_cfg``, its
     ``EnvConfig``, which the observer reads its observation layout from)."""
     if spec.observer:
@@ -131,5 +131,12 @@ def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None) -> 
     if tuple(policy.action_space.shape) != tuple(action_space.shape):
         raise ValueError(
             f"policy {spec.policy!r} acts in shape {policy.action_space.shape}, the env expects {action_space.shape}"
+        )
+    if observation_space is not None and tuple(policy.observation_space.shape) != tuple(observation_space.shape):
+        from .policy import scales_path
+
+        raise ValueError(
+            f"policy {spec.policy!r} observes shape {policy.observation_space.shape}, the env gives"
+            f" {observation_space.shape}: its env settings ({scales_path(policy.path)}) are missing or differ"
         )
     return policy

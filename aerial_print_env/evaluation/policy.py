@@ -32,17 +32,32 @@ def classical_settings(shared: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def stats_path(policy_path: str | Path) -> Path:
-    """Where the normalisation statistics of ``policy_path`` (a ``.zip``) live."""
+    """Where the normalisation statistics of ``policy_path`` (a ``.zip``) live: ``<stem>.vecnormalize.pkl``,
+    or for a training checkpoint ``<prefix>_<N>_steps.zip`` SB3's ``<prefix>_vecnormalize_<N>_steps.pkl``."""
+    import re
+
     p = Path(policy_path)
     stem = p.name[: -len(".zip")] if p.name.endswith(".zip") else p.name
-    return p.with_name(stem + ".vecnormalize.pkl")
+    own = p.with_name(stem + ".vecnormalize.pkl")
+    step = re.fullmatch(r"(.+)_(\d+)_steps", stem)
+    if not own.is_file() and step is not None:
+        sb3 = p.with_name(f"{step.group(1)}_vecnormalize_{step.group(2)}_steps.pkl")
+        if sb3.is_file():
+            return sb3
+    return own
 
 
 def scales_path(policy_path: str | Path) -> Path:
-    """Where the residual scales ``policy_path`` was trained with live (``<stem>.residual.json``)."""
+    """Where the residual scales ``policy_path`` was trained with live: ``<stem>.residual.json``, or for
+    a checkpoint or best model of a run folder (``RUN/checkpoints/``, ``RUN/best/``) the run's
+    ``RUN/policy.residual.json``."""
     p = Path(policy_path)
     stem = p.name[: -len(".zip")] if p.name.endswith(".zip") else p.name
-    return p.with_name(stem + ".residual.json")
+    own = p.with_name(stem + ".residual.json")
+    run = p.parent.parent / "policy.residual.json"
+    if not own.is_file() and p.parent.name in ("checkpoints", "best") and run.is_file():
+        return run
+    return own
 
 
 def policy_env_overrides(policy_path: str | Path) -> dict[str, float | int | bool]:
@@ -85,7 +100,9 @@ def save_policy(model: Any, vec_normalize: Any | None, path: str | Path,
     if vec_normalize is not None:
         vec_normalize.save(stats_path(p))
     if residual_scales:
-        scales_path(p).write_text(json.dumps(dict(residual_scales), indent=2) + "\n")
+        scales = {**dict(residual_scales), NORMALISED_KEY: bool(vec_normalize is not None
+                                                                and getattr(vec_normalize, "norm_obs", False))}
+        scales_path(p).write_text(json.dumps(scales, indent=2) + "\n")
     return p
 
 
@@ -204,6 +221,21 @@ class ResidualPolicy:
         return self.model.action_space
 
 
+#: the key of a policy's ``.residual.json`` that says whether it trained on normalised observations
+NORMALISED_KEY = "normalised_observations"
+
+
+def _trained_normalised(zip_path: Path) -> bool:
+    """Whether the policy's saved settings say it trained on normalised observations (False if unknown)."""
+    import json
+
+    path = scales_path(zip_path)
+    try:
+        return bool(json.loads(path.read_text()).get(NORMALISED_KEY, False)) if path.is_file() else False
+    except (OSError, ValueError):
+        return False
+
+
 def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu") -> ResidualPolicy:
     """Load a saved policy (and its stats, if present) for evaluation."""
     zip_path = resolve_policy_path(path)
@@ -211,6 +243,9 @@ def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu") 
     model = cls.load(zip_path, device=device)
     obs_rms, clip_obs, eps = None, 10.0, 1e-8
     stats = stats_path(zip_path)
+    if not stats.is_file() and _trained_normalised(zip_path):
+        raise FileNotFoundError(f"policy {zip_path} was trained on normalised observations, but its statistics"
+                                f" {stats} are missing: without them it would see raw observations")
     if stats.is_file():
         with stats.open("rb") as fh:
             vecnorm = pickle.load(fh)

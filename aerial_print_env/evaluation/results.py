@@ -15,6 +15,11 @@ from typing import Any, Mapping
 from .metrics import METRIC_KEYS, METRICS, relative_change, summarize
 
 
+def _number(value: Any) -> float:
+    """A metric's value as a float: NaN for None (results.json writes NaN as null)."""
+    return math.nan if value is None else float(value)
+
+
 @dataclass
 class Cell:
     """The episodes of one controller in one scenario."""
@@ -29,7 +34,7 @@ class Cell:
             raise ValueError(f"seed {seed} already evaluated for {self.controller!r} in {self.scenario!r}")
         at = bisect.bisect(self.seeds, int(seed))
         self.seeds.insert(at, int(seed))
-        self.episodes.insert(at, {m.key: float(record[m.key]) if m.key in record or not m.optional else math.nan
+        self.episodes.insert(at, {m.key: _number(record[m.key]) if m.key in record or not m.optional else math.nan
                                   for m in METRICS})
 
     def summary(self) -> dict[str, dict[str, float]]:

@@ -23,7 +23,7 @@ from .config import EvalConfig
 from .controllers import FEED_FORWARD_ENV, Actor, ControllerSpec, make_actor, with_observer_filter
 from .metrics import episode_record
 from .results import Results
-from .scenarios import env_kwargs, scenario_name
+from .scenarios import env_kwargs, scenario_name, scenario_path
 from .tables import write_tables
 
 EnvMaker = Callable[[str, ControllerSpec], gym.Env]
@@ -121,7 +121,7 @@ class _Worker:
         key = (scenario, spec.name)
         if key not in cls.envs:
             env = maker(scenario, spec)
-            cls.envs[key] = (env, make_actor(spec, env.action_space, env_config_of(env)))
+            cls.envs[key] = (env, make_actor(spec, env.action_space, env_config_of(env), env.observation_space))
         env, actor = cls.envs[key]
         return run_episode(env, actor, seed, metrics_fn)
 
@@ -179,6 +179,8 @@ def evaluate(
     names = [c.name for c in controllers]
     if len(set(names)) != len(names):
         raise ValueError(f"controller names must be unique, got {names}")
+    for s in cfg.scenarios:  # every scenario named before the first episode runs: an unknown one fails now
+        scenario_path(s)
     maker = maker or GymEnvMaker(cfg.env_id, cfg.env_kwargs, shared_env_settings(controllers))
     results = Results(meta=evaluation_meta(cfg, controllers))
     jobs = [(s, c, seed) for s in cfg.scenarios for c in controllers for seed in cfg.seeds]

@@ -77,3 +77,46 @@ def test_a_seed_twice_is_refused():
     r.add("se3", "s", 1, _rec(1.0))
     with pytest.raises(ValueError, match="seed 1"):
         r.add("se3", "s", 1, _rec(1.0))
+
+
+def test_results_with_nan_read_back(tmp_path):
+    r = Results()
+    r.add("se3", "nominal", 0, {**_rec(1.0), "rms_mm": math.nan})
+    r.add("se3", "nominal", 1, _rec(2.0))
+    back = Results.from_json(json.loads(write_tables(r, tmp_path)["json"].read_text()))
+    eps = back.cells[("se3", "nominal")].episodes
+    assert math.isnan(eps[0]["rms_mm"]) and eps[1]["rms_mm"] == 2.0
+
+
+def test_the_summary_table_compares_over_the_seeds_both_hold(tmp_path):
+    """An interrupted run leaves cells with different seeds: the change against SE(3) is over the
+    seeds both hold, as results.md's; crashes keep a digit; the footer names the seeds it holds."""
+    from .scripts import load_script
+
+    r = Results(meta={"command": "evaluate.py"})
+    for seed, rms in ((1000, 1.0), (1001, 2.0), (1005, 9.0)):
+        r.add("se3", "nominal", seed, _rec(rms))
+    for seed, rms in ((1000, 0.5), (1001, 1.0)):
+        r.add("se3_integral", "nominal", seed, {**_rec(rms), "crashes": 0.5})
+    text = load_script("summary_table").table(json.loads(write_tables(r, tmp_path)["json"].read_text()))
+    assert "-50.0 %" in text  # 0.75 against 1.5 over seeds 1000 and 1001, not against 4.0 over all three
+    assert "| 0.5 |" in text
+    assert "Seeds 1000, 1001, 1005 (3)" in text
+
+
+def test_an_unknown_scenario_fails_before_any_episode(tmp_path):
+    from aerial_print_env.config import ConfigError
+    from aerial_print_env.evaluation.config import load_eval_config
+    from aerial_print_env.evaluation.controllers import ControllerSpec
+    from aerial_print_env.evaluation.runner import evaluate
+
+    ran = []
+
+    def maker(scenario, spec):
+        ran.append(scenario)
+        raise AssertionError("no episode should run")
+
+    with pytest.raises(ConfigError, match="unknown scenario 'bogus'"):
+        evaluate([ControllerSpec("se3")], load_eval_config(None, {"seeds": [1], "scenarios": ["disturbed", "bogus"]}),
+                 tmp_path, maker=maker, progress=False)
+    assert ran == []

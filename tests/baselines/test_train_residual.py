@@ -292,3 +292,53 @@ def test_a_linear_lr_schedule_falls_to_zero_with_the_budget():
     assert [falling.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([lr, lr / 2, 0.0])
     with pytest.raises(Exception, match="lr_schedule"):
         load_train_config(None, {**TINY, "ppo": {**TINY["ppo"], "lr_schedule": "cosine"}})
+
+
+def test_a_checkpoint_finds_its_statistics_and_its_runs_settings(tmp_path):
+    """SB3 names a checkpoint's statistics ``policy_vecnormalize_<N>_steps.pkl``; a checkpoint or best
+    model acts in its run's settings (``RUN/policy.residual.json``)."""
+    import shutil
+
+    from aerial_print_env.evaluation.policy import scales_path
+
+    train(load_train_config(None, TINY), tmp_path / "run", env_factory=ToyFactory(), progress=False)
+    ckpt = sorted((tmp_path / "run" / "checkpoints").glob("policy_*_steps.zip"))[0]
+    assert stats_path(ckpt).is_file() and "vecnormalize" in stats_path(ckpt).name
+    assert load_policy(ckpt).obs_rms is not None
+    (tmp_path / "run" / "policy.residual.json").write_text(json.dumps({"residual_position": 0.004}))
+    assert scales_path(ckpt) == tmp_path / "run" / "policy.residual.json"
+    assert scales_path(tmp_path / "run" / "best" / "best_model.zip") == tmp_path / "run" / "policy.residual.json"
+    loose = tmp_path / "loose.zip"
+    shutil.copyfile(ckpt, loose)
+    assert scales_path(loose) == tmp_path / "loose.residual.json"  # outside a run folder: its own only
+
+
+def test_a_policy_trained_normalised_without_its_statistics_is_refused(tmp_path):
+    from stable_baselines3 import PPO
+
+    from aerial_print_env.evaluation.policy import NORMALISED_KEY, save_policy
+
+    train(load_train_config(None, {**TINY, "eval_freq": 0, "checkpoint_freq": 0}), tmp_path / "run",
+          env_factory=ToyFactory(), progress=False)
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    norm = VecNormalize(DummyVecEnv([ToyFactory()]))
+    model = PPO.load(tmp_path / "run" / "policy.zip")
+    saved = save_policy(model, norm, tmp_path / "p.zip", {"residual_position": 0.01})
+    assert json.loads((tmp_path / "p.residual.json").read_text())[NORMALISED_KEY] is True
+    assert load_policy(saved).obs_rms is not None
+    stats_path(saved).unlink()
+    with pytest.raises(FileNotFoundError, match="trained on normalised observations, but its statistics"):
+        load_policy(saved)
+
+
+def test_a_policy_of_another_observation_is_refused_before_any_episode(tmp_path):
+    from aerial_print_env.evaluation.controllers import make_actor
+    from gymnasium import spaces
+
+    train(load_train_config(None, {**TINY, "eval_freq": 0, "checkpoint_freq": 0}), tmp_path / "run",
+          env_factory=ToyFactory(), progress=False)
+    env = ToyPrintEnv(push=0.8)
+    other = spaces.Box(-np.inf, np.inf, (5,), np.float32)
+    with pytest.raises(ValueError, match=r"observes shape \(2,\), the env gives \(5,\)"):
+        make_actor(ControllerSpec("residual", policy=str(tmp_path / "run")), env.action_space, None, other)

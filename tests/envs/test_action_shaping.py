@@ -208,3 +208,25 @@ def test_a_zero_action_on_the_force_observer_base_flies_se3_fob(kwargs) -> None:
             break
         np.testing.assert_allclose(base_env.sim.nozzle, fob_env.sim.nozzle, atol=2e-6)
     assert fed > 0.01  # the force was fed forward
+
+
+def test_the_fleet_env_starts_each_print_with_a_clear_filter(kwargs) -> None:
+    """A UAV's residual filter and last action are cleared as its print starts, as a single-env
+    episode starts: the filter's state is what the observation's previous action shows (0 then)."""
+    from aerial_print_env.sim.mission import Phase
+
+    env = parallel_env(**kwargs(control_mode="residual", max_episode_s=30.0, residual_filter_s=0.2))
+    env.reset(seed=0)
+    act = np.array([0.6, 0, 0, 0, 0, 0], np.float32)
+    for _ in range(1500):
+        before = env.sim.mission.phase.copy()
+        env.step({a: act for a in env.agents})
+        starts = (before != Phase.PRINT) & (env.sim.mission.phase == Phase.PRINT)
+        if starts.any():
+            break
+    assert starts.any(), "no print started"
+    assert not env.shaping.applied[starts].any() and not env.shaping.last[starts].any()
+    assert env.shaping.applied[~starts, 0] == pytest.approx(0.6)  # the others' filters run on
+    env.step({a: act for a in env.agents})
+    alpha = 1.0 - math.exp(-env.dt / 0.2)
+    np.testing.assert_allclose(env.shaping.applied[starts, 0], alpha * float(act[0]), rtol=1e-12)  # one step from 0

@@ -11,6 +11,7 @@ import pytest
 
 import aerial_print_env  # noqa: F401  (registers AerialPrint-v0)
 from aerial_print_env.envs.single import AerialPrintEnv
+from aerial_print_env.envs.small_world import small_world_kwargs
 
 
 def make(kwargs, **env) -> gym.Env:
@@ -156,3 +157,47 @@ def test_memory_fields_need_a_memory(kwargs) -> None:
     u = env.unwrapped
     with pytest.raises(ConfigError, match="error_filter_s"):
         observations(u.sim, u.config.env, np.array([0]))
+
+
+def test_the_residual_default_holds_whichever_way_the_env_settings_come(cache) -> None:
+    """An ``env=`` section without control_mode keeps this env's residual default (a classical env
+    would ignore every action); a config that names classical keeps it."""
+    from aerial_print_env.envs.small_world import stacked_plan
+
+    base = small_world_kwargs()
+    plan, overrides = base["plan"], base["overrides"]
+    env = AerialPrintEnv(plan=plan, overrides=overrides, env={"cache_dir": cache})
+    assert env.config.env.control_mode == "residual"
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.full(6, np.nan))
+    classical = AerialPrintEnv(plan=stacked_plan(), config={**overrides, "env": {"control_mode": "classical",
+                                                                                "cache_dir": cache}})
+    assert classical.config.env.control_mode == "classical"
+
+
+def test_a_finished_episode_refuses_to_step(kwargs) -> None:
+    env = AerialPrintEnv(**kwargs(start="segment", max_episode_s=0.2))
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, term, trunc, _ = env.step(np.zeros(6, np.float32))
+        done = term or trunc
+    with pytest.raises(RuntimeError, match="after the episode ended"):
+        env.step(np.zeros(6, np.float32))
+    env.reset(seed=1)
+    env.step(np.zeros(6, np.float32))  # a new episode steps again
+
+
+@pytest.mark.parametrize("options, error, message", [
+    ({"chunks": 0}, ValueError, "unknown reset option 'chunks'"),
+    ({"chunk": 1.7}, TypeError, "chunk must be an integer, got 1.7"),
+    ({"chunk": True}, TypeError, "chunk must be an integer, got True"),
+    ({"scenario": "noisy"}, ValueError, "scenario='noisy' needs env.scenarios"),
+    ({"chunk": 0, "row": -1}, ValueError, "row=-1 is outside chunk 0's track"),
+    ({"chunk": 0, "row": 10 ** 6}, ValueError, "row=1000000 is outside chunk 0's track"),
+])
+def test_bad_reset_options_are_refused_by_name(kwargs, options, error, message) -> None:
+    env = AerialPrintEnv(**kwargs())
+    with pytest.raises(error, match=message):
+        env.reset(seed=0, options=options)

@@ -191,3 +191,14 @@ def test_lanes_share_idle_simulators_and_still_fly_the_single_env(kwargs, idle: 
 def test_a_bad_idle_simulators_is_refused_by_name(kwargs, idle) -> None:
     with pytest.raises(ValueError, match=r"idle_simulators must be None .* got " + repr(idle).replace(".", r"\.")):
         AerialPrintVectorEnv(2, idle_simulators=idle, **kwargs())
+
+
+def test_seeds_of_the_wrong_kind_are_refused_by_name(kwargs) -> None:
+    venv = AerialPrintVectorEnv(2, **kwargs())
+    with pytest.raises(TypeError, match="seed must be None, an integer or one seed per sub-env, got 1.5"):
+        venv.reset(seed=1.5)
+    with pytest.raises(TypeError, match="each sub-env's seed must be None or an integer, got 'a'"):
+        venv.reset(seed=[1, "a"])
+    a, _ = venv.reset(seed=np.array([3, 4]))  # an array of seeds is one seed per sub-env
+    b, _ = venv.reset(seed=[3, 4])
+    np.testing.assert_array_equal(a, b)
