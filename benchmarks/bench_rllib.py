@@ -5,7 +5,7 @@
 
 A local Ray, the two-UAV slab (envs.small_world) at a 10 Hz policy with the residual scales of
 baselines/configs/ppo.yaml (training.rllib.FINE_RESIDUAL), episodes of at most 65 s
-(650 steps; both UAVs normally finish by about 631, the first at about 321), a 32x32 network. It writes
+(650 steps; the first UAV finishes at about 326, the second is still printing at the cap), a 32x32 network. It writes
 the run's metrics JSON (the figures of baselines/train_rllib.py's metrics.json, the checkpoint left in a
 temporary folder) and prints one line per iteration: the mean return of the episodes that ended in it
 (summed over the UAVs), RLlib's own (smoothed) mean, the episodes, the UAVs failed per episode, the

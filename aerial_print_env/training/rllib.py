@@ -88,22 +88,31 @@ def _shared_policy(agent_id: Any, episode: Any = None, **kwargs: Any) -> str:
 def on_episode_end(episode: Any, metrics_logger: Any = None, **kwargs: Any) -> None:
     """Log what each finished fleet episode did: its return, UAVs failed and finished, the print's RMS and coverage.
 
-    Each agent's last info says how it left (``failure``, ``finished``); the last step's infos hold
+    RLlib passes only the episode's last piece when sampling cut it, so the figures come from the
+    env's own summary of the whole episode (:data:`~aerial_print_env.training.rllib_env.EPISODE_KEY`
+    in the last step's infos: its return, UAVs failed and finished); the last step's infos also hold
     the whole print's ``metrics``. Logged as sums, which RLlib resets every iteration, so
     :func:`iteration_record` can give means over this iteration's episodes alone, whatever RLlib's
     smoothing window (``metrics_num_episodes_for_smoothing``) does to its own ``episode_return_mean``.
     """
     if metrics_logger is None:
         return
+    from .rllib_env import EPISODE_KEY
+
     failed = finished = 0
-    print_metrics = None
+    print_metrics = summary = None
     for sa in episode.agent_episodes.values():
         info = sa.get_infos(-1) or {}
         failed += bool(info.get("failure"))
         finished += bool(info.get("finished"))
         print_metrics = info.get("metrics", print_metrics)
-    values = {"fleet_episodes": 1, "fleet_return": float(episode.get_return()), "uav_failures": failed,
-              "uav_finished": finished}
+        summary = info.get(EPISODE_KEY, summary)
+    if summary is not None:  # the whole episode's, which the env kept (RLlib hands over only its last piece)
+        values = {"fleet_episodes": 1, "fleet_return": float(summary["return"]), "uav_failures": summary["failed"],
+                  "uav_finished": summary["finished"]}
+    else:
+        values = {"fleet_episodes": 1, "fleet_return": float(episode.get_return()), "uav_failures": failed,
+                  "uav_finished": finished}
     if isinstance(print_metrics, dict):
         rms, coverage = _number(print_metrics.get("rms_mm")), _number(print_metrics.get("coverage"))
         if rms is not None and coverage is not None:
@@ -132,7 +141,7 @@ def build_config(s: RLlibSettings) -> Any:
         runners["env_to_module_connector"] = _mean_std_filter
     return (
         PPOConfig()
-        .environment(FleetMultiAgentEnv, env_config=dict(s.env_config))
+        .environment(FleetMultiAgentEnv, env_config={**dict(s.env_config), "seed": s.seed})
         .multi_agent(policies={MODULE_ID}, policy_mapping_fn=_shared_policy)
         .env_runners(**runners)
         .training(train_batch_size_per_learner=s.train_batch_size, minibatch_size=s.minibatch_size,
@@ -292,32 +301,48 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
             set_initial_log_std(algo, s.log_std_init)
         initial = _weights(algo)
         records: list[dict[str, Any]] = []
-        for _ in range(s.iterations):
-            rec = iteration_record(algo.train())
-            records.append(rec)
-            ret = rec["iter_episode_return_mean"]
-            log(f"iteration {rec['iteration']}: episode return mean "
-                f"{'-' if ret is None else f'{ret:.4g}'}, {rec['env_steps_sampled_lifetime']} env steps, "
-                f"{rec['time_this_iter_s'] or 0:.1f} s")
+        metrics_path = out / "metrics.json"
+
+        def write_metrics(checkpoint: Path | None, interrupted: bool) -> dict[str, Any]:
+            """metrics.json as it stands (atomically): after every iteration, so an interrupt keeps them."""
+            final = _weights(algo)
+            metrics = {
+                "ray_version": ray.__version__,
+                "settings": _jsonable(dataclasses.asdict(s)),
+                "cluster_resources": {k: float(v) for k, v in ray.cluster_resources().items() if "node:" not in k},
+                "iterations": records,
+                "weights_change_l2": math.sqrt(sum(float(np.sum((final[k] - initial[k]) ** 2)) for k in final)),
+                "checkpoint": None if checkpoint is None else str(
+                    checkpoint.relative_to(out.resolve()) if checkpoint.is_relative_to(out.resolve()) else checkpoint),
+                "ray_init_s": t_ray - t0,  # start (or join) Ray
+                "build_s": t_build - t_ray,  # the algorithm: env runner actors, their envs, the learner
+                "wall_time_s": time.perf_counter() - t0,
+                "interrupted": interrupted,
+            }
+            tmp = metrics_path.with_name(metrics_path.name + ".tmp")
+            tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+            tmp.replace(metrics_path)
+            return metrics
+
+        interrupted = False
+        try:
+            for _ in range(s.iterations):
+                rec = iteration_record(algo.train())
+                records.append(rec)
+                write_metrics(None, False)
+                ret = rec["iter_episode_return_mean"]
+                log(f"iteration {rec['iteration']}: episode return mean "
+                    f"{'-' if ret is None else f'{ret:.4g}'}, {rec['env_steps_sampled_lifetime']} env steps, "
+                    f"{rec['time_this_iter_s'] or 0:.1f} s")
+        except KeyboardInterrupt:  # keep what was trained: the checkpoint and the metrics of the iterations done
+            interrupted = True
+            log(f"interrupted after {len(records)} iterations: saving the checkpoint")
         final = _weights(algo)
         checkpoint = Path(algo.save_to_path((out / "checkpoint").resolve()))
-        change = math.sqrt(sum(float(np.sum((final[k] - initial[k]) ** 2)) for k in final))
-        wall = time.perf_counter() - t0
-        metrics = {
-            "ray_version": ray.__version__,
-            "settings": _jsonable(dataclasses.asdict(s)),
-            "cluster_resources": {k: float(v) for k, v in ray.cluster_resources().items() if "node:" not in k},
-            "iterations": records,
-            "weights_change_l2": change,
-            "checkpoint": str(checkpoint.relative_to(out.resolve()) if checkpoint.is_relative_to(out.resolve())
-                              else checkpoint),
-            "ray_init_s": t_ray - t0,  # start (or join) Ray
-            "build_s": t_build - t_ray,  # the algorithm: env runner actors, their envs, the learner
-            "wall_time_s": wall,
-        }
-        metrics_path = out / "metrics.json"
-        metrics_path.write_text(json.dumps(metrics, indent=2) + "\n")
-        return RLlibResult(checkpoint, metrics_path, records, initial, final, wall)
+        metrics = write_metrics(checkpoint, interrupted)
+        if interrupted:
+            raise KeyboardInterrupt(f"training stopped after {len(records)} iterations; {out} keeps them")
+        return RLlibResult(checkpoint, metrics_path, records, initial, final, metrics["wall_time_s"])
     finally:
         if algo is not None:
             algo.stop()
@@ -381,7 +406,9 @@ def settings_from_args(args: argparse.Namespace) -> RLlibSettings:
     if scenario:
         from ..evaluation.scenarios import scenario_path
 
-        scenario = str(scenario_path(scenario))  # fails here, not in a remote actor
+        path = scenario_path(scenario)  # checked here, not in a remote actor
+        # a name of configs/ travels as the name (another machine's package lies elsewhere); a file as its path
+        scenario = scenario if Path(scenario).suffix not in (".yaml", ".yml") else str(path.resolve())
     return RLlibSettings(
         iterations=args.iterations, seed=args.seed, address=args.address, num_env_runners=args.num_env_runners,
         num_envs_per_env_runner=args.envs_per_runner, train_batch_size=args.train_batch_size,
@@ -409,7 +436,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"training PPO (RLlib) on the fleet ({'small world' if args.small_world else 'config mesh'}, "
           f"{s.env_config['scenario'] or 'no scenario'}), {s.iterations} iterations of {s.train_batch_size} env "
           f"steps, {s.num_env_runners} env runners, seed {s.seed} -> {out}", file=sys.stderr)
-    result = train_rllib(s, out)
+    try:
+        result = train_rllib(s, out)
+    except KeyboardInterrupt as exc:
+        print(f"train_rllib: {exc or 'interrupted'}", file=sys.stderr)
+        return 130
     last = result.iterations[-1] if result.iterations else {}
     print(f"done: {last.get('env_steps_sampled_lifetime', 0)} env steps in {result.wall_time_s:.0f} s; "
           f"checkpoint {result.checkpoint}; metrics {result.metrics_path}", file=sys.stderr)

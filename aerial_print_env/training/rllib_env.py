@@ -19,6 +19,11 @@ from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
 from ..evaluation.scenarios import env_kwargs as scenario_kwargs
 
+#: the key, in the infos of an episode's last step, of the env's summary of the whole episode (its
+#: return over every agent and step, and how many UAVs failed and finished): RLlib cuts a long episode
+#: into pieces and hands its callbacks only the last one
+EPISODE_KEY = "fleet_episode"
+
 
 def fleet_env_kwargs(env_config: dict[str, Any]) -> dict[str, Any]:
     """``parallel_env`` keywords from an RLlib ``env_config``: residual mode, its ``overrides``
@@ -48,23 +53,51 @@ class FleetMultiAgentEnv(ParallelPettingZooEnv):
     """
 
     def __init__(self, config: dict[str, Any] | None = None, env: Any = None) -> None:
+        config = config if config is not None else {}
         if env is None:
             from ..envs import parallel_env
 
-            env = parallel_env(**fleet_env_kwargs(dict(config or {})))
+            env = parallel_env(**fleet_env_kwargs({k: v for k, v in dict(config).items() if k != "seed"}))
         super().__init__(env)
         self.possible_agents = list(self.par_env.possible_agents)  # the wrapper's come from a set: unordered
         self.agents = list(self.par_env.agents)
+        # episode seeds of its own: the run's seed, this env's runner and place in it (RLlib's EnvContext),
+        # and the episode's number, so that no two envs of a run replay one episode and every episode is seeded
+        seed = config.get("seed") if isinstance(config, dict) else None
+        self._stream = None if seed is None else (int(seed), int(getattr(config, "worker_index", 0)),
+                                                  int(getattr(config, "vector_index", 0)))
+        self._episodes = 0
+        self._summary = {"return": 0.0, "failed": 0, "finished": 0}
+
+    def _episode_seed(self, seed: int | None) -> int | None:
+        """This episode's seed: from the env's own stream when the run gave one, else RLlib's."""
+        if self._stream is None:
+            return seed
+        import numpy as np
+
+        self._episodes += 1
+        return int(np.random.SeedSequence([*self._stream, self._episodes]).generate_state(1)[0])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        obs, infos = super().reset(seed=seed, options=options)
+        obs, infos = super().reset(seed=self._episode_seed(seed), options=options)
         self.agents = list(self.par_env.agents)
+        self._summary = {"return": 0.0, "failed": 0, "finished": 0}
         return obs, infos
 
     def step(self, action_dict: dict) -> tuple[dict, dict, dict, dict, dict]:
         obs, rewards, terms, truncs, infos = self.par_env.step(action_dict)
         self.agents = list(self.par_env.agents)
+        summary = self._summary
+        summary["return"] += float(sum(rewards.values()))
+        for agent in terms:
+            if terms[agent] or truncs[agent]:  # the agent leaves: how, from its last info
+                info = infos.get(agent) or {}
+                summary["failed"] += bool(info.get("failure"))
+                summary["finished"] += bool(info.get("finished"))
         over = not self.agents
+        if over:
+            for agent in infos:
+                infos[agent] = {**infos[agent], EPISODE_KEY: dict(summary)}
         terms["__all__"] = over and all(terms.values())
         truncs["__all__"] = over and not terms["__all__"]
         return obs, rewards, terms, truncs, infos

@@ -121,3 +121,61 @@ def test_smoke_training_changes_the_shared_policy(tmp_path):
     assert saved["iterations"][-1]["env_steps_sampled_lifetime"] >= 1400
     assert saved["weights_change_l2"] > 0
     assert (result.checkpoint / "learner_group" / "learner" / "rl_module" / "shared").is_dir()
+
+
+@needs_ray
+def test_the_last_infos_hold_the_whole_episodes_summary():
+    """RLlib hands its episode callback only the last piece of a long episode: the env's own summary,
+    in the last step's infos, counts every step and every agent, those that left earlier too."""
+    from aerial_print_env.training.rllib_env import EPISODE_KEY, FleetMultiAgentEnv
+
+    env = FleetMultiAgentEnv(env=MixedEnd())
+    env.reset()
+    total = 0.0
+    while True:
+        _, rew, term, trunc, infos = env.step({a: np.zeros(1, np.float32) for a in env.agents})
+        total += sum(rew.values())
+        if term["__all__"] or trunc["__all__"]:
+            break
+        assert all(EPISODE_KEY not in i for i in infos.values())
+    assert total == 10.0  # 3 agents for 2 steps, 2 for 2 more
+    assert all(i[EPISODE_KEY] == {"return": 10.0, "failed": 0, "finished": 0} for i in infos.values())
+    assert set(infos) == {"uav_1", "uav_2"}  # uav_0 left before: only the summary counts it
+
+
+@needs_ray
+def test_every_episode_of_every_env_gets_its_own_seed():
+    """Seeded from the run's seed, the env runner and the env's place in it, and the episode's number:
+    RLlib's own seeds (seed + runner + env) collide across runners, and its later resets are unseeded."""
+    from ray.rllib.env.env_context import EnvContext
+
+    from aerial_print_env.training.rllib_env import FleetMultiAgentEnv
+
+    seen = []
+
+    class Recording(MixedEnd):
+        def reset(self, seed=None, options=None):
+            seen.append(seed)
+            return super().reset(seed, options)
+
+    def seeds(worker, vector, episodes=2):
+        env = FleetMultiAgentEnv(EnvContext({"seed": 0}, worker_index=worker, vector_index=vector), env=Recording())
+        seen.clear()  # the wrapper's own reset as it is built
+        for k in range(episodes):
+            env.reset(seed=worker + vector if k == 0 else None)  # as RLlib seeds them
+        return list(seen)
+
+    a, b = seeds(1, 1), seeds(2, 0)  # RLlib would give both seed 2
+    assert None not in a and len(set(a + b)) == 4
+    assert seeds(1, 1) == a  # reproducible
+
+
+def test_a_scenario_name_travels_as_its_name(tmp_path):
+    from aerial_print_env.training.rllib import build_parser, settings_from_args
+
+    s = settings_from_args(build_parser().parse_args(["--scenario", "disturbed"]))
+    assert s.env_config["scenario"] == "disturbed"  # another machine finds it in its own package
+    yaml_file = tmp_path / "mine.yaml"
+    yaml_file.write_text("scenario: {name: mine}\n")
+    s = settings_from_args(build_parser().parse_args(["--scenario", str(yaml_file)]))
+    assert s.env_config["scenario"] == str(yaml_file.resolve())
