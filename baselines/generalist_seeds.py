@@ -38,19 +38,22 @@ def read_checks(run: Path) -> list[dict[str, float]]:
 
 
 def chosen(run: Path, rows: list[dict[str, float]]) -> tuple[dict[str, float], Path]:
-    """The check with the lowest ratio that has a checkpoint (or is the final policy), and its zip."""
-    final = int(max(r["timesteps"] for r in rows))
-    best = None
-    for r in sorted(rows, key=lambda r: (r["rms_ratio"], r["timesteps"])):
+    """The check with the lowest finite ratio whose policy is saved, and its zip: a check of the final
+    policy (``final`` 1) is ``policy.zip``; any other is the checkpoint of exactly its steps (in a
+    target.csv written before the ``final`` column, the last check may stand for ``policy.zip``)."""
+    marked = any("final" in r for r in rows)
+    last = int(max(r["timesteps"] for r in rows))
+    for r in sorted((r for r in rows if np.isfinite(r["rms_ratio"])), key=lambda r: (r["rms_ratio"], r["timesteps"])):
         steps = int(r["timesteps"])
-        path = run / "checkpoints" / f"policy_{steps}_steps.zip"
+        ckpt = run / "checkpoints" / f"policy_{steps}_steps.zip"
+        if marked:
+            path = run / "policy.zip" if r.get("final", 0.0) > 0.5 else ckpt
+        else:  # an older target.csv: its last check stands for policy.zip when no checkpoint has its steps
+            path = ckpt if ckpt.is_file() or steps != last else run / "policy.zip"
         if path.is_file():
-            best = (r, path)
-        elif steps == final and (run / "policy.zip").is_file():
-            best = (r, run / "policy.zip")
-        if best is not None:
-            return best
-    raise ValueError(f"{run}: no held-out check has a checkpoint (checkpoint_freq should equal target_freq)")
+            return r, path
+    raise ValueError(f"{run}: no held-out check with a finite ratio has its policy saved (checkpoint_freq"
+                     " should equal target_freq, both multiples of the number of envs)")
 
 
 def stats_of(zip_path: Path) -> Path:

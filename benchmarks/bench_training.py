@@ -110,12 +110,14 @@ def main() -> int:
     from aerial_print_env.training.train import train
 
     seed = args.seed
-    if args.from_run is not None and (args.from_run / "config.yaml").is_file():  # the run's own seed
-        import yaml
-
-        seed = yaml.safe_load((args.from_run / "config.yaml").read_text()).get("seed", seed)
-    cfg = load_train_config(args.config, {} if seed is None else {"seed": seed})
-    print(f"machine: {os.cpu_count()} cores; config {args.config.name}: {cfg.algo}, seed {cfg.seed}, "
+    if args.from_run is not None and (args.from_run / "config.yaml").is_file():  # the run's own settings:
+        cfg = load_train_config(args.from_run / "config.yaml")  # its seed and its target_goal
+    else:
+        cfg = load_train_config(args.config, {} if seed is None else {"seed": seed})
+    source = args.from_run / "config.yaml" if args.from_run is not None and (args.from_run / "config.yaml").is_file() \
+        else args.config
+    print(f"machine: {os.cpu_count()} cores; config {source.name if source == args.config else source}: {cfg.algo},"
+          f" seed {cfg.seed}, "
           + (f"{cfg.batched_procs} x {cfg.batched}-lane batched" if cfg.batched else f"{cfg.n_envs} x {cfg.vec_env}"))
     if args.from_run is None and not args.to_target:
         rate, rtf = raw_env_rate(cfg, args.raw_steps)

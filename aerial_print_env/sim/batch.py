@@ -435,6 +435,10 @@ class BatchWorld:
         self._wind = wind
         count = self._bad_count()
         bad, self._bad = count != self._bad, count
+        if bad:  # MuJoCo's reset left the firing counter at 1: clear them all, so that the next event shows too
+            for w in self._warnings:
+                w.number = 0
+            self._bad = 0
         self.state = st
         if mo is None:
             self.measured = Measured(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE],

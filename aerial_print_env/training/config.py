@@ -105,6 +105,12 @@ class TrainConfig:
                 f"config key 'ppo.batch_size' must be <= ppo.n_steps * {named}"
                 f" = {self.ppo.n_steps * envs}, got {self.ppo.batch_size}"
             )
+        if self.target_freq > 0 and self.checkpoint_freq > 0 and not self.multi_agent:
+            # a checkpoint at every check's steps: both come every freq env steps, counted n_envs at a time
+            for key in ("target_freq", "checkpoint_freq"):
+                if getattr(self, key) % envs:
+                    raise ConfigError(f"config key '{key}' ({getattr(self, key)}) must be a multiple of {named}"
+                                      f" ({envs}), so that checkpoints and held-out checks fall on the same steps")
 
 
 def load_train_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> TrainConfig:

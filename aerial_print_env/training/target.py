@@ -73,21 +73,23 @@ class TargetCallback(BaseCallback):
         self.csv_path.parent.mkdir(parents=True, exist_ok=True)
         with self.csv_path.open("w", newline="") as fh:
             csv.writer(fh).writerow(["timesteps", "wall_s", "rms_mm", "baseline_rms_mm", "rms_ratio",
-                                     "coverage", "baseline_coverage", "crashes"])
+                                     "coverage", "baseline_coverage", "crashes", "final"])
 
-    def evaluate_now(self) -> dict[str, float]:
-        """Evaluate the current policy and log the comparison."""
+    def evaluate_now(self, final: bool = False) -> dict[str, float]:
+        """Evaluate the current policy and log the comparison; ``final``: the policy the run saves as
+        ``policy.zip`` (after the last update), not a checkpoint's."""
         cur = self._run(self._policy_actor())
         ratio = cur["rms_mm"] / self.baseline["rms_mm"] if self.baseline["rms_mm"] > 0 else float("nan")
         row = {"timesteps": float(self.num_timesteps), "wall_s": time.perf_counter() - self._t0,
                "rms_mm": cur["rms_mm"], "baseline_rms_mm": self.baseline["rms_mm"], "rms_ratio": ratio,
                "coverage": cur["coverage"], "baseline_coverage": self.baseline["coverage"],
-               "crashes": cur["crashes"]}
+               "crashes": cur["crashes"], "final": float(final)}
         self.history.append(row)
-        with self.csv_path.open("a", newline="") as fh:
-            csv.writer(fh).writerow([f"{row[k]:.6g}" for k in ("timesteps", "wall_s", "rms_mm", "baseline_rms_mm",
-                                                            "rms_ratio", "coverage", "baseline_coverage",
-                                                            "crashes")])
+        with self.csv_path.open("a", newline="") as fh:  # steps exact (a checkpoint's name), the rest to 6 digits
+            csv.writer(fh).writerow([str(self.num_timesteps)]
+                                    + [f"{row[k]:.6g}" for k in ("wall_s", "rms_mm", "baseline_rms_mm", "rms_ratio",
+                                                                 "coverage", "baseline_coverage", "crashes")]
+                                    + [str(int(final))])
         self.logger.record("target/rms_mm", cur["rms_mm"])
         self.logger.record("target/rms_ratio", ratio)
         self.logger.record("target/coverage_change", cur["coverage"] - self.baseline["coverage"])

@@ -300,8 +300,8 @@ def _train_on(cfg: TrainConfig, run: Path, venv: Any, eval_venv: Any, norm: bool
     wall = time.perf_counter() - t0
     final_ratio = None
     if target is not None and target.env is not None:
-        if not interrupted and (not target.history or target.history[-1]["timesteps"] < model.num_timesteps):
-            target.evaluate_now()
+        if not interrupted:  # the saved policy itself: the last check flew the weights before the last update
+            target.evaluate_now(final=True)
         final_ratio = target.history[-1]["rms_ratio"] if target.history else None
         target.close()
     policy_path = save_policy(model, venv if norm else None, run / "policy.zip",

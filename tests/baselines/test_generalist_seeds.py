@@ -39,5 +39,33 @@ def test_the_final_policy_counts_for_the_last_check(script, tmp_path) -> None:
 
 def test_no_checkpoint_is_refused(script, tmp_path) -> None:
     run = _run(tmp_path, [(100, 0.99), (200, 0.9)], saved=[], final=False)
-    with pytest.raises(ValueError, match="no held-out check has a checkpoint"):
+    with pytest.raises(ValueError, match="no held-out check with a finite ratio has its policy saved"):
         script.chosen(run, script.read_checks(run))
+
+
+def _marked_run(tmp_path, rows: list[tuple[int, float, int]], saved: list[int]):
+    run = tmp_path / "marked"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "target.csv").write_text("timesteps,rms_mm,rms_ratio,final\n"
+                                    + "".join(f"{s},{r},{r},{f}\n" for s, r, f in rows))
+    for s in saved:
+        (run / "checkpoints" / f"policy_{s}_steps.zip").write_bytes(b"")
+    (run / "policy.zip").write_bytes(b"")
+    return run
+
+
+def test_the_final_row_is_the_saved_policy_and_the_last_check_its_checkpoint(script, tmp_path) -> None:
+    """The last check flew the weights before PPO's last update (its checkpoint); the final row
+    flew policy.zip itself: each row is the policy it flew."""
+    run = _marked_run(tmp_path, [(100, 0.99, 0), (200, 0.90, 0), (200, 0.95, 1)], saved=[100, 200])
+    best, path = script.chosen(run, script.read_checks(run))
+    assert best["final"] == 0 and path.name == "policy_200_steps.zip"
+    run = _marked_run(tmp_path / "b", [(100, 0.99, 0), (200, 0.97, 0), (200, 0.90, 1)], saved=[100])
+    best, path = script.chosen(run, script.read_checks(run))
+    assert best["final"] == 1 and path == run / "policy.zip"
+
+
+def test_a_nan_check_is_never_chosen(script, tmp_path) -> None:
+    run = _marked_run(tmp_path, [(100, float("nan"), 0), (200, 1.0, 0), (300, 0.9, 0)], saved=[100, 200, 300])
+    best, path = script.chosen(run, script.read_checks(run))
+    assert path.name == "policy_300_steps.zip"

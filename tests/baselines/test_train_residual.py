@@ -342,3 +342,31 @@ def test_a_policy_of_another_observation_is_refused_before_any_episode(tmp_path)
     other = spaces.Box(-np.inf, np.inf, (5,), np.float32)
     with pytest.raises(ValueError, match=r"observes shape \(2,\), the env gives \(5,\)"):
         make_actor(ControllerSpec("residual", policy=str(tmp_path / "run")), env.action_space, None, other)
+
+
+def test_checks_and_checkpoints_must_fall_on_the_same_steps():
+    with pytest.raises(ConfigError, match=r"'target_freq' \(100\) must be a multiple of n_envs \(3\)"):
+        load_train_config(None, {"n_envs": 3, "target_freq": 100, "checkpoint_freq": 99,
+                                 "ppo": {"batch_size": 64}})
+
+
+def test_the_target_check_writes_exact_steps_and_checks_the_saved_policy(tmp_path):
+    """target.csv: steps written exactly (they name checkpoints past a million too), and a final row
+    for policy.zip itself, flown after the last update."""
+    import csv
+
+    from aerial_print_env.training.train import _GymMaker
+    from aerial_print_env.envs.small_world import small_world_kwargs
+
+    kwargs = small_world_kwargs(env={"cache_dir": str(tmp_path / "cache"), "max_episode_s": 0.3,
+                                     "start": "segment", "control_mode": "residual"})
+    cfg = load_train_config(None, {"scenario": "", "total_timesteps": 128, "n_envs": 2, "vec_env": "dummy",
+                                   "eval_freq": 0, "checkpoint_freq": 64, "target_freq": 64, "target_seeds": [1],
+                                   "tensorboard": False, "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+                                   "net_arch": [8]})
+    train(cfg, tmp_path / "run", env_factory=_GymMaker("AerialPrint-v0", kwargs), progress=False)
+    with (tmp_path / "run" / "target.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["timesteps"], r["final"]) for r in rows] == [("64", "0"), ("128", "0"), ("128", "1")]
+    for r in rows[:-1]:
+        assert (tmp_path / "run" / "checkpoints" / f"policy_{r['timesteps']}_steps.zip").is_file()

@@ -202,3 +202,19 @@ def test_seeds_of_the_wrong_kind_are_refused_by_name(kwargs) -> None:
     a, _ = venv.reset(seed=np.array([3, 4]))  # an array of seeds is one seed per sub-env
     b, _ = venv.reset(seed=[3, 4])
     np.testing.assert_array_equal(a, b)
+
+
+def test_every_unstable_step_of_a_world_is_seen_not_only_its_first(kwargs) -> None:
+    """MuJoCo's reset of an unstable world leaves its warning counter at 1: the world clears the
+    counters, so a second NaN later in the same world still ends the episodes (it went unseen)."""
+    venv = AerialPrintVectorEnv(N, scenario="disturbed", **kwargs(max_episode_s=3.0, start="segment"))
+    venv.reset(seed=SEED)
+    zero = np.zeros((N, 6), np.float32)
+    ends = []
+    for t in range(30):
+        if t in (5, 20):
+            venv.world.data.qvel[venv.world._bv[1][0]] = np.nan
+        _, _, term, trunc, info = venv.step(zero)
+        if term[1]:
+            ends.append((t, info["final_info"]["failure"][1]))
+    assert ends == [(5, "nan_state"), (20, "nan_state")]
