@@ -25,6 +25,22 @@ def read_progress(csv_path: str | Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else math.nan for r in rows]) for k in keys}
 
 
+#: the classical controller a zero residual flies, by ``env.residual_base``
+BASE_NAMES = {"none": "SE(3)", "observer": "se3_dob", "force_observer": "se3_fob"}
+
+
+def _target_reference(run: Path) -> tuple[float, str]:
+    """The run's target ratio and the controller its checks compare with (its config.yaml; else 0.8, SE(3))."""
+    import yaml
+
+    try:
+        cfg = yaml.safe_load((run / "config.yaml").read_text()) or {}
+    except (OSError, yaml.YAMLError):
+        return 0.8, "SE(3)"
+    env = (((cfg.get("env_kwargs") or {}).get("overrides") or {}).get("env") or {})
+    return float(cfg.get("target_goal", 0.8)), BASE_NAMES.get(str(env.get("residual_base", "none")), "SE(3)")
+
+
 def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
     """Mean training-episode return, and the periodic evaluation's, against environment steps."""
     run = Path(run_dir)
@@ -48,11 +64,12 @@ def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:
     if target.is_file():
         rows = list(csv.DictReader(target.open()))
         if rows:
+            goal, base = _target_reference(run)
             ax2 = ax.twinx()
             line, = ax2.plot([float(r["timesteps"]) for r in rows], [float(r["rms_ratio"]) for r in rows], "s--",
-                             color="tab:red", ms=4, label="RMS policy / SE(3), held-out seeds")
-            ax2.axhline(0.8, color="tab:red", lw=0.7, ls=":")
-            ax2.set_ylabel("RMS ratio (target 0.8)", color="tab:red")
+                             color="tab:red", ms=4, label=f"RMS policy / {base}, held-out seeds")
+            ax2.axhline(goal, color="tab:red", lw=0.7, ls=":")
+            ax2.set_ylabel(f"RMS ratio (target {goal:g})", color="tab:red")
             handles.append(line)
             labels.append(line.get_label())
     ax.legend(handles, labels, frameon=False, fontsize=8, loc="center right")

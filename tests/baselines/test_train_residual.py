@@ -370,3 +370,14 @@ def test_the_target_check_writes_exact_steps_and_checks_the_saved_policy(tmp_pat
     assert [(r["timesteps"], r["final"]) for r in rows] == [("64", "0"), ("128", "0"), ("128", "1")]
     for r in rows[:-1]:
         assert (tmp_path / "run" / "checkpoints" / f"policy_{r['timesteps']}_steps.zip").is_file()
+
+
+def test_the_curve_draws_the_runs_own_target_and_base(tmp_path):
+    import yaml
+
+    from aerial_print_env.training.curve import _target_reference
+
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"target_goal": 0.97, "env_kwargs": {"overrides": {
+        "env": {"residual_base": "force_observer"}}}}))
+    assert _target_reference(tmp_path) == (0.97, "se3_fob")
+    assert _target_reference(tmp_path / "nothing") == (0.8, "SE(3)")
