@@ -8,7 +8,8 @@ which is what residual mode needs (an action for every live agent, no more). One
 wrong: when the last agents leave on the same step, some terminated and others truncated, neither
 ``"__all__"`` is true, RLlib's vector env does not reset, and the next ``step({})`` hits a finished
 episode. :class:`FleetMultiAgentEnv` sets ``"__all__"`` from ``env.agents`` being empty instead, keeps
-``self.agents`` current (the wrapper sets it once) and ``possible_agents`` in the env's order.
+``self.agents`` current (the wrapper sets it once: the live agents, and for one step those that
+left in it, whose last observation that step returns) and ``possible_agents`` in the env's order.
 """
 
 from __future__ import annotations
@@ -85,8 +86,12 @@ class FleetMultiAgentEnv(ParallelPettingZooEnv):
         return obs, infos
 
     def step(self, action_dict: dict) -> tuple[dict, dict, dict, dict, dict]:
-        obs, rewards, terms, truncs, infos = self.par_env.step(action_dict)
-        self.agents = list(self.par_env.agents)
+        gone = set(self.agents) - set(self.par_env.agents)  # left last step: no action of theirs applies
+        obs, rewards, terms, truncs, infos = self.par_env.step({a: v for a, v in action_dict.items() if a not in gone})
+        live = set(self.par_env.agents)
+        # the live agents and, for this step, those that left in it (their last observation is in ``obs``,
+        # and RLlib's env check wants every agent of a step's observations among the env's agents)
+        self.agents = [] if not live else [a for a in self.possible_agents if a in live or a in obs]
         summary = self._summary
         summary["return"] += float(sum(rewards.values()))
         for agent in terms:
@@ -94,7 +99,7 @@ class FleetMultiAgentEnv(ParallelPettingZooEnv):
                 info = infos.get(agent) or {}
                 summary["failed"] += bool(info.get("failure"))
                 summary["finished"] += bool(info.get("finished"))
-        over = not self.agents
+        over = not live
         if over:
             for agent in infos:
                 infos[agent] = {**infos[agent], EPISODE_KEY: dict(summary)}

@@ -179,3 +179,29 @@ def test_a_scenario_name_travels_as_its_name(tmp_path):
     yaml_file.write_text("scenario: {name: mine}\n")
     s = settings_from_args(build_parser().parse_args(["--scenario", str(yaml_file)]))
     assert s.env_config["scenario"] == str(yaml_file.resolve())
+
+
+@needs_ray
+def test_rllibs_env_check_passes_when_an_agent_leaves_at_the_first_step():
+    """The dome's 8-UAV fleet has a UAV with no chunk, finished at the first step; RLlib's check (one
+    step of random actions, run in every env runner) wants each observed agent among ``env.agents``."""
+    from ray.rllib.utils.pre_checks.env import check_multiagent_environments
+
+    from aerial_print_env.training.rllib_env import FleetMultiAgentEnv
+
+    class EarlyLeaver(MixedEnd):
+        def step(self, actions):
+            assert set(actions) == set(self.agents), (sorted(actions), self.agents)
+            self.t += 1
+            obs = {a: np.full(1, self.t, np.float32) for a in self.agents}
+            term = {a: a == "uav_0" or self.t >= 3 for a in self.agents}
+            self.agents = [a for a in self.agents if not term[a]]
+            return obs, {a: 1.0 for a in obs}, term, {a: False for a in obs}, {a: {} for a in obs}
+
+    env = FleetMultiAgentEnv(env=EarlyLeaver())
+    check_multiagent_environments(env)
+    env.reset()
+    env.step({a: np.zeros(1, np.float32) for a in env.agents})
+    assert env.agents == ["uav_0", "uav_1", "uav_2"]  # uav_0 left in this step: still listed, for this step
+    env.step({a: np.zeros(1, np.float32) for a in env.agents})  # its action is dropped, not refused
+    assert env.agents == ["uav_1", "uav_2"]
