@@ -16,6 +16,8 @@ import json
 import math
 from pathlib import Path
 
+from aerial_print_env.evaluation.results import Results
+
 COLUMNS = (  # key, header, digits, with spread
     ("rms_mm", "RMS mm", 2, True),
     ("shape_rms_mm", "shape RMS mm", 2, False),
@@ -31,28 +33,6 @@ NAMES = {"se3": "SE(3)", "se3_integral": "SE(3) + integral", "se3_dob": "SE(3) +
          "se3_fob": "SE(3) + nozzle DOB + force", "residual": "residual PPO"}
 
 
-def _mean_rms(cell: dict, seeds: set[int]) -> float:
-    """The cell's mean RMS over ``seeds`` (NaN episodes left out), NaN when none is left."""
-    values = [ep["rms_mm"] for ep in cell["episodes"] if ep["seed"] in seeds and ep.get("rms_mm") is not None
-              and math.isfinite(ep["rms_mm"])]
-    return sum(values) / len(values) if values else math.nan
-
-
-def _change(cell: dict, ref: dict | None) -> str:
-    """The cell's RMS change against the reference cell, over the seeds both hold with a finite RMS."""
-    if ref is None or cell is ref:
-        return "—"
-
-    def finite(c: dict) -> set[int]:
-        return {ep["seed"] for ep in c["episodes"] if ep.get("rms_mm") is not None and math.isfinite(ep["rms_mm"])}
-
-    both = finite(cell) & finite(ref)
-    r0, r1 = _mean_rms(ref, both), _mean_rms(cell, both)
-    if not both or not math.isfinite(r0) or r0 == 0:
-        return "n/a"
-    return f"{100 * (r1 - r0) / r0:+.1f} %"
-
-
 def _seed_text(seeds: list[int]) -> str:
     """``1000–1009 (10)`` for a run of seeds, else the list."""
     if not seeds:
@@ -65,7 +45,7 @@ def _seed_text(seeds: list[int]) -> str:
 def table(data: dict) -> str:
     """The Markdown table of a results.json document."""
     cells = data["results"]
-    ref = {c["scenario"]: c for c in cells if c["controller"] == "se3"}
+    results = Results.from_json(data)  # its change_vs: the RMS change over the seeds both cells hold
     head = ["scenario", "controller", *[h for _, h, _, _ in COLUMNS], "RMS vs SE(3)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---", "---"] + ["---:"] * (len(head) - 2)) + "|"]
     for c in cells:
@@ -81,7 +61,9 @@ def table(data: dict) -> str:
             if spread and std is not None and math.isfinite(std):
                 text += f" ± {std:.{digits}f}"
             row.append(text)
-        row.append(_change(c, ref.get(c["scenario"])))
+        change = results.change_vs("se3", c["controller"], c["scenario"], "rms_mm")
+        row.append("—" if c["controller"] == "se3" or ("se3", c["scenario"]) not in results.cells
+                   else "n/a" if not math.isfinite(change) else f"{100 * change:+.1f} %")
         lines.append("| " + " | ".join(row) + " |")
     seeds = sorted({s for c in cells for s in c["seeds"]})
     lines.append("")

@@ -110,13 +110,12 @@ def main() -> int:
     from aerial_print_env.training.train import train
 
     seed = args.seed
-    if args.from_run is not None and (args.from_run / "config.yaml").is_file():  # the run's own settings:
-        cfg = load_train_config(args.from_run / "config.yaml")  # its seed and its target_goal
+    run_config = args.from_run / "config.yaml" if args.from_run is not None else None
+    if run_config is not None and run_config.is_file():  # the run's own settings: its seed and target_goal
+        cfg, source = load_train_config(run_config), str(run_config)
     else:
-        cfg = load_train_config(args.config, {} if seed is None else {"seed": seed})
-    source = args.from_run / "config.yaml" if args.from_run is not None and (args.from_run / "config.yaml").is_file() \
-        else args.config
-    print(f"machine: {os.cpu_count()} cores; config {source.name if source == args.config else source}: {cfg.algo},"
+        cfg, source = load_train_config(args.config, {} if seed is None else {"seed": seed}), args.config.name
+    print(f"machine: {os.cpu_count()} cores; config {source}: {cfg.algo},"
           f" seed {cfg.seed}, "
           + (f"{cfg.batched_procs} x {cfg.batched}-lane batched" if cfg.batched else f"{cfg.n_envs} x {cfg.vec_env}"))
     if args.from_run is None and not args.to_target:

@@ -29,6 +29,11 @@ _SECTIONS = {f.name for f in dataclasses.fields(Config)}
 _ENV_KEYS = {f.name for f in dataclasses.fields(EnvConfig)}
 
 
+def is_integer(x: Any) -> bool:
+    """Whether ``x`` is an integer (Python's or numpy's), not a bool: for seeds, chunk ids, counts."""
+    return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
 def scenario_overrides(scenario: str) -> dict:
     """The ``scenario`` section of ``configs/<name>.yaml`` (or of a YAML file path)."""
     from ..config.schema import read_yaml

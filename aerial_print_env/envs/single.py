@@ -42,7 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..config import Config, ConfigError
-from ..config.schema import from_mapping, merge, to_mapping
+from ..config.schema import from_mapping, merge, read_yaml, to_mapping
 from ..planning.taskgraph import Schedule, Slot, TaskGraph
 from ..sim.failures import Failure
 from ..sim.metrics import PathDistance, PrintMetrics, print_metrics, within_key
@@ -50,7 +50,7 @@ from ..sim.mission import Phase
 from ..sim.references import PATH_S, SEGMENT
 from ..sim.world import FleetSim
 from . import common
-from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action
+from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, check_action, is_integer
 from .observation import ObservationMemory, obs_dim, observations
 from .assets import WorldAssets, pipeline_settings
 from .action_shaping import ActionShaping
@@ -106,7 +106,7 @@ def _checked_options(options: dict | None, scenarios: bool) -> dict:
         raise ValueError(f"unknown reset option {unknown[0]!r} (known: {', '.join(RESET_OPTIONS)})")
     for key in ("chunk", "row"):
         v = options.get(key)
-        if key in options and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
+        if key in options and not is_integer(v):
             raise TypeError(f"reset option {key} must be an integer, got {v!r}")
     if "scenario" in options and not scenarios:
         raise ValueError(f"reset option scenario={options['scenario']!r} needs env.scenarios (a world drawn"
@@ -132,7 +132,7 @@ def _sets_control_mode(kwargs: dict) -> bool:
         import yaml
 
         try:
-            return names(yaml.safe_load(Path(base).expanduser().read_text()))
+            return names(read_yaml(Path(base).expanduser()))
         except (OSError, yaml.YAMLError):
             return False  # the config loader reports the file's problem
     return False

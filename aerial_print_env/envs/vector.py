@@ -48,7 +48,7 @@ from ..sim.mission import Phase
 from ..sim.references import NOZZLE, PATH_S, segment_from_rows
 from ..sim.tick import RES_ACC, RES_POS, RES_WIDTH
 from .action_shaping import ActionShaping
-from .common import ACTION_ACC, ACTION_DIM, ACTION_POS
+from .common import ACTION_ACC, ACTION_DIM, ACTION_POS, is_integer
 from .observation import ObservationMemory, lookahead_ticks, observations_of
 from .reward import REWARD_TERMS, step_rewards
 from .sim_shelf import SimShelf
@@ -72,8 +72,7 @@ class AerialPrintVectorEnv(VectorEnv):
         if not 0 <= render_env < num_envs:
             raise ValueError(f"render_env must index one of the {num_envs} sub-envs, got {render_env!r}")
         # the sub-envs' idle chunk simulators, shared: at most ``idle_simulators`` per chunk (None: all)
-        whole = isinstance(idle_simulators, (int, np.integer)) and not isinstance(idle_simulators, bool)
-        if idle_simulators is not None and not (whole and idle_simulators >= 0):
+        if idle_simulators is not None and not (is_integer(idle_simulators) and idle_simulators >= 0):
             raise ValueError(f"idle_simulators must be None (keep every idle simulator) or an integer >= 0,"
                              f" got {idle_simulators!r}")
         self.shelf = SimShelf(idle_simulators)
@@ -135,10 +134,7 @@ class AerialPrintVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict]:
         """Reset every sub-env (seeds ``seed + i``, or one per sub-env from a list)."""
-        def whole(x: Any) -> bool:
-            return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
-
-        if seed is None or whole(seed):
+        if seed is None or is_integer(seed):
             seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
         else:
             try:
@@ -147,7 +143,7 @@ class AerialPrintVectorEnv(VectorEnv):
                 raise TypeError(f"seed must be None, an integer or one seed per sub-env, got {seed!r}") from None
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset needs one seed per sub-env ({self.num_envs}), got {len(seeds)}")
-            bad = [x for x in seeds if x is not None and not whole(x)]
+            bad = [x for x in seeds if x is not None and not is_integer(x)]
             if bad:
                 raise TypeError(f"each sub-env's seed must be None or an integer, got {bad[0]!r}")
             seeds = [None if x is None else int(x) for x in seeds]

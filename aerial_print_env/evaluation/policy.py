@@ -90,7 +90,6 @@ def resolve_policy_path(path: str | Path) -> Path:
 def save_policy(model: Any, vec_normalize: Any | None, path: str | Path,
                 residual_scales: dict[str, float | int | bool] | None = None) -> Path:
     """Save the SB3 model to ``path`` (.zip) and, if given, its VecNormalize stats and residual scales beside it."""
-    import json
 
     p = Path(path)
     if p.suffix != ".zip":
@@ -100,10 +99,16 @@ def save_policy(model: Any, vec_normalize: Any | None, path: str | Path,
     if vec_normalize is not None:
         vec_normalize.save(stats_path(p))
     if residual_scales:
-        scales = {**dict(residual_scales), NORMALISED_KEY: bool(vec_normalize is not None
-                                                                and getattr(vec_normalize, "norm_obs", False))}
-        scales_path(p).write_text(json.dumps(scales, indent=2) + "\n")
+        write_settings(scales_path(p), residual_scales,
+                       bool(vec_normalize is not None and getattr(vec_normalize, "norm_obs", False)))
     return p
+
+
+def write_settings(path: str | Path, residual_scales: Mapping[str, Any], normalised: bool) -> None:
+    """A policy's ``.residual.json``: the env settings it acts in, and whether it saw normalised observations."""
+    import json
+
+    Path(path).write_text(json.dumps({**dict(residual_scales), NORMALISED_KEY: bool(normalised)}, indent=2) + "\n")
 
 
 def _algo_class(algo: str) -> Any:

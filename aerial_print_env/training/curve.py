@@ -33,9 +33,11 @@ def _target_reference(run: Path) -> tuple[float, str]:
     """The run's target ratio and the controller its checks compare with (its config.yaml; else 0.8, SE(3))."""
     import yaml
 
+    from ..config.schema import ConfigError, read_yaml
+
     try:
-        cfg = yaml.safe_load((run / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError):
+        cfg = read_yaml(run / "config.yaml")
+    except (ConfigError, OSError, yaml.YAMLError):  # no run config (a folder of another kind)
         return 0.8, "SE(3)"
     env = (((cfg.get("env_kwargs") or {}).get("overrides") or {}).get("env") or {})
     return float(cfg.get("target_goal", 0.8)), BASE_NAMES.get(str(env.get("residual_base", "none")), "SE(3)")

@@ -273,10 +273,9 @@ def _train_on(cfg: TrainConfig, run: Path, venv: Any, eval_venv: Any, norm: bool
               progress: bool, use_tb: bool, entered: float) -> TrainResult:
     """The run itself on its built envs (:func:`train`); closes them at the end."""
     if env_factory is None and residual_scales(cfg):  # the settings its checkpoints act in, from the start
-        from ..evaluation.policy import NORMALISED_KEY
+        from ..evaluation.policy import write_settings
 
-        scales = {**residual_scales(cfg), NORMALISED_KEY: bool(cfg.normalize_obs)}
-        (run / "policy.residual.json").write_text(json.dumps(scales, indent=2) + "\n")
+        write_settings(run / "policy.residual.json", residual_scales(cfg), cfg.normalize_obs)
     model = _build_model(cfg, venv)
     model.set_logger(_split_logger(run, use_tb))
     n_envs = venv.num_envs
