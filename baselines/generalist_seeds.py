@@ -1,18 +1,23 @@
 """The generalist policy's training seeds: each run's held-out curve, its chosen checkpoint, the spread.
 
     python baselines/generalist_seeds.py RUN0 RUN1 RUN2 --out baselines/results/generalist
-    python baselines/generalist_seeds.py RUN0 RUN1 RUN2 --out baselines/results/generalist \\
-        --ship baselines/policies/residual_ppo_generalist      # also copy seed RUN0's chosen checkpoint
+    python baselines/generalist_seeds.py RUN0 RUN1 RUN2 --out baselines/results/generalist_tick \
+        --select-seeds 30000-30009 --ship aerial_print_env/data/policies/residual_ppo_generalist
 
-Each RUN is a ``train_residual.py`` folder of ``baselines/configs/ppo_generalist.yaml`` (its
+Each RUN is a ``train_residual.py`` folder of ``baselines/configs/ppo_generalist*.yaml`` (its
 ``target.csv``: the held-out checks on seeds 20000-20003 in ``disturbed``, against the zero
-residual, which on the force-observer base is ``se3_fob``). A run's policy is its checkpoint with the
-lowest held-out ratio (the earliest of equals): the evaluation's seeds 1000-1009 never choose it.
-The held-out episodes are also flown by ``se3`` and ``se3_dob`` (the same windows and worlds), so
-the curve shows the policy against all three. Writes ``seeds.md`` (per run: checks, best ratio and
-when, wall time and steps/s) and ``curve.png``; ``--ship`` copies the first run's chosen checkpoint
-(``.zip``, ``.vecnormalize.pkl``, ``.residual.json``) to the given stem; ``--also POLICY`` flies
-a saved policy (the one shipped, say) on the same held-out episodes, to compare it with the runs.
+residual: the run's base, ``se3_fob`` on the force-observer base of ``ppo_generalist.yaml``,
+``se3_fob_tick`` on the per-tick one of ``ppo_generalist_tick.yaml``). A run's policy is its
+checkpoint with the lowest held-out ratio (the earliest of equals); with ``--select-seeds`` it is
+chosen instead on the evaluation protocol itself (every scenario, 10 s windows) flown on those
+held-out seeds, by its worst scenario ratio to the best classical controller there, coverage
+nowhere below SE(3)'s (``select_on_protocol``). Either way the evaluation's seeds 1000-1009 never
+choose it. The held-out checks are also flown by ``se3``, ``se3_dob`` and ``se3_fob`` (the same
+windows and worlds), so the curve shows the policy against all of them and its base. Writes
+``seeds.md`` (per run: checks, the choice, wall time and steps/s) and ``curve.png``; ``--ship``
+copies a chosen checkpoint (``.zip``, ``.vecnormalize.pkl``, ``.residual.json``) to the given stem:
+the first run's, or with ``--select-seeds`` the one with the lowest worst ratio; ``--also POLICY``
+flies a saved policy (the one shipped, say) on the same held-out checks, to compare it with the runs.
 """
 
 from __future__ import annotations
@@ -64,16 +69,28 @@ def stats_of(zip_path: Path) -> Path:
     return zip_path.with_name(zip_path.stem + ".vecnormalize.pkl")
 
 
+def base_name(run: Path) -> str:
+    """The name of the run's base law, what its zero residual flies (``se3_fob``, ``se3_fob_tick`` ...)."""
+    from aerial_print_env.training.config import load_train_config
+    from aerial_print_env.training.curve import BASE_NAMES
+
+    env = (load_train_config(run / "config.yaml").env_kwargs.get("overrides") or {}).get("env") or {}
+    return BASE_NAMES.get(str(env.get("residual_base", "none")), "SE(3)")
+
+
 def classical_on_checks(run: Path) -> dict[str, float]:
-    """Mean RMS (mm) of ``se3``, ``se3_dob`` and the base (``se3_fob``) on the run's held-out episodes."""
+    """Mean RMS (mm) of the run's base first, then ``se3_fob``, ``se3_dob`` and ``se3`` (those that
+    are not the base) on the run's held-out episodes."""
     from aerial_print_env.evaluation.runner import run_episode
     from aerial_print_env.training.config import load_train_config
     from aerial_print_env.training.train import default_env_factory
 
     cfg = load_train_config(run / "config.yaml")
-    laws = {"se3": {"residual_base": "none", "error_filter_reference": "commanded"},
-            "se3_dob": {"residual_base": "observer", "error_filter_reference": "commanded"},
-            "se3_fob": {}}
+    base = base_name(run)
+    others = {"se3_fob": {"residual_base": "force_observer"},
+              "se3_dob": {"residual_base": "observer", "error_filter_reference": "commanded"},
+              "se3": {"residual_base": "none", "error_filter_reference": "commanded"}}
+    laws = {base: {}, **{k: v for k, v in others.items() if k != base}}
     out = {}
     for name, env_over in laws.items():
         over = dict(cfg.env_kwargs.get("overrides") or {})
@@ -108,6 +125,57 @@ def policy_on_checks(run: Path, policy: Path) -> float:
     return rms
 
 
+def select_on_protocol(run: Path, seeds: list[int], out_csv: Path, workers: int = 2) -> tuple[dict[str, float], Path]:
+    """The run's policy chosen on the evaluation protocol (``baselines/configs/eval.yaml``: its scenarios
+    and windows) flown on held-out ``seeds`` (never the evaluation's 1000-1009): every checkpoint and
+    ``policy.zip`` against every classical controller; the one whose worst scenario ratio of mean RMS
+    to that scenario's best classical controller is lowest, among those whose coverage is nowhere
+    below ``se3``'s when there are such (the earliest of equals). Every candidate's ratios go to
+    ``out_csv``. Returns the chosen one's row (``rms_ratio``: its worst ratio) and its zip."""
+    import tempfile
+
+    from aerial_print_env.evaluation.config import load_eval_config
+    from aerial_print_env.evaluation.controllers import ControllerSpec, classical_controllers
+    from aerial_print_env.evaluation.runner import evaluate
+
+    classical = classical_controllers()
+    steps_of = {int(c.stem.split("_")[1]): c for c in (run / "checkpoints").glob("policy_*_steps.zip")}
+    final = int(json.loads((run / "train_result.json").read_text())["timesteps"])
+    candidates = sorted(steps_of.items()) + [(final, run / "policy.zip")]
+    specs = [ControllerSpec(f"policy_{i}", policy=str(path)) for i, (_, path) in enumerate(candidates)]
+    cfg = load_eval_config(Path(__file__).resolve().parent / "configs" / "eval.yaml",
+                           {"seeds": list(seeds), "workers": workers})
+    with tempfile.TemporaryDirectory() as tmp:  # one candidate at a time: each run's envs are freed with it
+        ref = evaluate(classical, cfg, tmp, progress=False)
+        got = {spec.name: evaluate([spec], cfg, tmp, progress=False) for spec in specs}
+    scenarios = ref.scenarios
+    rows = []
+    for spec, (steps, path) in zip(specs, candidates):
+        row = {"timesteps": float(steps), "final": float(path.name == "policy.zip")}
+        res = got[spec.name]
+        for sc in scenarios:
+            best = min(ref.mean(c.name, sc, "rms_mm") for c in classical)
+            row[f"ratio_{sc}"] = res.mean(spec.name, sc, "rms_mm") / best
+            row[f"coverage_vs_se3_{sc}"] = res.mean(spec.name, sc, "coverage") - ref.mean("se3", sc, "coverage")
+        row["rms_ratio"] = max(row[f"ratio_{sc}"] for sc in scenarios)
+        row["keeps_coverage"] = float(all(row[f"coverage_vs_se3_{sc}"] >= -1e-9 for sc in scenarios))
+        rows.append((row, path))
+    with out_csv.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(list(rows[0][0]))
+        for row, _ in rows:
+            w.writerow([str(int(v)) if k in ("timesteps", "final", "keeps_coverage") else f"{v:.6g}"
+                        for k, v in row.items()])
+    return pick_by_worst(rows)
+
+
+def pick_by_worst(rows: list[tuple[dict[str, float], Path]]) -> tuple[dict[str, float], Path]:
+    """Of (row, zip) candidates, the one with the lowest worst ratio (``rms_ratio``) among those that
+    keep coverage (``keeps_coverage`` 1), or among all when none does; the earliest of equals."""
+    pool = [r for r in rows if r[0]["keeps_coverage"] > 0.5] or rows
+    return min(pool, key=lambda r: (r[0]["rms_ratio"], r[0]["timesteps"]))
+
+
 def plot(runs: list[tuple[str, list[dict[str, float]]]], laws: dict[str, float], path: Path) -> None:
     """The held-out RMS of each run against steps, with the classical controllers' as lines."""
     import matplotlib
@@ -120,7 +188,7 @@ def plot(runs: list[tuple[str, list[dict[str, float]]]], laws: dict[str, float],
     fig, ax = plt.subplots(figsize=(6.0, 3.6))
     for label, rows in runs:
         ax.plot([r["timesteps"] for r in rows], [r["rms_mm"] for r in rows], marker=".", label=label)
-    for (name, rms), style in zip(laws.items(), ("--", "-.", ":")):
+    for (name, rms), style in zip(laws.items(), ("--", "-.", ":", (0, (1, 4)))):
         ax.axhline(rms, color="0.3", ls=style, lw=1, label=f"{name} {rms:.2f} mm")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("held-out bead RMS, mm")
@@ -134,46 +202,64 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", type=Path, help="train_residual.py run folders, one per seed")
     p.add_argument("--out", type=Path, required=True, help="folder for seeds.md and curve.png")
-    p.add_argument("--ship", type=Path, default=None, help="copy the first run's chosen policy to this stem")
+    p.add_argument("--ship", type=Path, default=None,
+                   help="copy the first run's chosen policy to this stem (with --select-seeds: the run's whose"
+                        " chosen policy has the lowest worst ratio)")
+    p.add_argument("--select-seeds", default=None, metavar="A-B",
+                   help="choose each run's policy on the evaluation protocol flown on these held-out seeds (e.g."
+                        " 30000-30009; the worst scenario ratio to the base, no coverage below se3's;"
+                        " select_<run>.csv) instead of on its training check")
     p.add_argument("--also", type=Path, action="append", default=[],
                    help="a saved policy (.zip) to fly on the same held-out episodes, e.g. the shipped one")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     laws = classical_on_checks(args.runs[0])
+    base = next(iter(laws))
     lines = [f"_`python baselines/generalist_seeds.py {' '.join(sys.argv[1:] if argv is None else argv)}`,"
              f" {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}_", "",
              "Held-out checks (seeds 20000-20003, 5 s windows in `disturbed`, the training's wind drawn"
              " per episode): " + ", ".join(f"`{k}` {v:.3f} mm" for k, v in laws.items()) + ".", "",
-             "| run | seed | checks | chosen at steps | held-out RMS mm | vs se3_fob | vs se3_dob | vs se3 |"
-             " final ratio | steps | wall s | steps/s |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    runs, ratios, picks = [], [], []
+             "| run | seed | checks | chosen at steps | held-out RMS mm | " + " | ".join(f"vs {k}" for k in laws)
+             + " | final ratio | steps | wall s | steps/s |",
+             "|---|---:|---:|---:|---:|" + "---:|" * len(laws) + "---:|---:|---:|---:|"]
+    runs, ratios, picks, worst = [], [], [], []
     for run in args.runs:
         rows = read_checks(run)
         best, path = chosen(run, rows)
+        if args.select_seeds:  # the pick on the evaluation protocol; the table's held-out RMS stays its check's
+            lo, _, hi = args.select_seeds.partition("-")
+            picked, path = select_on_protocol(run, list(range(int(lo), int(hi or lo) + 1)),
+                                              args.out / f"select_{run.name}.csv")
+            best = next((r for r in rows if int(r["timesteps"]) == int(picked["timesteps"])), best)
+            worst.append(picked["rms_ratio"])
         result = json.loads((run / "train_result.json").read_text())
         seed = load_seed(run)
         ratios.append(best["rms_ratio"])
         picks.append(path)
         runs.append((f"seed {seed}", rows))
         lines.append(f"| `{run}` | {seed} | {len(rows)} | {int(best['timesteps'])} | {best['rms_mm']:.3f} |"
-                     f" {best['rms_mm'] / laws['se3_fob']:.3f} | {best['rms_mm'] / laws['se3_dob']:.3f} |"
-                     f" {best['rms_mm'] / laws['se3']:.3f} | {rows[-1]['rms_ratio']:.3f} |"
+                     + "".join(f" {best['rms_mm'] / v:.3f} |" for v in laws.values())
+                     + f" {rows[-1]['rms_ratio']:.3f} |"
                      f" {result['timesteps']} | {result['wall_time_s']:.0f} | {result['steps_per_s']:.0f} |")
-    lines += ["", f"Chosen checkpoints' held-out ratio to the base (`se3_fob`): mean {np.mean(ratios):.3f},"
+    lines += ["", f"Chosen checkpoints' held-out ratio to the base (`{base}`): mean {np.mean(ratios):.3f},"
               f" spread (std) {np.std(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f} over"
               f" {len(ratios)} seeds."]
     for policy in args.also:
         rms = policy_on_checks(args.runs[0], policy)
-        lines.append(f"- `{policy}` on the same episodes: {rms:.3f} mm, {rms / laws['se3_fob']:.3f} of `se3_fob`,"
-                     f" {rms / laws['se3_dob']:.3f} of `se3_dob`.")
+        lines.append(f"- `{policy}` on the same episodes: {rms:.3f} mm, "
+                     + ", ".join(f"{rms / v:.3f} of `{k}`" for k, v in laws.items() if k != "se3") + ".")
+    if worst:
+        lines += ["", f"Chosen on the evaluation protocol with seeds {args.select_seeds} (`select_<run>.csv`): worst"
+                  " scenario ratio to the best classical controller "
+                  + ", ".join(f"{w:.3f} (`{r}`)" for w, r in zip(worst, args.runs)) + "."]
     if args.ship is not None:
-        src = picks[0]
+        k = int(np.argmin(worst)) if worst else 0
+        src = picks[k]
         stem = args.ship
         stem.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, stem.with_name(stem.name + ".zip"))
         shutil.copyfile(stats_of(src), stem.with_name(stem.name + ".vecnormalize.pkl"))
-        shutil.copyfile(args.runs[0] / "policy.residual.json", stem.with_name(stem.name + ".residual.json"))
+        shutil.copyfile(args.runs[k] / "policy.residual.json", stem.with_name(stem.name + ".residual.json"))
         lines.append(f"Shipped: `{src}` -> `{stem}.zip` (with its statistics and settings).")
     plot(runs, laws, args.out / "curve.png")
     text = "\n".join(lines) + "\n"

@@ -30,7 +30,8 @@ COLUMNS = (  # key, header, digits, with spread
     ("crashes", "crashes", 1, False),
 )
 NAMES = {"se3": "SE(3)", "se3_integral": "SE(3) + integral", "se3_dob": "SE(3) + nozzle DOB",
-         "se3_fob": "SE(3) + nozzle DOB + force", "residual": "residual PPO"}
+         "se3_fob": "SE(3) + nozzle DOB + force", "se3_fob_tick": "SE(3) + nozzle DOB + force per tick",
+         "residual": "residual PPO"}
 
 
 def _seed_text(seeds: list[int]) -> str:

@@ -35,19 +35,19 @@ def test_quick_demo_writes_the_report(tmp_path):
 
 
 def test_the_classical_prints_fly_their_own_law_in_the_policys_settings():
-    """The shipped policy's base (se3_fob's rule) and residual filter are its own: the demo's se3 and
-    se3_dob prints get its rate, scales and observation fields, not them (a DOB action on the
+    """The shipped policy's base (se3_fob_tick's rule) and residual filter are its own: the demo's se3
+    and se3_dob prints get its rate, scales and observation fields, not them (a DOB action on the
     force-observer base would apply the observer twice)."""
     from aerial_print_env.config import load_config
     from aerial_print_env.data import SHIPPED_POLICY
     from aerial_print_env.report.demo import _policy_config, shared_settings
 
     shared = shared_settings(SHIPPED_POLICY)
-    assert shared["residual_base"] == "force_observer"
+    assert shared["residual_base"] == "force_observer_tick"
     cfg = load_config("dome")
     classical = _policy_config(cfg, shared, learned=False).env
     learned = _policy_config(cfg, shared).env
     assert classical.residual_base == "none" and classical.residual_filter_s == 0.0
-    assert learned.residual_base == "force_observer" and learned.residual_filter_s == shared["residual_filter_s"]
+    assert learned.residual_base == "force_observer_tick" and learned.residual_filter_s == shared["residual_filter_s"]
     assert classical.policy_rate_hz == learned.policy_rate_hz == shared["policy_rate_hz"]
     assert classical.observe_disturbance and classical.error_filter_s == learned.error_filter_s

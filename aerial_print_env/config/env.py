@@ -47,12 +47,14 @@ class EnvConfig:
                                              " acceleration residual that cancels a force: se3_fob)")
     observe_previous_action: bool = False  # the last action taken (6 values) observed after the base fields
     observe_disturbance: bool = False  # the last tick's external force per kg (sim.force_sensor), body frame
-    residual_base: str = choice("none", ("none", "observer", "force_observer"),
+    residual_base: str = choice("none", ("none", "observer", "force_observer", "force_observer_tick"),
                                 doc="what a zero action flies: the SE(3) law ('none'), SE(3) with the nozzle"
                                     " disturbance observer ('observer', se3_dob's rule inside the env: the"
                                     " setpoint offset by minus the filtered commanded nozzle error), or that"
                                     " with the observed external force fed forward ('force_observer', se3_fob's"
-                                    " rule), which the action then corrects")
+                                    " rule: the last policy step's mean force; 'force_observer_tick',"
+                                    " se3_fob_tick's: the last controller tick's force, refreshed every tick),"
+                                    " which the action then corrects")
     residual_filter_s: float = bounded(0.0, lo=0.0, hi=100.0,
                                        doc="time constant of a first-order low-pass on the residual the controller"
                                            " receives, s (0: applied as given; envs.action_shaping)")
@@ -121,9 +123,9 @@ class EnvConfig:
             if entry in self.scenarios[:i]:
                 raise ConfigError(f"config key 'env.scenarios[{i}]' = {entry!r} is listed twice")
         observed = self.error_filter_s > 0 and self.error_filter_reference in ("commanded", "setpoint")
-        if self.residual_base == "force_observer" and not (
+        if self.residual_base in ("force_observer", "force_observer_tick") and not (
                 self.error_filter_s > 0 and self.error_filter_reference == "setpoint" and self.observe_disturbance):
-            raise ConfigError("config key 'env.residual_base' = 'force_observer' needs the filtered nozzle error"
+            raise ConfigError(f"config key 'env.residual_base' = {self.residual_base!r} needs the filtered nozzle error"
                               " measured from the setpoint offset and the external force: env.error_filter_s > 0"
                               f" (got {self.error_filter_s!r}), env.error_filter_reference = 'setpoint' (got"
                               f" {self.error_filter_reference!r}) and env.observe_disturbance = true (got"

@@ -20,6 +20,11 @@ next, held for the step) shakes the nozzle it means to steady. Two settings, bot
 * ``env.residual_base = "force_observer"``: as ``observer``, and the acceleration residual also
   gets ``clip(-d / residual_acceleration, -1, 1)`` (d: the observed external force per kg, world
   frame, ``sim.force_sensor``): a zero action flies ``se3_fob``.
+* ``env.residual_base = "force_observer_tick"``: as ``observer`` here, and the simulator feeds the
+  force sensor's reading of each controller tick forward at the next one, ``clip(u_acc -
+  d_tick / residual_acceleration, -1, 1)`` per tick (:attr:`ActionShaping.tick_feed_forward`, passed
+  to ``FleetSim.step``): a zero action flies ``se3_fob_tick``, whose force is at most a tick old
+  rather than a policy step's mean.
 
 One object holds all of these for N UAVs (the single env's one, a fleet's, or the batched vector env's
 lanes, whose sub-envs view its rows as they view its observation memory).
@@ -42,8 +47,10 @@ class ActionShaping:
         tau = cfg.residual_filter_s
         self.alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
         self.weight = cfg.reward_action_rate
-        self.observer = cfg.residual_base in ("observer", "force_observer")
+        self.observer = cfg.residual_base in ("observer", "force_observer", "force_observer_tick")
         self.feed_forward = cfg.residual_base == "force_observer"
+        #: the per-tick force feed-forward's bound for the simulator's step, m/s^2 (0: none)
+        self.tick_feed_forward = float(cfg.residual_acceleration) if cfg.residual_base == "force_observer_tick" else 0.0
         self.position_scale, self.acceleration_scale = cfg.residual_position, cfg.residual_acceleration
         self.applied = np.zeros((n, ACTION_DIM))  # the filter's state: the residual last applied
         self.last = np.zeros((n, ACTION_DIM))  # the policy's last action (for the rate term)

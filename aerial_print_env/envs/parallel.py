@@ -218,7 +218,7 @@ class AerialPrintParallelEnv(ParallelEnv):
             acc = applied[:, ACTION_ACC] * env.residual_acceleration
             pos = applied[:, ACTION_POS] * env.residual_position
         printing = self.sim.mission.phase == _PRINT
-        info = self.sim.step(acc, pos)
+        info = self.sim.step(acc, pos, self.shaping.tick_feed_forward if taken is not None else 0.0)
         if self.memory is not None:
             self.memory.update(self.sim, applied)
             self.memory.reset(~printing)  # each print starts from a clear memory, as a single-env episode

@@ -319,7 +319,8 @@ class AerialPrintEnv(gym.Env):
             env = self.config.env
             # what the controller receives (a unless shaped)
             u = self.shaping.apply(a, self.memory.error, self.memory.force)
-            out = self.sim.step(u[:, ACTION_ACC] * env.residual_acceleration, u[:, ACTION_POS] * env.residual_position)
+            out = self.sim.step(u[:, ACTION_ACC] * env.residual_acceleration, u[:, ACTION_POS] * env.residual_position,
+                                self.shaping.tick_feed_forward)
         else:
             out = self.sim.step()
         return self.after_sim_step(a, out, u)

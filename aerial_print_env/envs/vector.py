@@ -185,7 +185,7 @@ class AerialPrintVectorEnv(VectorEnv):
             residual[:, RES_ACC] = u[:, ACTION_ACC] * env.residual_acceleration
             residual[:, RES_POS] = u[:, ACTION_POS] * env.residual_position
         world = self.world
-        reports = world.step(residual)
+        reports = world.step(residual, self.shaping.tick_feed_forward if a is not None else 0.0)
         n, envs, sims = self.num_envs, self.envs, world.sims
         failed, time_s = world.failed.copy(), world.time.copy()
         terminated = failed | world.nan | (world.phase != _PRINT)

@@ -46,7 +46,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         " the shipped one); repeatable")
     p.add_argument("--ki", type=float, default=None, help="integral gain of the se3_integral controller")
     p.add_argument("--no-integral", action="store_true", help="leave out the se3_integral controller")
-    p.add_argument("--no-observer", action="store_true", help="leave out the observer controllers (se3_dob, se3_fob)")
+    p.add_argument("--no-observer", action="store_true",
+                   help="leave out the observer controllers (se3_dob, se3_fob, se3_fob_tick)")
     p.add_argument("--workers", type=int, default=None, help="episodes in parallel processes (default from config)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override an evaluation config key, e.g. --set env_kwargs.overrides.env.max_episode_s=20")
@@ -78,8 +79,8 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
 
 
 def controllers_from_args(args: argparse.Namespace, cfg: EvalConfig) -> list[ControllerSpec]:
-    """se3, se3_integral (unless --no-integral), se3_dob and se3_fob (unless --no-observer) and one ``residual``
-    per --policy."""
+    """se3, se3_integral (unless --no-integral), se3_dob, se3_fob and se3_fob_tick (unless
+    --no-observer) and one ``residual`` per --policy."""
     specs = classical_controllers(cfg.ki)
     if args.no_integral:
         specs = [s for s in specs if s.name != "se3_integral"]

@@ -9,7 +9,9 @@ filtered, commanded-referenced nozzle error (a disturbance observer on the nozzl
 term acts on the body, so it cannot remove the offset the wind's tilt puts at the end of the
 arm), ``se3_fob`` adds to ``se3_dob`` the residual acceleration minus the observation's
 ``disturbance`` (the mean external force per kg of the last policy step: an accelerometer's, see
-:mod:`aerial_print_env.sim.force_sensor`), and a learned controller sends its policy's action.
+:mod:`aerial_print_env.sim.force_sensor`), ``se3_fob_tick`` feeds the force forward from the last
+controller tick instead, refreshed every tick inside the env (``env.residual_base:
+force_observer_tick``, with a zero action), and a learned controller sends its policy's action.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ class ControllerSpec:
     policy: str | None = None
     observer: bool = False  # the nozzle disturbance observer (se3_dob)
     feed_forward: bool = False  # with the observer, the measured external force fed forward (se3_fob)
+    per_tick: bool = False  # the feed-forward refreshed every controller tick inside the env (se3_fob_tick)
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -43,6 +46,8 @@ class ControllerSpec:
             raise ValueError(f"controller {self.name!r}: a disturbance observer and a policy cannot be combined")
         if self.feed_forward and not self.observer:
             raise ValueError(f"controller {self.name!r}: the force feed-forward needs the observer (observer=True)")
+        if self.per_tick and not self.feed_forward:
+            raise ValueError(f"controller {self.name!r}: a per-tick feed-forward needs feed_forward=True")
 
     @property
     def learned(self) -> bool:
@@ -56,6 +61,9 @@ OBSERVER_ENV = {"error_filter_s": 1.0, "error_filter_reference": "commanded"}
 #: filtered error measured from where the setpoint offset alone sent the nozzle (its acceleration
 #: residual cancels a force, it does not move the equilibrium by a / kx)
 FEED_FORWARD_ENV = {"observe_disturbance": True, "error_filter_reference": "setpoint"}
+#: and se3_fob_tick's base inside the env: the observer's offset and the force of each tick fed forward
+#: at the next (a zero action flies it)
+PER_TICK_ENV = {"residual_base": "force_observer_tick"}
 
 
 def with_observer_filter(env: Mapping[str, Any], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -72,10 +80,13 @@ def with_observer_filter(env: Mapping[str, Any], base: Mapping[str, Any] | None 
 def classical_controllers(ki: float = DEFAULT_KI, observer: bool = True) -> list[ControllerSpec]:
     """Plain SE(3) (``se3``), SE(3) with integral action on the position error (``se3_integral``)
     and, unless ``observer`` is False, SE(3) with the nozzle disturbance observer (``se3_dob``) and
-    that with the measured external force fed forward (``se3_fob``)."""
+    that with the measured external force fed forward, from the last policy step's mean
+    (``se3_fob``) and from the last controller tick (``se3_fob_tick``)."""
     specs = [ControllerSpec("se3", 0.0), ControllerSpec("se3_integral", float(ki))]
     return specs + ([ControllerSpec("se3_dob", observer=True),
-                     ControllerSpec("se3_fob", observer=True, feed_forward=True)] if observer else [])
+                     ControllerSpec("se3_fob", observer=True, feed_forward=True),
+                     ControllerSpec("se3_fob_tick", observer=True, feed_forward=True, per_tick=True)]
+                    if observer else [])
 
 
 def observer_actor(action_space: Any, env_cfg: Any, feed_forward: bool = False) -> Actor:
@@ -119,6 +130,8 @@ def zero_actor(action_space: Any) -> Actor:
 def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None, observation_space: Any = None) -> Actor:
     """The action function of a controller for an env with ``action_space`` (and ``env_cfg``, its
     ``EnvConfig``, which the observer reads its observation layout from)."""
+    if spec.per_tick:  # the env's own base flies it (PER_TICK_ENV): the zero residual
+        return zero_actor(action_space)
     if spec.observer:
         if env_cfg is None:
             raise ValueError(f"controller {spec.name!r} needs the env's EnvConfig")

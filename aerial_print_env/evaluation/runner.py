@@ -20,7 +20,7 @@ import gymnasium as gym
 from tqdm.auto import tqdm
 
 from .config import EvalConfig
-from .controllers import FEED_FORWARD_ENV, Actor, ControllerSpec, make_actor, with_observer_filter
+from .controllers import FEED_FORWARD_ENV, PER_TICK_ENV, Actor, ControllerSpec, make_actor, with_observer_filter
 from .metrics import episode_record
 from .results import Results
 from .scenarios import env_kwargs, scenario_name, scenario_path
@@ -99,6 +99,8 @@ class GymEnvMaker:
             env_over = with_observer_filter(env_over, (kwargs.get("overrides") or {}).get("env", {}))
         if spec.feed_forward:
             env_over.update(FEED_FORWARD_ENV)
+        if spec.per_tick:
+            env_over.update(PER_TICK_ENV)
         if env_over and self.env_id.startswith("AerialPrint"):
             kwargs["overrides"] = merge(kwargs.get("overrides") or {}, {"env": env_over})
         return gym.make(self.env_id, **kwargs)
@@ -158,7 +160,7 @@ def evaluation_meta(cfg: EvalConfig, controllers: list[ControllerSpec]) -> dict[
         "env_kwargs": dict(cfg.env_kwargs),
         "seeds": list(cfg.seeds),
         "controllers": [{"name": c.name, "ki": c.ki, "policy": c.policy, "observer": c.observer,
-                         "feed_forward": c.feed_forward}
+                         "feed_forward": c.feed_forward, "per_tick": c.per_tick}
                         for c in controllers],
         "shared_env_settings": shared_env_settings(controllers),
         "versions": {"aerial_print_env": __version__, "mujoco": mujoco.__version__,

@@ -54,11 +54,11 @@ from .deposition import extrusion_state, lay_beads
 from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
-from .force_sensor import StepForce, step_acceleration
+from .force_sensor import StepForce, step_acceleration, tick_reading, vehicle_masses
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
 from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
-from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_WIDTH, SC_ARM_MASS,
-                   SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
+from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_ACC, RES_WIDTH,
+                   SC_ARM_MASS, SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
                    gather_columns_ahead, gather_rows, step_masks)
 from .world import (_BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_FAILURE, _NO_PIN, _NONE_FAILED, _PRINT, FleetSim,
                     Measured)
@@ -152,6 +152,7 @@ class BatchWorld:
         self.origin = np.zeros(n, dtype=np.int64)
         self.sims: list[FleetSim | None] = [None] * n
         self.step_force = StepForce(n)  # every lane's force-sensor sum over the step's ticks
+        self.tick_force = np.zeros((n, 3))  # every lane's force-sensor reading of its last tick
         # the lanes' state between steps, every lane's at once (the source of truth; a lane's own
         # simulator holds it once synced, see ``sync``): the true state (N, STATE_WIDTH), the measured
         # state, the print tracks (N, TRACK_WIDTH) in the world's pool and tick, the wind, the chunk
@@ -226,6 +227,7 @@ class BatchWorld:
         self.origin[i] = self.tick - sim.tick
         self.sims[i] = sim
         self.step_force.sum[i], self.step_force.ticks[i] = sim.step_force.sum[0], sim.step_force.ticks[0]
+        self.step_force.last[i], self.tick_force[i] = sim.step_force.last[0], sim.tick_force[0]
         sl = slice(i, i + 1)
         ctrl = sim.controller
         self._integral[i], self._saturated[i] = ctrl.integral[0], ctrl._last_saturated[0]
@@ -312,6 +314,7 @@ class BatchWorld:
                                   mo[sl, M_ARM], mo[sl, M_ARM_RATE], mo[sl, M_NOZZLE])
         s.last_rows = rows[sl]
         s.step_force.sum[0], s.step_force.ticks[0] = self.step_force.sum[i], self.step_force.ticks[i]
+        s.step_force.last, s.tick_force = self.step_force.last[sl].copy(), self.tick_force[sl].copy()
         s.data.xmat[self._lbody] = self.data.xmat[self._bbody[i]]  # the frames the force sensor's error turns in
         if self._gusty[i]:
             s.wind._velocity = self._wind[sl].copy()
@@ -322,9 +325,10 @@ class BatchWorld:
         s.data.qvel[self._lv] = self.data.qvel[self._bv[i]]
         self._synced[i] = True
 
-    def step(self, residual: np.ndarray | None) -> list[dict]:
-        """Advance every lane one policy step with the residual block (N, RES_WIDTH) (None: zero), as
-        each lane's ``FleetSim.step`` would; each lane's step report."""
+    def step(self, residual: np.ndarray | None, feed_forward: float = 0.0) -> list[dict]:
+        """Advance every lane one policy step with the residual block (N, RES_WIDTH) (None: zero) and
+        the per-tick force feed-forward bound ``feed_forward`` (0: off), as each lane's
+        ``FleetSim.step`` would; each lane's step report."""
         sims = self.sims
         if any(s is None for s in sims):
             raise RuntimeError("every lane must be loaded before the world steps")
@@ -403,7 +407,18 @@ class BatchWorld:
         out = np.empty((n, OUT_WIDTH))
         pinned = masks[MASK_PINNED]
         self.step_force.start()
+        if feed_forward > 0:  # the tick's residual block, on the acceleration residual as given
+            base_acc = residual[:, RES_ACC].copy()
+            residual = residual.copy()
+            mass = vehicle_masses(m, self.index.body)
+            white = np.empty((k_ticks, n, 3))
+            for i, s in enumerate(sims):  # each lane's per-tick sensor noise, as its own step draws it
+                white[:, i] = s.force_error.tick_noise(k_ticks)[:, 0]
+            errors = [s.force_error for s in sims]
         for k in range(k_ticks):
+            if feed_forward > 0:
+                residual[:, RES_ACC] = np.clip(base_acc + np.clip(-self.tick_force, -feed_forward, feed_forward),
+                                               -feed_forward, feed_forward)
             if len(gusty):
                 lanes_gust_step(gusty, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
                                 g_shared, g_own, self._gust_mean, g_std, wind)
@@ -425,6 +440,8 @@ class BatchWorld:
             rot = st[:, S_ROT].reshape(n, 3, 3)
             true_vel = st[:, S_VEL]
             nozzles[k + 1] = st[:, S_NOZZLE]
+            if feed_forward > 0:
+                self.tick_force = lanes_tick_reading(self.step_force.last, mass, rot, errors, white[k])
             if noisy:
                 mo = np.empty((n, MEASURED_WIDTH))
                 noisy_state(st[:, S_POS], true_vel, rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE], noise[k],
@@ -588,6 +605,19 @@ class BatchWorld:
         gather_columns_ahead(self.pool.data, self.track, self.tick, ahead, NOZZLE.start, out)
         return out
 
+
+
+def lanes_tick_reading(last: np.ndarray, mass: np.ndarray, rot: np.ndarray, errors: list,
+                       white: np.ndarray) -> np.ndarray:
+    """Every lane's :func:`~aerial_print_env.sim.force_sensor.tick_reading` of its one UAV with its own
+    sensor's error (``errors``, one per lane): the exact reading for all lanes at once, the error added
+    on the lanes whose sensor has one, row by row as each lane's simulator adds it."""
+    out = last / mass[:, None]
+    for i, e in enumerate(errors):
+        if e.enabled:
+            sl = slice(i, i + 1)
+            out[sl] = tick_reading(last[sl], mass[sl], rot[sl], e, white[sl])
+    return out
 
 
 #: a deposition's per-UAV state that the world keeps for every lane (name, shape per lane, dtype)

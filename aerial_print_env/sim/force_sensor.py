@@ -32,6 +32,7 @@ class StepForce:
     def __init__(self, n: int) -> None:
         self.sum = np.zeros((n, 3))
         self.ticks = np.zeros(n, dtype=np.int64)
+        self.last = np.zeros((n, 3))  # the latest tick's force (N, 3), N, world frame; 0 before the first tick
 
     def start(self) -> None:
         """A new step: nothing summed yet."""
@@ -41,7 +42,8 @@ class StepForce:
     def add(self, data: mujoco.MjData, body: np.ndarray, arm_body: np.ndarray) -> None:
         """Add the tick's loads (``data.xfrc_applied`` of ``body`` and ``arm_body``, (N,) each)."""
         x = data.xfrc_applied
-        self.sum += x[body, :3] + x[arm_body, :3]
+        self.last = x[body, :3] + x[arm_body, :3]
+        self.sum += self.last
         self.ticks += 1
 
 
@@ -66,6 +68,18 @@ class ForceSensorError:
         self.bias = rng.standard_normal((n, 3)) * cfg.acceleration_bias_std if self.enabled else np.zeros((n, 3))
         self._key: object = None
         self._reading = np.zeros((n, 3))
+        self._tick_white: np.ndarray | None = None  # with per-tick readings: the step's mean white noise
+
+    def tick_noise(self, k: int) -> np.ndarray:
+        """The white noise (k, N, 3), m/s^2, body frame, of the per-tick readings of the next step's ``k``
+        ticks (:func:`tick_reading`), drawn at once; the step's reading then takes their mean as its
+        white part, so both sensors see one noise (zeros, nothing drawn, when disabled)."""
+        n = self.bias.shape[0]
+        if not self.enabled:
+            return np.zeros((k, n, 3))
+        z = self.rng.standard_normal((k, n, 3)) * self.std
+        self._tick_white = z.mean(axis=0)
+        return z
 
     def read(self, exact: np.ndarray, rotation: np.ndarray, ticks: np.ndarray, key: object) -> np.ndarray:
         """The reading (N, 3), m/s^2, world frame, of the exact step mean ``exact`` (N, 3) over ``ticks``
@@ -78,6 +92,22 @@ class ForceSensorError:
         if key != self._key:
             self._key = key
             t = np.asarray(ticks)
-            white = self.rng.standard_normal(exact.shape) * (self.std / np.sqrt(np.maximum(t, 1)))[:, None]
+            if self._tick_white is not None:  # the mean of the step's per-tick noise (tick_noise)
+                white, self._tick_white = self._tick_white, None
+            else:
+                white = self.rng.standard_normal(exact.shape) * (self.std / np.sqrt(np.maximum(t, 1)))[:, None]
             self._reading = np.where(t[:, None] > 0, np.einsum("nij,nj->ni", rotation, self.bias + white), 0.0)
         return exact + self._reading
+
+
+def tick_reading(last: np.ndarray, mass: np.ndarray, rotation: np.ndarray, error: ForceSensorError,
+                 white: np.ndarray) -> np.ndarray:
+    """One tick's reading of the force sensor (N, 3), m/s^2, world frame: the tick's external force
+    ``last`` (N, 3) over the vehicles' ``mass`` (N,), plus, with the sensor's error on, its bias and
+    this tick's ``white`` noise (N, 3; :meth:`ForceSensorError.tick_noise`) turned by the body
+    ``rotation`` (N, 3, 3). What a per-tick force feed-forward (``env.residual_base:
+    force_observer_tick``) acts on one tick later."""
+    exact = last / mass[:, None]
+    if not error.enabled:
+        return exact
+    return exact + np.einsum("nij,nj->ni", rotation, error.bias + white)

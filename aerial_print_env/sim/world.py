@@ -69,7 +69,7 @@ from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_
                    gather_rows, step_masks)
 from .tick import MASK_ALIVE, MASK_HELD, MASK_PINNED, MASK_PRINTING
 from .mission import ChunkState, Mission, Phase
-from .force_sensor import ForceSensorError, StepForce, step_acceleration
+from .force_sensor import ForceSensorError, StepForce, step_acceleration, tick_reading, vehicle_masses
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
 from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDING, NOZZLE, OMEGA_D, PATH_S,
@@ -278,6 +278,7 @@ class FleetSim:
         self.falling = np.zeros(self.n, dtype=bool)  # wrecks not yet come to rest
         self.nan_reason = ""
         self.step_force = StepForce(self.n)  # the force sensor's sum over a policy step's ticks
+        self.tick_force = np.zeros((self.n, 3))  # the force sensor's reading of the last tick (step(feed_forward))
         self.extruded = np.zeros(self.n)
         # fresh arrays, not zeroed in place: a batched world's lane views them as rows of its own,
         # and a simulator another lane flew before must not clear that lane's row
@@ -361,8 +362,14 @@ class FleetSim:
         return self.failure == _NO_FAILURE
 
     # -- stepping --------------------------------------------------------------------------
-    def step(self, residual_acc: np.ndarray | None = None, residual_pos: np.ndarray | None = None) -> dict:
-        """Advance one policy step; returns what happened (new bead indices, failures, events)."""
+    def step(self, residual_acc: np.ndarray | None = None, residual_pos: np.ndarray | None = None,
+             feed_forward: float = 0.0) -> dict:
+        """Advance one policy step; returns what happened (new bead indices, failures, events).
+
+        ``feed_forward`` > 0 (m/s^2) feeds the force sensor's reading of each tick forward at the next
+        tick (:func:`~aerial_print_env.sim.force_sensor.tick_reading`, one tick late, as an
+        accelerometer read by the controller would give it): the tick's acceleration residual is
+        ``clip(residual_acc + clip(-reading, -ff, ff), -ff, ff)`` per axis (0: the residual as given)."""
         if self.nan_reason:
             raise RuntimeError(f"the episode has ended ({self.nan_reason}); call reset()")
         k_ticks, n = self.ticks_per_step, self.n
@@ -406,12 +413,20 @@ class FleetSim:
         gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
         self.step_force.start()
+        if feed_forward > 0:  # the tick's residual block, on the acceleration residual as given
+            base_acc = residual[:, RES_ACC].copy()
+            residual = residual.copy()
+            mass = vehicle_masses(m, self.index.body)
+            white = self.force_error.tick_noise(k_ticks)
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))
             if gusts:
                 self.wind.step(self.dt)
                 wind = self.wind.field()
+            if feed_forward > 0:
+                residual[:, RES_ACC] = np.clip(base_acc + np.clip(-self.tick_force, -feed_forward, feed_forward),
+                                               -feed_forward, feed_forward)
             meas = self.measured
             # reference rows, the law, rotor commands, drag, the pinned UAVs held, the material
             # extruded: one compiled call
@@ -428,6 +443,8 @@ class FleetSim:
             self.tick += 1
             self.time = self.tick * self.dt
             self._read_state()
+            if feed_forward > 0:
+                self.tick_force = tick_reading(self.step_force.last, mass, self.rot, self.force_error, white[k])
             nozzles[k + 1] = self.nozzle
             self.measured = self._measure()
         if any_printing:

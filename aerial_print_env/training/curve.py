@@ -26,7 +26,8 @@ def read_progress(csv_path: str | Path) -> dict[str, np.ndarray]:
 
 
 #: the classical controller a zero residual flies, by ``env.residual_base``
-BASE_NAMES = {"none": "SE(3)", "observer": "se3_dob", "force_observer": "se3_fob"}
+BASE_NAMES = {"none": "SE(3)", "observer": "se3_dob", "force_observer": "se3_fob",
+              "force_observer_tick": "se3_fob_tick"}
 
 
 def _target_reference(run: Path) -> tuple[float, str]:

@@ -24,7 +24,8 @@ def test_arguments_build_the_protocol_and_controllers(tmp_path):
     cfg = config_from_args(args)
     assert cfg.seeds == (3, 4) and cfg.scenarios == ("disturbed",) and cfg.ki == 2.5 and cfg.workers == 1
     names = [(c.name, c.ki, c.observer) for c in controllers_from_args(args, cfg)]
-    assert names == [("se3", 0.0, False), ("se3_integral", 2.5, False), ("se3_dob", 0.0, True), ("se3_fob", 0.0, True)]
+    assert names == [("se3", 0.0, False), ("se3_integral", 2.5, False), ("se3_dob", 0.0, True), ("se3_fob", 0.0, True),
+                     ("se3_fob_tick", 0.0, True)]
     args = build_parser().parse_args(["evaluate", "--no-observer", "--no-integral"])
     assert [c.name for c in controllers_from_args(args, config_from_args(args))] == ["se3"]
 

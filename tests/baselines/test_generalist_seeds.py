@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from .scripts import load_script
@@ -69,3 +71,12 @@ def test_a_nan_check_is_never_chosen(script, tmp_path) -> None:
     run = _marked_run(tmp_path, [(100, float("nan"), 0), (200, 1.0, 0), (300, 0.9, 0)], saved=[100, 200, 300])
     best, path = script.chosen(run, script.read_checks(run))
     assert path.name == "policy_300_steps.zip"
+
+
+def test_the_protocol_pick_is_the_lowest_worst_ratio_that_keeps_coverage(script) -> None:
+    def row(steps: int, worst: float, keeps: bool) -> tuple[dict, Path]:
+        return {"timesteps": float(steps), "rms_ratio": worst, "keeps_coverage": float(keeps)}, Path(f"p{steps}")
+
+    rows = [row(1, 0.90, False), row(2, 0.95, True), row(3, 0.95, True), row(4, 1.10, True)]
+    assert script.pick_by_worst(rows)[1] == Path("p2")  # 0.90 loses coverage; of the equals the earliest
+    assert script.pick_by_worst([row(1, 1.2, False), row(2, 1.1, False)])[1] == Path("p2")  # none keeps it

@@ -249,20 +249,23 @@ def test_numpy_actor_matches_predict(algo):
     assert np.all(np.abs(got) <= 1.0)
 
 
-def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
-    """``ppo_generalist.yaml`` (scenarios drawn per episode, the force-observer base and its field,
-    the residual filter, the action-rate term) trains end to end on the tiny world, and its policy
-    keeps base, filter and field."""
+@pytest.mark.parametrize("name, base", [("ppo_generalist.yaml", "force_observer"),
+                                        ("ppo_generalist_tick.yaml", "force_observer_tick")])
+def test_the_generalist_config_trains_on_drawn_worlds(tmp_path, name: str, base: str):
+    """``ppo_generalist.yaml`` and the shipped policy's ``ppo_generalist_tick.yaml`` (scenarios drawn
+    per episode, the force-observer base, per step or per tick, and its field, the residual filter,
+    the action-rate term) train end to end on the tiny world (the batched env), and the policy keeps
+    base, filter and field."""
     import yaml
 
     from aerial_print_env.envs.small_world import small_world_kwargs
     from aerial_print_env.evaluation.policy import policy_env_overrides
     from aerial_print_env.geometry.plan_io import save_plan
 
-    path = ROOT / "baselines" / "configs" / "ppo_generalist.yaml"
+    path = ROOT / "baselines" / "configs" / name
     data = yaml.safe_load(path.read_text())
     env = data["env_kwargs"]["overrides"]["env"]
-    assert env["scenarios"] == ["nominal", "noisy", "disturbed"] and env["residual_base"] == "force_observer"
+    assert env["scenarios"] == ["nominal", "noisy", "disturbed"] and env["residual_base"] == base
     over = {**data["env_kwargs"]["overrides"], "env": {**env, "cache_dir": str(tmp_path / "c"), "max_episode_s": 1.0}}
     small = small_world_kwargs(**over)
     plan_dir = tmp_path / "plan"  # a folder, so that the run's config.yaml can name it
@@ -274,7 +277,7 @@ def test_the_generalist_config_trains_on_drawn_worlds(tmp_path):
     result = train(cfg, tmp_path / "run", progress=False)
     assert result.timesteps >= 64 and not result.interrupted
     saved = policy_env_overrides(result.policy_path)
-    assert saved["residual_base"] == "force_observer" and saved["residual_filter_s"] == 0.2
+    assert saved["residual_base"] == base and saved["residual_filter_s"] == 0.2
     assert saved["observe_disturbance"] and saved["error_filter_reference"] == "setpoint"
 
 

@@ -167,11 +167,45 @@ def test_a_zero_action_on_the_observer_base_flies_se3_dob(kwargs) -> None:
     assert moved > 0.05  # the observer did act
 
 
-def test_the_force_observer_base_needs_the_setpoint_filter_and_the_force() -> None:
-    with pytest.raises(ConfigError, match="'force_observer' needs.*error_filter_reference = 'setpoint' .got"
+@pytest.mark.parametrize("base", ["force_observer", "force_observer_tick"])
+def test_the_force_observer_base_needs_the_setpoint_filter_and_the_force(base: str) -> None:
+    with pytest.raises(ConfigError, match=f"'{base}' needs.*error_filter_reference = 'setpoint' .got"
                                           " 'commanded'.*observe_disturbance = true .got False"):
-        load_config(None, {"env": {"residual_base": "force_observer", "error_filter_s": 1.0,
+        load_config(None, {"env": {"residual_base": base, "error_filter_s": 1.0,
                                    "error_filter_reference": "commanded"}})
+
+
+def test_the_tick_base_offsets_the_setpoint_and_leaves_the_force_to_the_simulator() -> None:
+    """On ``force_observer_tick`` the shaping adds the observer's offset only; the force is fed forward
+    by the simulator at every tick, within ``residual_acceleration`` (``tick_feed_forward``)."""
+    cfg = EnvConfig(residual_base="force_observer_tick", error_filter_s=1.0, error_filter_reference="setpoint",
+                    observe_disturbance=True, residual_position=0.01, residual_acceleration=0.1)
+    s = ActionShaping(1, cfg, 0.1)
+    u = s.apply(np.zeros((1, 6)), np.array([[0.002, 0.0, 0.0]]), np.array([[0.05, 0.0, 0.0]]))
+    np.testing.assert_allclose(u[0], [0.0, 0.0, 0.0, -0.2, 0.0, 0.0])
+    assert s.tick_feed_forward == 0.1 and ActionShaping(1, EnvConfig(), 0.1).tick_feed_forward == 0.0
+
+
+def test_the_fleet_env_feeds_every_tick_forward_on_the_tick_base(kwargs) -> None:
+    """The fleet env passes the tick base's bound to its simulator: a zero action on the tick base
+    flies other trajectories than on the step base, and its reading is the last tick's force per kg."""
+    from aerial_print_env.sim.force_sensor import vehicle_masses
+
+    memory = dict(control_mode="residual", error_filter_s=1.0, error_filter_reference="setpoint",
+                  observe_disturbance=True, max_episode_s=30.0)
+    envs = {b: parallel_env(scenario="disturbed", **kwargs(residual_base=b, **memory))
+            for b in ("force_observer", "force_observer_tick")}
+    for e in envs.values():
+        e.reset(seed=0)
+    zero = np.zeros(6, np.float32)
+    for _ in range(400):
+        for e in envs.values():
+            e.step({a: zero for a in e.agents})
+    tick, step = envs["force_observer_tick"].sim, envs["force_observer"].sim
+    assert np.abs(tick.pos - step.pos).max() > 1e-6
+    mass = vehicle_masses(tick.model, tick.index.body)
+    np.testing.assert_array_equal(tick.tick_force, tick.step_force.last / mass[:, None])
+    assert not step.tick_force.any()  # the step base never reads a tick
 
 
 def test_the_force_observer_base_feeds_the_force_forward_and_clips() -> None:
@@ -230,3 +264,31 @@ def test_the_fleet_env_starts_each_print_with_a_clear_filter(kwargs) -> None:
     env.step({a: act for a in env.agents})
     alpha = 1.0 - math.exp(-env.dt / 0.2)
     np.testing.assert_allclose(env.shaping.applied[starts, 0], alpha * float(act[0]), rtol=1e-12)  # one step from 0
+
+
+def test_the_tick_feed_forward_acts_on_the_last_ticks_force(kwargs) -> None:
+    """``residual_base: force_observer_tick``: every controller tick's acceleration residual is the
+    action's plus minus the force sensor's reading of the tick before (over the vehicle's mass, within
+    the residual's bound), and that reading is the tick's external force per kg (exact in disturbed)."""
+    from aerial_print_env.envs.common import ACTION_ACC
+    from aerial_print_env.sim.force_sensor import vehicle_masses
+    from aerial_print_env.sim.references import BODY_ACC
+
+    rate = load_config().flight.controller_rate_hz  # one tick per policy step: each step's residual is one tick's
+    env = AerialPrintEnv(scenario="disturbed", **kwargs(start="segment", max_episode_s=1.0, policy_rate_hz=rate,
+                                                        error_filter_s=1.0, error_filter_reference="setpoint",
+                                                        observe_disturbance=True, residual_base="force_observer_tick"))
+    bound = env.config.env.residual_acceleration
+    env.reset(seed=4)
+    sim = env.sim
+    acts = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 6)).astype(np.float32)
+    fed = 0.0
+    for a in acts:
+        before, rows = sim.tick_force.copy(), sim.reference_rows().copy()
+        env.step(a)
+        expect = np.clip(a[ACTION_ACC].astype(np.float64) * bound + np.clip(-before, -bound, bound), -bound, bound)
+        np.testing.assert_allclose(sim.last_rows[:, BODY_ACC] - rows[:, BODY_ACC], expect, atol=1e-12)
+        mass = vehicle_masses(sim.model, sim.index.body)
+        np.testing.assert_array_equal(sim.tick_force, sim.step_force.last / mass[:, None])
+        fed = max(fed, float(np.abs(before).max()))
+    assert fed > 1e-3  # the wind's force was there to feed forward

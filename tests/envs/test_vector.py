@@ -143,6 +143,17 @@ def test_action_shaping_is_the_single_envs(kwargs) -> None:
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
+@pytest.mark.parametrize("scenario", ["disturbed", "noisy"])
+def test_the_per_tick_force_feed_forward_is_the_single_envs(kwargs, scenario: str) -> None:
+    """The force fed forward from each tick to the next (``residual_base: force_observer_tick``), each
+    lane's reading with its own sensor's error in ``noisy``, kept across autoresets, flies each single
+    env's trajectory bit for bit (and the observation's step mean is the mean of the same noise)."""
+    _, state_diff, ends, obs_diff = _run(kwargs, scenario, 60, error_filter_s=0.2, observe_previous_action=True,
+                                         error_filter_reference="setpoint", observe_disturbance=True,
+                                         residual_base="force_observer_tick")
+    assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
+
+
 def test_spaced_lanes_are_the_single_env_to_1e_9(kwargs) -> None:
     """Lanes on a 100 m grid: the offsets round the positions differently, within 1e-9 (observations
     within one float32 step)."""
