@@ -136,7 +136,7 @@ def select_on_protocol(run: Path, seeds: list[int], out_csv: Path, workers: int 
 
     from aerial_print_env.evaluation.config import load_eval_config
     from aerial_print_env.evaluation.controllers import ControllerSpec, classical_controllers
-    from aerial_print_env.evaluation.runner import evaluate
+    from aerial_print_env.evaluation.runner import GymEnvMaker, evaluate, shared_env_settings
 
     classical = classical_controllers()
     steps_of = {int(c.stem.split("_")[1]): c for c in (run / "checkpoints").glob("policy_*_steps.zip")}
@@ -145,8 +145,10 @@ def select_on_protocol(run: Path, seeds: list[int], out_csv: Path, workers: int 
     specs = [ControllerSpec(f"policy_{i}", policy=str(path)) for i, (_, path) in enumerate(candidates)]
     cfg = load_eval_config(Path(__file__).resolve().parent / "configs" / "eval.yaml",
                            {"seeds": list(seeds), "workers": workers})
+    # the classical controllers in the candidates' settings, as the evaluation flies them beside a policy
+    maker = GymEnvMaker(cfg.env_id, cfg.env_kwargs, shared_env_settings(specs[:1]))
     with tempfile.TemporaryDirectory() as tmp:  # one candidate at a time: each run's envs are freed with it
-        ref = evaluate(classical, cfg, tmp, progress=False)
+        ref = evaluate(classical, cfg, tmp, maker=maker, progress=False)
         got = {spec.name: evaluate([spec], cfg, tmp, progress=False) for spec in specs}
     scenarios = ref.scenarios
     rows = []

@@ -130,6 +130,10 @@ class EnvConfig:
                               f" (got {self.error_filter_s!r}), env.error_filter_reference = 'setpoint' (got"
                               f" {self.error_filter_reference!r}) and env.observe_disturbance = true (got"
                               f" {self.observe_disturbance!r})")
+        if self.residual_base == "force_observer_tick" and not self.residual_acceleration > 0:
+            raise ConfigError("config key 'env.residual_base' = 'force_observer_tick' feeds the force forward"
+                              " within env.residual_acceleration, which must be > 0, got"
+                              f" {self.residual_acceleration!r}")
         if self.residual_base == "observer" and not observed:
             raise ConfigError("config key 'env.residual_base' = 'observer' needs the filtered, commanded-referenced"
                               f" nozzle error: env.error_filter_s > 0 (got {self.error_filter_s!r}) and"

@@ -131,6 +131,9 @@ def make_actor(spec: ControllerSpec, action_space: Any, env_cfg: Any = None, obs
     """The action function of a controller for an env with ``action_space`` (and ``env_cfg``, its
     ``EnvConfig``, which the observer reads its observation layout from)."""
     if spec.per_tick:  # the env's own base flies it (PER_TICK_ENV): the zero residual
+        if env_cfg is not None and env_cfg.residual_base != PER_TICK_ENV["residual_base"]:
+            raise ValueError(f"{spec.name} is the env's own base: it needs env.residual_base ="
+                             f" {PER_TICK_ENV['residual_base']!r}, got {env_cfg.residual_base!r}")
         return zero_actor(action_space)
     if spec.observer:
         if env_cfg is None:

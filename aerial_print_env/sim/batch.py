@@ -413,7 +413,8 @@ class BatchWorld:
             mass = vehicle_masses(m, self.index.body)
             white = np.empty((k_ticks, n, 3))
             for i, s in enumerate(sims):  # each lane's per-tick sensor noise, as its own step draws it
-                white[:, i] = s.force_error.tick_noise(k_ticks)[:, 0]
+                key = (s._episode, int(self.tick - self.origin[i]) + k_ticks)  # the reading after the step
+                white[:, i] = s.force_error.tick_noise(k_ticks, key)[:, 0]
             errors = [s.force_error for s in sims]
         for k in range(k_ticks):
             if feed_forward > 0:

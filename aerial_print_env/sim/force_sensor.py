@@ -69,16 +69,18 @@ class ForceSensorError:
         self._key: object = None
         self._reading = np.zeros((n, 3))
         self._tick_white: np.ndarray | None = None  # with per-tick readings: the step's mean white noise
+        self._tick_key: object = None  # the reading (read's key) that mean belongs to
 
-    def tick_noise(self, k: int) -> np.ndarray:
+    def tick_noise(self, k: int, key: object) -> np.ndarray:
         """The white noise (k, N, 3), m/s^2, body frame, of the per-tick readings of the next step's ``k``
-        ticks (:func:`tick_reading`), drawn at once; the step's reading then takes their mean as its
-        white part, so both sensors see one noise (zeros, nothing drawn, when disabled)."""
+        ticks (:func:`tick_reading`), drawn at once; the step's reading, asked with ``key`` (the key
+        :meth:`read` gets after that step), then takes their mean as its white part, so both sensors
+        see one noise (zeros, nothing drawn, when disabled)."""
         n = self.bias.shape[0]
         if not self.enabled:
             return np.zeros((k, n, 3))
         z = self.rng.standard_normal((k, n, 3)) * self.std
-        self._tick_white = z.mean(axis=0)
+        self._tick_white, self._tick_key = z.mean(axis=0), key
         return z
 
     def read(self, exact: np.ndarray, rotation: np.ndarray, ticks: np.ndarray, key: object) -> np.ndarray:
@@ -92,7 +94,7 @@ class ForceSensorError:
         if key != self._key:
             self._key = key
             t = np.asarray(ticks)
-            if self._tick_white is not None:  # the mean of the step's per-tick noise (tick_noise)
+            if self._tick_white is not None and key == self._tick_key:  # the mean of this step's tick noise
                 white, self._tick_white = self._tick_white, None
             else:
                 white = self.rng.standard_normal(exact.shape) * (self.std / np.sqrt(np.maximum(t, 1)))[:, None]

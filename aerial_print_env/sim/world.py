@@ -417,7 +417,7 @@ class FleetSim:
             base_acc = residual[:, RES_ACC].copy()
             residual = residual.copy()
             mass = vehicle_masses(m, self.index.body)
-            white = self.force_error.tick_noise(k_ticks)
+            white = self.force_error.tick_noise(k_ticks, (self._episode, self.tick + k_ticks))
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))

@@ -292,3 +292,23 @@ def test_the_tick_feed_forward_acts_on_the_last_ticks_force(kwargs) -> None:
         np.testing.assert_array_equal(sim.tick_force, sim.step_force.last / mass[:, None])
         fed = max(fed, float(np.abs(before).max()))
     assert fed > 1e-3  # the wind's force was there to feed forward
+
+
+def test_the_tick_base_needs_a_bound_and_se3_fob_tick_needs_the_tick_base() -> None:
+    """A zero bound would switch the feed-forward off unseen, and ``se3_fob_tick``'s zero action flies
+    plain SE(3) in an env without the tick base: both are refused by name."""
+    import gymnasium as gym
+
+    from aerial_print_env.evaluation.controllers import ControllerSpec, make_actor
+
+    with pytest.raises(ConfigError, match="'force_observer_tick'.*residual_acceleration, which must be > 0, got 0.0"):
+        load_config(None, {"env": {"residual_base": "force_observer_tick", "error_filter_s": 1.0,
+                                   "error_filter_reference": "setpoint", "observe_disturbance": True,
+                                   "residual_acceleration": 0.0}})
+    spec = ControllerSpec("se3_fob_tick", observer=True, feed_forward=True, per_tick=True)
+    space = gym.spaces.Box(-1.0, 1.0, (6,), np.float32)
+    with pytest.raises(ValueError, match="needs env.residual_base = 'force_observer_tick', got 'none'"):
+        make_actor(spec, space, EnvConfig())
+    tick = EnvConfig(residual_base="force_observer_tick", error_filter_s=1.0, error_filter_reference="setpoint",
+                     observe_disturbance=True)
+    assert not make_actor(spec, space, tick)(np.zeros(3)).any()

@@ -142,3 +142,20 @@ def test_the_disturbed_winds_force_per_kg_is_of_the_noisy_sensors_size() -> None
         reads.append(e.unwrapped.sim.external_acceleration()[0].copy())
     e.close()
     assert 0.01 < np.linalg.norm(np.mean(reads, axis=0)) < 0.04
+
+
+def test_a_step_reading_takes_only_its_own_steps_tick_noise() -> None:
+    """With per-tick readings the step's reading takes the mean of that step's tick noise; a step
+    without them (the mean of an earlier step never read) draws its own, so no stale noise leaks."""
+    from aerial_print_env.config.scenario import NoiseConfig
+    from aerial_print_env.sim.force_sensor import ForceSensorError
+
+    err = ForceSensorError(NoiseConfig(acceleration_std=0.02, acceleration_bias_std=0.0), 1, np.random.default_rng(0))
+    rot, exact, ticks = np.eye(3)[None], np.zeros((1, 3)), np.array([5])
+    z = err.tick_noise(5, key=(1, 5))
+    np.testing.assert_array_equal(err.read(exact, rot, ticks, (1, 5)), z.mean(axis=0))
+    err.tick_noise(5, key=(1, 10))  # a step whose reading nobody asks for
+    state = err.rng.bit_generator.state
+    fresh = err.read(exact, rot, ticks, (1, 15))  # the next step drew no tick noise: its own draw
+    assert err.rng.bit_generator.state != state
+    assert abs(float(fresh[0, 0])) > 0
