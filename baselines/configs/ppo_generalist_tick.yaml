@@ -3,9 +3,11 @@
 # env.residual_base: force_observer_tick, so a zero action flies se3_fob_tick (se3_dob plus the force
 # sensor's reading of each controller tick fed forward at the next, refreshed every tick while the
 # policy acts at 10 Hz: 0.53 mm in disturbed against se3_fob's 0.58, the ceiling study's "one tick
-# late" row) and the policy learns a correction of that. Seeds 0, 1 and 2 for the spread; the
-# checkpoint with the lowest held-out target check (target.csv, seeds 20000-20003) is the policy;
-# evaluate.py's seeds 1000-1009 never pick it.
+# late" row) and the policy learns a correction of that. Seeds 0, 1 and 2 for the spread. The
+# training's target checks (target.csv, seeds 20000-20003, disturbed only) time the target; the
+# policy is chosen afterwards on the evaluation protocol with held-out seeds 30000-30009
+# (baselines/generalist_seeds.py --select-seeds 30000-30009); evaluate.py's seeds 1000-1009 never
+# pick it.
 algo: ppo
 seed: 0
 total_timesteps: 300000      # about 10 min on one core; the held-out checks pick the checkpoint
