@@ -29,6 +29,7 @@ import shutil
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -69,24 +70,21 @@ def stats_of(zip_path: Path) -> Path:
     return zip_path.with_name(zip_path.stem + ".vecnormalize.pkl")
 
 
-def base_name(run: Path) -> str:
-    """The name of the run's base law, what its zero residual flies (``se3_fob``, ``se3_fob_tick`` ...)."""
+def load_run_config(run: Path) -> Any:
+    """The run's saved training config (``config.yaml``)."""
     from aerial_print_env.training.config import load_train_config
-    from aerial_print_env.training.curve import BASE_NAMES
 
-    env = (load_train_config(run / "config.yaml").env_kwargs.get("overrides") or {}).get("env") or {}
-    return BASE_NAMES.get(str(env.get("residual_base", "none")), "SE(3)")
+    return load_train_config(run / "config.yaml")
 
 
-def classical_on_checks(run: Path) -> dict[str, float]:
+def classical_on_checks(cfg: Any) -> dict[str, float]:
     """Mean RMS (mm) of the run's base first, then ``se3_fob``, ``se3_dob`` and ``se3`` (those that
-    are not the base) on the run's held-out episodes."""
+    are not the base) on the held-out episodes of the run's config ``cfg``."""
     from aerial_print_env.evaluation.runner import run_episode
-    from aerial_print_env.training.config import load_train_config
+    from aerial_print_env.training.curve import base_controller
     from aerial_print_env.training.train import default_env_factory
 
-    cfg = load_train_config(run / "config.yaml")
-    base = base_name(run)
+    base = base_controller(cfg.env_kwargs)
     others = {"se3_fob": {"residual_base": "force_observer"},
               "se3_dob": {"residual_base": "observer", "error_filter_reference": "commanded"},
               "se3": {"residual_base": "none", "error_filter_reference": "commanded"}}
@@ -104,17 +102,15 @@ def classical_on_checks(run: Path) -> dict[str, float]:
     return out
 
 
-def policy_on_checks(run: Path, policy: Path) -> float:
-    """Mean RMS (mm) of a saved policy (its own env settings) on the run's held-out episodes."""
+def policy_on_checks(cfg: Any, policy: Path) -> float:
+    """Mean RMS (mm) of a saved policy (its own env settings) on the held-out episodes of the run's config."""
     from aerial_print_env.evaluation.policy import load_policy, policy_env_overrides, scales_path, stats_path
     from aerial_print_env.evaluation.runner import run_episode
-    from aerial_print_env.training.config import load_train_config
     from aerial_print_env.training.train import default_env_factory
 
     for need in (stats_path(policy), scales_path(policy)):
         if not need.is_file():  # a bare checkpoint: copy it with --ship, or name a shipped stem
             raise FileNotFoundError(f"--also {policy}: no {need.name} beside it (its statistics and settings)")
-    cfg = load_train_config(run / "config.yaml")
     over = dict(cfg.env_kwargs.get("overrides") or {})
     over["env"] = {**(over.get("env") or {}), **policy_env_overrides(policy)}
     env = default_env_factory(cfg, {"overrides": over})()
@@ -125,13 +121,16 @@ def policy_on_checks(run: Path, policy: Path) -> float:
     return rms
 
 
-def select_on_protocol(run: Path, seeds: list[int], out_csv: Path, workers: int = 2) -> tuple[dict[str, float], Path]:
+def select_on_protocol(run: Path, final: int, seeds: list[int], out_csv: Path, classical_runs: dict,
+                       workers: int = 2) -> tuple[dict[str, float], Path]:
     """The run's policy chosen on the evaluation protocol (``baselines/configs/eval.yaml``: its scenarios
     and windows) flown on held-out ``seeds`` (never the evaluation's 1000-1009): every checkpoint and
     ``policy.zip`` against every classical controller; the one whose worst scenario ratio of mean RMS
     to that scenario's best classical controller is lowest, among those whose coverage is nowhere
     below ``se3``'s when there are such (the earliest of equals). Every candidate's ratios go to
-    ``out_csv``. Returns the chosen one's row (``rms_ratio``: its worst ratio) and its zip."""
+    ``out_csv``. ``final``: the steps of ``policy.zip``; ``classical_runs`` caches the classical
+    controllers' evaluation by the candidates' settings (the runs of one config share it). Returns the
+    chosen one's row (``rms_ratio``: its worst ratio) and its zip."""
     import tempfile
 
     from aerial_print_env.evaluation.config import load_eval_config
@@ -140,15 +139,18 @@ def select_on_protocol(run: Path, seeds: list[int], out_csv: Path, workers: int 
 
     classical = classical_controllers()
     steps_of = {int(c.stem.split("_")[1]): c for c in (run / "checkpoints").glob("policy_*_steps.zip")}
-    final = int(json.loads((run / "train_result.json").read_text())["timesteps"])
     candidates = sorted(steps_of.items()) + [(final, run / "policy.zip")]
     specs = [ControllerSpec(f"policy_{i}", policy=str(path)) for i, (_, path) in enumerate(candidates)]
     cfg = load_eval_config(Path(__file__).resolve().parent / "configs" / "eval.yaml",
                            {"seeds": list(seeds), "workers": workers})
     # the classical controllers in the candidates' settings, as the evaluation flies them beside a policy
-    maker = GymEnvMaker(cfg.env_id, cfg.env_kwargs, shared_env_settings(specs[:1]))
+    shared = shared_env_settings(specs[:1])
     with tempfile.TemporaryDirectory() as tmp:  # one candidate at a time: each run's envs are freed with it
-        ref = evaluate(classical, cfg, tmp, maker=maker, progress=False)
+        key = json.dumps(shared, sort_keys=True)
+        if key not in classical_runs:
+            classical_runs[key] = evaluate(classical, cfg, tmp, maker=GymEnvMaker(cfg.env_id, cfg.env_kwargs, shared),
+                                           progress=False)
+        ref = classical_runs[key]
         got = {spec.name: evaluate([spec], cfg, tmp, progress=False) for spec in specs}
     scenarios = ref.scenarios
     rows = []
@@ -215,7 +217,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="a saved policy (.zip) to fly on the same held-out episodes, e.g. the shipped one")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    laws = classical_on_checks(args.runs[0])
+    from aerial_print_env.evaluation.cli_args import parse_seeds
+
+    configs = [load_run_config(run) for run in args.runs]
+    select_seeds = parse_seeds(args.select_seeds) if args.select_seeds else None
+    laws = classical_on_checks(configs[0])
     base = next(iter(laws))
     lines = [f"_`python baselines/generalist_seeds.py {' '.join(sys.argv[1:] if argv is None else argv)}`,"
              f" {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}_", "",
@@ -225,17 +231,17 @@ def main(argv: list[str] | None = None) -> int:
              + " | final ratio | steps | wall s | steps/s |",
              "|---|---:|---:|---:|---:|" + "---:|" * len(laws) + "---:|---:|---:|---:|"]
     runs, ratios, picks, worst = [], [], [], []
-    for run in args.runs:
+    classical_runs: dict = {}
+    for run, cfg in zip(args.runs, configs):
         rows = read_checks(run)
         best, path = chosen(run, rows)
-        if args.select_seeds:  # the pick on the evaluation protocol; the table's held-out RMS stays its check's
-            lo, _, hi = args.select_seeds.partition("-")
-            picked, path = select_on_protocol(run, list(range(int(lo), int(hi or lo) + 1)),
-                                              args.out / f"select_{run.name}.csv")
+        result = json.loads((run / "train_result.json").read_text())
+        if select_seeds:  # the pick on the evaluation protocol; the table's held-out RMS stays its check's
+            picked, path = select_on_protocol(run, int(result["timesteps"]), select_seeds,
+                                              args.out / f"select_{run.name}.csv", classical_runs)
             best = next((r for r in rows if int(r["timesteps"]) == int(picked["timesteps"])), best)
             worst.append(picked["rms_ratio"])
-        result = json.loads((run / "train_result.json").read_text())
-        seed = load_seed(run)
+        seed = int(cfg.seed)
         ratios.append(best["rms_ratio"])
         picks.append(path)
         runs.append((f"seed {seed}", rows))
@@ -247,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
               f" spread (std) {np.std(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f} over"
               f" {len(ratios)} seeds."]
     for policy in args.also:
-        rms = policy_on_checks(args.runs[0], policy)
+        rms = policy_on_checks(configs[0], policy)
         lines.append(f"- `{policy}` on the same episodes: {rms:.3f} mm, "
                      + ", ".join(f"{rms / v:.3f} of `{k}`" for k, v in laws.items() if k != "se3") + ".")
     if worst:
@@ -268,13 +274,6 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "seeds.md").write_text(text)
     print(text)
     return 0
-
-
-def load_seed(run: Path) -> int:
-    """The run's training seed (its saved config)."""
-    from aerial_print_env.training.config import load_train_config
-
-    return int(load_train_config(run / "config.yaml").seed)
 
 
 if __name__ == "__main__":

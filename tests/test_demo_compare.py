@@ -2,23 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("demo_compare", ROOT / "benchmarks" / "demo_compare.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from tests.baselines.scripts import load_script
 
 
 def test_wall_times_may_differ_and_nothing_else(tmp_path, capsys) -> None:
-    mod = _script()
+    mod = load_script("demo_compare", "benchmarks")
     run = tmp_path / "demo"
     shutil.copytree(mod.COMMITTED, run)
     metrics = run / "print_se3" / "metrics.json"

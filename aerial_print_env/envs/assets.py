@@ -155,6 +155,15 @@ def read_cached(path: Path) -> object | None:
     return obj
 
 
+def read_assets(path: Path, key: str, config: Config) -> "WorldAssets | None":
+    """The world assets cached at ``path`` under ``key``, their tracks found in this cache
+    (:func:`rehome_tracks`); None for a stale or broken file (the caller rebuilds it)."""
+    assets = read_cached(path)
+    if not (isinstance(assets, WorldAssets) and assets.key == key):
+        return None
+    return rehome_tracks(assets, config)
+
+
 def rehome_tracks(assets: WorldAssets, config: Config) -> WorldAssets:
     """Loaded assets read and write their tracks under this config's cache folder, not the folder
     of the process that built them (a cache moved, or mounted elsewhere on another machine)."""
@@ -193,9 +202,9 @@ def build_assets(config: Config, plan: ChunkPlan | None = None, toolpaths: dict[
         return _MEMORY[key]
     path = cache_dir(config) / f"assets-{key}.pkl"
     if use_cache and path.is_file():
-        assets = read_cached(path)
-        if isinstance(assets, WorldAssets) and assets.key == key:  # else a stale or broken file: rebuilt below
-            _MEMORY[key] = rehome_tracks(assets, config)
+        assets = read_assets(path, key, config)
+        if assets is not None:  # else a stale or broken file: rebuilt below
+            _MEMORY[key] = assets
             return assets
     from ..planning import build_task_graph
     from ..slicing.plan_slicer import slice_chunks

@@ -31,8 +31,8 @@ from ..config.schema import to_mapping
 from ..geometry.plan import ChunkPlan
 from ..sim.track_store import TRACK_VERSION, TrackStore
 from ..sim.world import rates
-from .assets import (CACHE_VERSION, WorldAssets, _prune, _write, cache_dir, content_key, read_cached, rehome_tracks,
-                     pipeline_settings)
+from .assets import (CACHE_VERSION, WorldAssets, _prune, _write, cache_dir, content_key, pipeline_settings,
+                     read_assets)
 
 __all__ = ["DISK_KEEP", "MESH_SUFFIXES", "Structure", "StructurePool", "check_structures", "draw_structure",
            "structure_key", "structure_mesh"]
@@ -200,10 +200,9 @@ class StructurePool:
         path = self._path(key)
         if not (self.use_disk and path.is_file()):
             return None
-        assets = read_cached(path)
-        if not (isinstance(assets, WorldAssets) and assets.key == key):
+        assets = read_assets(path, key, self.config)
+        if assets is None:
             return None  # a stale or broken file is rebuilt
-        rehome_tracks(assets, self.config)
         self._saved[key] = len(assets.tracks)
         self.loads += 1
         return assets

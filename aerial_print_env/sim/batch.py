@@ -54,7 +54,7 @@ from .deposition import extrusion_state, lay_beads
 from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
-from .force_sensor import StepForce, step_acceleration, tick_reading, vehicle_masses
+from .force_sensor import StepForce, fed_forward, reading_key, step_acceleration, tick_reading, vehicle_masses
 from .mjcf import FleetIndex, fleet_mjcf, tank_masses
 from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_ACC, RES_WIDTH,
@@ -407,19 +407,20 @@ class BatchWorld:
         out = np.empty((n, OUT_WIDTH))
         pinned = masks[MASK_PINNED]
         self.step_force.start()
-        if feed_forward > 0:  # the tick's residual block, on the acceleration residual as given
+        fed = feed_forward > 0
+        if fed:  # the tick's residual block, on the acceleration residual as given
             base_acc = residual[:, RES_ACC].copy()
             residual = residual.copy()
             mass = vehicle_masses(m, self.index.body)
-            white = np.empty((k_ticks, n, 3))
-            for i, s in enumerate(sims):  # each lane's per-tick sensor noise, as its own step draws it
-                key = (s._episode, int(self.tick - self.origin[i]) + k_ticks)  # the reading after the step
-                white[:, i] = s.force_error.tick_noise(k_ticks, key)[:, 0]
-            errors = [s.force_error for s in sims]
+            on = np.array([s.force_error.enabled for s in sims])
+            bias = np.concatenate([s.force_error.bias for s in sims])
+            white = np.zeros((k_ticks, n, 3))
+            for i in np.flatnonzero(on).tolist():  # each lane's per-tick sensor noise, as its own step draws it
+                key = reading_key(sims[i]._episode, self.tick - self.origin[i] + k_ticks)  # its reading after the step
+                white[:, i] = sims[i].force_error.tick_noise(k_ticks, key)[:, 0]
         for k in range(k_ticks):
-            if feed_forward > 0:
-                residual[:, RES_ACC] = np.clip(base_acc + np.clip(-self.tick_force, -feed_forward, feed_forward),
-                                               -feed_forward, feed_forward)
+            if fed:
+                residual[:, RES_ACC] = fed_forward(base_acc, self.tick_force, feed_forward)
             if len(gusty):
                 lanes_gust_step(gusty, self._gust_shared, self._gust_own, gz[k], self._gust_ab[0], self._gust_ab[1],
                                 g_shared, g_own, self._gust_mean, g_std, wind)
@@ -441,8 +442,8 @@ class BatchWorld:
             rot = st[:, S_ROT].reshape(n, 3, 3)
             true_vel = st[:, S_VEL]
             nozzles[k + 1] = st[:, S_NOZZLE]
-            if feed_forward > 0:
-                self.tick_force = lanes_tick_reading(self.step_force.last, mass, rot, errors, white[k])
+            if fed:
+                self.tick_force = tick_reading(self.step_force.last, mass, rot, bias, on, white[k])
             if noisy:
                 mo = np.empty((n, MEASURED_WIDTH))
                 noisy_state(st[:, S_POS], true_vel, rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE], noise[k],
@@ -590,7 +591,7 @@ class BatchWorld:
             if s is not None and s.force_error.enabled:
                 rot = self.data.xmat[self.index.body[i]].reshape(1, 3, 3)
                 out[i] = s.force_error.read(out[i:i + 1], rot, f.ticks[i:i + 1],
-                                            (s._episode, self.tick - int(self.origin[i])))[0]
+                                            reading_key(s._episode, self.tick - self.origin[i]))[0]
         return out
 
     def reference_rows(self) -> np.ndarray:
@@ -606,19 +607,6 @@ class BatchWorld:
         gather_columns_ahead(self.pool.data, self.track, self.tick, ahead, NOZZLE.start, out)
         return out
 
-
-
-def lanes_tick_reading(last: np.ndarray, mass: np.ndarray, rot: np.ndarray, errors: list,
-                       white: np.ndarray) -> np.ndarray:
-    """Every lane's :func:`~aerial_print_env.sim.force_sensor.tick_reading` of its one UAV with its own
-    sensor's error (``errors``, one per lane): the exact reading for all lanes at once, the error added
-    on the lanes whose sensor has one, row by row as each lane's simulator adds it."""
-    out = last / mass[:, None]
-    for i, e in enumerate(errors):
-        if e.enabled:
-            sl = slice(i, i + 1)
-            out[sl] = tick_reading(last[sl], mass[sl], rot[sl], e, white[sl])
-    return out
 
 
 #: a deposition's per-UAV state that the world keeps for every lane (name, shape per lane, dtype)

@@ -102,14 +102,26 @@ class ForceSensorError:
         return exact + self._reading
 
 
-def tick_reading(last: np.ndarray, mass: np.ndarray, rotation: np.ndarray, error: ForceSensorError,
+def reading_key(episode: int, tick: int) -> tuple[int, int]:
+    """The key of a step's reading (:meth:`ForceSensorError.read`, :meth:`ForceSensorError.tick_noise`):
+    the episode and the tick after the step, so that asking twice in a tick reads the same value."""
+    return int(episode), int(tick)
+
+
+def tick_reading(last: np.ndarray, mass: np.ndarray, rotation: np.ndarray, bias: np.ndarray, on: np.ndarray,
                  white: np.ndarray) -> np.ndarray:
     """One tick's reading of the force sensor (N, 3), m/s^2, world frame: the tick's external force
-    ``last`` (N, 3) over the vehicles' ``mass`` (N,), plus, with the sensor's error on, its bias and
-    this tick's ``white`` noise (N, 3; :meth:`ForceSensorError.tick_noise`) turned by the body
-    ``rotation`` (N, 3, 3). What a per-tick force feed-forward (``env.residual_base:
-    force_observer_tick``) acts on one tick later."""
-    exact = last / mass[:, None]
-    if not error.enabled:
-        return exact
-    return exact + np.einsum("nij,nj->ni", rotation, error.bias + white)
+    ``last`` (N, 3) over the vehicles' ``mass`` (N,), plus, where the sensor's error is ``on`` (N,),
+    its ``bias`` and this tick's ``white`` noise (N, 3 each, body frame;
+    :meth:`ForceSensorError.tick_noise`) turned by the body ``rotation`` (N, 3, 3). What the per-tick
+    force feed-forward (``env.residual_base: force_observer_tick``) acts on one tick later."""
+    out = last / mass[:, None]
+    if on.any():
+        out[on] += np.einsum("nij,nj->ni", rotation[on], bias[on] + white[on])
+    return out
+
+
+def fed_forward(base_acc: np.ndarray, reading: np.ndarray, bound: float) -> np.ndarray:
+    """The acceleration residual (N, 3) of a tick with the force fed forward: ``base_acc`` plus minus
+    the last tick's ``reading``, each within ``bound`` (m/s^2)."""
+    return np.clip(base_acc + np.clip(-reading, -bound, bound), -bound, bound)

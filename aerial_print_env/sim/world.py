@@ -69,7 +69,8 @@ from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASKS, RES_ACC, RES_
                    gather_rows, step_masks)
 from .tick import MASK_ALIVE, MASK_HELD, MASK_PINNED, MASK_PRINTING
 from .mission import ChunkState, Mission, Phase
-from .force_sensor import ForceSensorError, StepForce, step_acceleration, tick_reading, vehicle_masses
+from .force_sensor import (ForceSensorError, StepForce, fed_forward, reading_key, step_acceleration, tick_reading,
+                           vehicle_masses)
 from .mjcf import FleetIndex, TankMass, fleet_mjcf
 from .payload import PayloadFollower
 from .references import (ARM_ANGLE, ARM_SERVO, BODY, BODY_ACC, BODY_VEL, EXTRUDING, NOZZLE, OMEGA_D, PATH_S,
@@ -413,20 +414,22 @@ class FleetSim:
         gusts = self._drag and self.wind.enabled_gusts
         wind = self.wind.field()
         self.step_force.start()
-        if feed_forward > 0:  # the tick's residual block, on the acceleration residual as given
+        fed = feed_forward > 0
+        if fed:  # the tick's residual block, on the acceleration residual as given
             base_acc = residual[:, RES_ACC].copy()
             residual = residual.copy()
             mass = vehicle_masses(m, self.index.body)
-            white = self.force_error.tick_noise(k_ticks, (self._episode, self.tick + k_ticks))
+            err = self.force_error
+            white = err.tick_noise(k_ticks, reading_key(self._episode, self.tick + k_ticks))
+            on = np.full(n, err.enabled)
         for k in range(k_ticks):
             rows = np.empty((n, pool.shape[1]))
             out = np.empty((n, OUT_WIDTH))
             if gusts:
                 self.wind.step(self.dt)
                 wind = self.wind.field()
-            if feed_forward > 0:
-                residual[:, RES_ACC] = np.clip(base_acc + np.clip(-self.tick_force, -feed_forward, feed_forward),
-                                               -feed_forward, feed_forward)
+            if fed:
+                residual[:, RES_ACC] = fed_forward(base_acc, self.tick_force, feed_forward)
             meas = self.measured
             # reference rows, the law, rotor commands, drag, the pinned UAVs held, the material
             # extruded: one compiled call
@@ -443,8 +446,8 @@ class FleetSim:
             self.tick += 1
             self.time = self.tick * self.dt
             self._read_state()
-            if feed_forward > 0:
-                self.tick_force = tick_reading(self.step_force.last, mass, self.rot, self.force_error, white[k])
+            if fed:
+                self.tick_force = tick_reading(self.step_force.last, mass, self.rot, err.bias, on, white[k])
             nozzles[k + 1] = self.nozzle
             self.measured = self._measure()
         if any_printing:
@@ -619,7 +622,7 @@ class FleetSim:
         error); 0 before the episode's first step."""
         exact = step_acceleration(self.model, self.index.body, self.step_force)
         rot = self.data.xmat[self.index.body].reshape(-1, 3, 3)
-        return self.force_error.read(exact, rot, self.step_force.ticks, (self._episode, self.tick))
+        return self.force_error.read(exact, rot, self.step_force.ticks, reading_key(self._episode, self.tick))
 
     def reference_rows(self) -> np.ndarray:
         """Every UAV's reference row now (N, width), gathered once per tick and track state (the reward

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
+from typing import Any, Mapping
 
 import matplotlib
 
@@ -25,9 +26,15 @@ def read_progress(csv_path: str | Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else math.nan for r in rows]) for k in keys}
 
 
-#: the classical controller a zero residual flies, by ``env.residual_base``
-BASE_NAMES = {"none": "SE(3)", "observer": "se3_dob", "force_observer": "se3_fob",
-              "force_observer_tick": "se3_fob_tick"}
+#: the classical controller (its evaluation name) a zero residual flies, by ``env.residual_base``
+BASE_CONTROLLERS = {"none": "se3", "observer": "se3_dob", "force_observer": "se3_fob",
+                    "force_observer_tick": "se3_fob_tick"}
+
+
+def base_controller(env_kwargs: Mapping[str, Any]) -> str:
+    """The evaluation name of the law a zero residual flies in a training config's ``env_kwargs``."""
+    env = ((env_kwargs or {}).get("overrides") or {}).get("env") or {}
+    return BASE_CONTROLLERS.get(str(env.get("residual_base", "none")), "se3")
 
 
 def _target_reference(run: Path) -> tuple[float, str]:
@@ -40,8 +47,8 @@ def _target_reference(run: Path) -> tuple[float, str]:
         cfg = read_yaml(run / "config.yaml")
     except (ConfigError, OSError, yaml.YAMLError):  # no run config (a folder of another kind)
         return 0.8, "SE(3)"
-    env = (((cfg.get("env_kwargs") or {}).get("overrides") or {}).get("env") or {})
-    return float(cfg.get("target_goal", 0.8)), BASE_NAMES.get(str(env.get("residual_base", "none")), "SE(3)")
+    base = base_controller(cfg.get("env_kwargs") or {})
+    return float(cfg.get("target_goal", 0.8)), "SE(3)" if base == "se3" else base
 
 
 def plot_training_curve(run_dir: str | Path, path: str | Path) -> Path:

@@ -303,9 +303,10 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
         records: list[dict[str, Any]] = []
         metrics_path = out / "metrics.json"
 
-        def write_metrics(checkpoint: Path | None, interrupted: bool) -> dict[str, Any]:
-            """metrics.json as it stands (atomically): after every iteration, so an interrupt keeps them."""
-            final = _weights(algo)
+        def write_metrics(checkpoint: Path | None, interrupted: bool, final: dict | None = None) -> dict[str, Any]:
+            """metrics.json as it stands (atomically): after every iteration, so an interrupt keeps them
+            (``final``: the learner's weights now, when the caller already holds them)."""
+            final = _weights(algo) if final is None else final
             metrics = {
                 "ray_version": ray.__version__,
                 "settings": _jsonable(dataclasses.asdict(s)),
@@ -339,7 +340,7 @@ def train_rllib(s: RLlibSettings, out: str | Path, log: Any = None) -> RLlibResu
             log(f"interrupted after {len(records)} iterations: saving the checkpoint")
         final = _weights(algo)
         checkpoint = Path(algo.save_to_path((out / "checkpoint").resolve()))
-        metrics = write_metrics(checkpoint, interrupted)
+        metrics = write_metrics(checkpoint, interrupted, final)
         if interrupted:
             raise KeyboardInterrupt(f"training stopped after {len(records)} iterations; {out} keeps them")
         return RLlibResult(checkpoint, metrics_path, records, initial, final, metrics["wall_time_s"])

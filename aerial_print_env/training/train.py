@@ -272,10 +272,11 @@ def train(
 def _train_on(cfg: TrainConfig, run: Path, venv: Any, eval_venv: Any, norm: bool, env_factory: EnvFactory | None,
               progress: bool, use_tb: bool, entered: float) -> TrainResult:
     """The run itself on its built envs (:func:`train`); closes them at the end."""
-    if env_factory is None and residual_scales(cfg):  # the settings its checkpoints act in, from the start
+    scales = residual_scales(cfg) if env_factory is None else None  # the settings its policies act in
+    if scales:  # written from the start, for its checkpoints
         from ..evaluation.policy import write_settings
 
-        write_settings(run / "policy.residual.json", residual_scales(cfg), cfg.normalize_obs)
+        write_settings(run / "policy.residual.json", scales, cfg.normalize_obs)
     model = _build_model(cfg, venv)
     model.set_logger(_split_logger(run, use_tb))
     n_envs = venv.num_envs
@@ -303,8 +304,7 @@ def _train_on(cfg: TrainConfig, run: Path, venv: Any, eval_venv: Any, norm: bool
             target.evaluate_now(final=True)
         final_ratio = target.history[-1]["rms_ratio"] if target.history else None
         target.close()
-    policy_path = save_policy(model, venv if norm else None, run / "policy.zip",
-                              residual_scales(cfg) if env_factory is None else None)
+    policy_path = save_policy(model, venv if norm else None, run / "policy.zip", scales)
     result = TrainResult(
         run_dir=run, policy_path=policy_path, timesteps=int(model.num_timesteps), wall_time_s=wall,
         steps_per_s=model.num_timesteps / wall if wall > 0 else 0.0, interrupted=interrupted,
