@@ -18,6 +18,7 @@ batched world takes alone (timed apart, on a copy of the world's data). All runs
 disturbed by other work on the machine). Usage::
 
     python benchmarks/bench_vector.py [--steps 12800] [--sizes 1 4 16 64] [--scenario disturbed] [--repeats 5]
+                                      [--rotor-wrench collective|sites]
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ from aerial_print_env.envs.vector import AerialPrintVectorEnv
 
 
 def kwargs(args: argparse.Namespace) -> dict:
-    return dict(small_world_kwargs(env={"max_episode_s": args.episode_s, "start": "segment"}), scenario=args.scenario)
+    env = {"max_episode_s": args.episode_s, "start": "segment", "batch_rotor_wrench": args.rotor_wrench}
+    return dict(small_world_kwargs(env=env), scenario=args.scenario)
 
 
 def build_every_chunk(env: AerialPrintEnv | AerialPrintVectorEnv) -> None:
@@ -89,6 +91,8 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=12800, help="env steps per run (a batched run: steps // N calls)")
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64])
     ap.add_argument("--scenario", default="disturbed")
+    ap.add_argument("--rotor-wrench", default="collective", choices=("collective", "sites"),
+                    help="env.batch_rotor_wrench of the batched world (the single env has a site per rotor either way)")
     ap.add_argument("--episode-s", type=float, default=4.0, help="simulated seconds per episode")
     ap.add_argument("--repeats", type=int, default=5,
                     help="rounds of all runs, one after the other; each run's fastest round (least CPU time) is kept")
@@ -96,7 +100,8 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):  # one core
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     print(f"scenario {args.scenario}, {args.steps} env steps per run, episodes of {args.episode_s:g} s,"
-          f" zero residual actions, one core, fastest of {args.repeats} interleaved rounds")
+          f" zero residual actions, one core, fastest of {args.repeats} interleaved rounds;"
+          f" batched world's rotor wrench: {args.rotor_wrench}")
     runs = [("single", 1)] + [("batched", n) for n in args.sizes]
     best: dict[tuple[str, int], tuple[int, float, float]] = {}
     for _ in range(max(1, args.repeats)):  # interleaved, so that a busy spell of the machine hits every run alike

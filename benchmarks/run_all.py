@@ -33,6 +33,7 @@ BENCHMARKS: dict[str, list[str]] = {
     "env": ["bench_env.py", "--seconds", "60"],  # each case's window: 60 simulated s
     "concurrent": ["bench_concurrent.py"],  # the whole ring print in nominal, disturbed and windy
     "vector": ["bench_vector.py", "--repeats", "10"],  # ten interleaved rounds: a shared machine moves the ratio
+    "vector_sites": ["bench_vector.py", "--repeats", "10", "--rotor-wrench", "sites"],  # the world's rotors as sites
     "mujoco_share": ["mujoco_share.py"],  # where MuJoCo's time goes in the batched world (the transmission)
     "vector_memory": ["vector_memory.py"],  # the batched env's memory as its lanes meet the plan's chunks
     "structures": ["bench_structures.py", "--new", "10", "--cached", "100"],

@@ -100,6 +100,12 @@ class EnvConfig:
                                                  " wind.random_heading); empty: the config's scenario alone")
     structure_pool: int = bounded(8, lo=1, hi=4096, doc="built structures' assets kept in memory (least recently"
                                                         " used evicted; the disk cache keeps more)")
+    batch_rotor_wrench: str = choice("collective", ("collective", "sites"),
+                                     doc="batched vector env: how its world hands each rotor's thrust and torque"
+                                         " to MuJoCo: one thrust actuator per UAV and the rotors' torques"
+                                         " ('collective': the same wrench, to rounding; each lane is the single"
+                                         " env's to 1e-9, and the world steps faster) or a site per rotor as"
+                                         " every other world ('sites': each lane the single env's bit for bit)")
     structure_variants: int = bounded(0, lo=0, hi=10**9,
                                       doc="distinct structures per family, drawn by index so that they repeat and"
                                           " the caches serve them (0: new dimensions every reset)")

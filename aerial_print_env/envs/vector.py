@@ -9,7 +9,11 @@ one compiled control tick and one ``mj_step`` per controller tick for all of the
 do not see each other (contacts are off and no rotor wake crosses sub-envs, so their UAVs may share
 one place, ``env_spacing`` 0 m, the default; each is read in its own frame; wind gusts and sensor
 noise come from each sub-env's own generator), so sub-env i's trajectory is the
-single env's for the same seed (``tests/envs/test_vector.py``: bit for bit; to 1e-9 with a spacing).
+single env's for the same seed (``tests/envs/test_vector.py``): to 1e-9 by default, where the world
+hands MuJoCo each UAV's rotor wrench as one collective thrust and the rotors' torques
+(``env.batch_rotor_wrench: collective``, :mod:`~aerial_print_env.sim.mjcf`: the same wrench, rounded
+differently, and a world of many UAVs steps faster), bit for bit with a site per rotor as the single
+env has (``sites``) at the default spacing; to 1e-9 with a spacing.
 
 A step does what each sub-env's ``after_sim_step`` does for all lanes at once, with the same
 per-lane arithmetic: one fold of the observation memory (the sub-envs' memories view its rows), one
@@ -123,7 +127,8 @@ class AerialPrintVectorEnv(VectorEnv):
         env = self.envs[i]
         sim = env.sim
         if self.world is None:
-            self.world = BatchWorld(sim, self.num_envs, self.envs[0].assets.tracks, self.env_spacing)
+            self.world = BatchWorld(sim, self.num_envs, self.envs[0].assets.tracks, self.env_spacing,
+                                    self.config.env.batch_rotor_wrench)
             self._w, self._bead_area = env.tracker.w, env.tracker.bead_area
             self._tilt = float(sim.config.fleet.arm.tilt)
             self._capacity = np.ones(self.num_envs)

@@ -28,9 +28,16 @@ out with the offset removed), so no position-based interaction reaches another l
 air (:mod:`~aerial_print_env.sim.aero`) acts on every lane as in :meth:`FleetSim.step`, but with no
 downwash between lanes (a one-UAV episode has no other wake). The steps mirror
 :meth:`FleetSim.step` line for line (``tests/envs/test_vector.py`` checks each lane's trajectory
-against the single env: bit for bit at the default spacing 0, where every lane flies at the origin
-(nothing couples them there: contacts are off and no wake crosses lanes); a positive spacing, for a
-picture of the whole world, changes the rounding of positions and the trajectories by ~1e-9).
+against the single env). With ``rotor_wrench="sites"`` (a site actuator per rotor, as the lane's own
+model) that is bit for bit at the default spacing 0, where every lane flies at the origin (nothing
+couples them there: contacts are off and no wake crosses lanes); the default ``"collective"`` hands
+MuJoCo each UAV's summed thrust at its body origin and the rotors' torques on its free joint
+(:mod:`~aerial_print_env.sim.mjcf`, :func:`~aerial_print_env.sim.mjcf.collective_thrust` after each
+control tick): the same wrench rounded differently, so the lanes are the single env's to 1e-9 (to
+1e-7 in ``windy``, where the rotor allocation's limits amplify rounding), and MuJoCo's transmission,
+which costs site actuators x DoFs, a quarter as much (``benchmarks/mujoco_share.py``). A positive
+spacing, for a picture of the whole world, changes the rounding of positions and the trajectories
+by ~1e-9 as well.
 A lane is only ever stepped while its UAV prints (the single env's episode ends as soon
 as it stops or fails), so no UAV of the world is pinned or asleep. MuJoCo resets the whole data
 when any state goes non-finite, so a non-finite state ends every lane's episode (``nan_reason``).
@@ -55,7 +62,7 @@ from .failures import failure_kernel
 from .fleet_state import S_ARM, S_ARM_RATE, S_NOZZLE, S_OMEGA, S_POS, S_QUAT, S_ROT, S_VEL, STATE_WIDTH, read_fleet
 from .mission import TRACK_LENGTH, TRACK_OFFSET, TRACK_START, TRACK_WIDTH
 from .force_sensor import StepForce, fed_forward, reading_key, step_acceleration, tick_reading, vehicle_masses
-from .mjcf import FleetIndex, fleet_mjcf, tank_masses
+from .mjcf import FleetIndex, collective_thrust, fleet_mjcf, tank_masses
 from .references import EXTRUDING, NOZZLE, PATH_S, TOOL_AXIS, Track, TrackPool, nozzle_from_rows
 from .tick import (ACT_ARM, ACT_BODY, ACT_ROTOR, ACT_WIDTH, MASK_PINNED, MASK_PRINTING, MASKS, RES_ACC, RES_WIDTH,
                    SC_ARM_MASS, SC_DT, SC_K_DRAG, SC_L_EX, SC_L_G, SC_TILT, SC_WIDTH, all_finite, control_tick,
@@ -86,9 +93,11 @@ def _uav_bodies(model: mujoco.MjModel, root: int) -> np.ndarray:
 
 
 class BatchWorld:
-    """N lanes (one-UAV FleetSims of the same config) flown as N UAVs of one MuJoCo model."""
+    """N lanes (one-UAV FleetSims of the same config) flown as N UAVs of one MuJoCo model (``rotor_wrench``:
+    how the model hands MuJoCo the rotors' wrench, see the module docstring)."""
 
-    def __init__(self, template: FleetSim, n: int, tracks: dict[int, Track], spacing: float = 0.0) -> None:
+    def __init__(self, template: FleetSim, n: int, tracks: dict[int, Track], spacing: float = 0.0,
+                 rotor_wrench: str = "collective") -> None:
         if template.n != 1:
             raise ValueError(f"a lane holds one UAV, the template has {template.n}")
         if n < 1:
@@ -100,7 +109,7 @@ class BatchWorld:
         fleet = cfg.fleet
         pads = self.offsets + np.asarray(template.graph.pads, float)[0]
         xml = fleet_mjcf(fleet, n_uavs=n, pads=pads, physics_rate_hz=cfg.flight.physics_rate_hz,
-                         arm_mode=fleet.arm.mode, contacts=False)
+                         arm_mode=fleet.arm.mode, contacts=False, rotor_wrench=rotor_wrench)
         self.model = mujoco.MjModel.from_xml_string(xml)  # no sleeping: no lane's UAV is ever pinned
         self.data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, self.data, mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY,
@@ -122,6 +131,12 @@ class BatchWorld:
         if self._bu.shape[1] != lm.nu:
             raise ValueError(f"a lane's model has {lm.nu} actuators, the world's UAV {self._bu.shape[1]}")
         self._lu = np.r_[li.ctrl[0], [li.arm_ctrl[0]] if li.arm_ctrl[0] >= 0 else []].astype(np.int64)
+        # rotor_wrench "collective": every lane's thrust actuator, commanded the sum of its rotors'
+        self.rotor_wrench = rotor_wrench
+        self._collective = rotor_wrench == "collective"
+        self._rotors = np.ascontiguousarray(idx.ctrl, dtype=np.int64)
+        self._thrust = np.ascontiguousarray(idx.thrust, dtype=np.int64)
+        self._t_max = float(self.model.actuator_ctrlrange[idx.ctrl[0, 0], 1])  # the rotors' range, as MuJoCo has it
         self._lbody = _uav_bodies(lm, int(li.body[0]))
         self._bbody = np.array([_uav_bodies(self.model, int(idx.body[i])) for i in range(n)], np.int64)
         self._tank = int(li.tank_body[0])
@@ -222,6 +237,12 @@ class BatchWorld:
         d.ctrl[self._bu[i]] = ld.ctrl[self._lu]
         la, ba = sim.model.actuator_actadr[self._lu], self.model.actuator_actadr[self._bu[i]]
         d.act[ba[ba >= 0]] = ld.act[la[la >= 0]]
+        if self._collective:  # the thrust actuator: the rotors' summed command, and motor state
+            collective_thrust(d.ctrl, self._rotors[i:i + 1], self._thrust[i:i + 1], self._t_max)
+            adr = self.model.actuator_actadr
+            rotor_act, thrust_act = adr[self._rotors[i]], adr[self._thrust[i]]
+            if thrust_act >= 0:
+                d.act[thrust_act] = float(np.sum(d.act[rotor_act]))
         d.xfrc_applied[self._bbody[i]] = ld.xfrc_applied[self._lbody]
         self._copy_masses(i, sim)
         self.origin[i] = self.tick - sim.tick
@@ -426,6 +447,8 @@ class BatchWorld:
                                 g_shared, g_own, self._gust_mean, g_std, wind)
             control_tick(pool, track, self.tick, residual, measured, law, out, rows, masks, self._actuators, mj,
                          pins, pin_val, wind, true_vel, material, vol, scalars, k)
+            if self._collective:
+                collective_thrust(d.ctrl, self._rotors, self._thrust, self._t_max)
             if self._aero:  # the true state (world frame) that the shared air acts on
                 aero_tick(st[:, S_POS] + self.offsets if spaced else st[:, S_POS], true_vel, rot, st[:, S_OMEGA],
                           st[:, S_ARM], st[:, S_ARM_RATE], wind, d.ctrl, self._actuators, pinned, self._arm_body,
@@ -513,7 +536,7 @@ class BatchWorld:
                           beads[4][a:b])
                 new = np.arange(start, d.count)
                 s.last_rows = rows[i:i + 1]
-                s._settle(new)
+                s._settle_new(start)
             if i in payload:
                 self._clock(i, s)
                 s.payload.update(s.material, s.time)
@@ -539,8 +562,7 @@ class BatchWorld:
                     self.failed[i], self.chunk[i] = len(report["failed"]) > 0, s.mission.chunk[0]
         self.bead_block = None
         if not own_beads and ends[-1] > 0:  # the lanes' new beads as the deposits recorded them, lane by lane
-            self.bead_block = (beads[0], beads[3], np.repeat(np.arange(n, dtype=np.int64), counts[1:]), beads[1],
-                               beads[4])
+            self.bead_block = (beads[0], beads[3], beads[5], beads[1], beads[4])
         return reports
 
     def _screen(self, i: int, s: FleetSim, st: np.ndarray, rot: np.ndarray, rows: np.ndarray) -> bool:
@@ -636,7 +658,7 @@ def lanes_gust_step(lanes, shared, own, z, a, b, c_shared, c_own, mean, std, out
         gust_step(shared[i], own[i:i + 1], z[i], a[i], b[i], c_shared, c_own, mean[i], std, out[i:i + 1])
 
 
-@njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], float64[:], int64[:]))(float64[:, :, :],"
+@njit("Tuple((float64[:, :], float64[:], float64[:], int64[:], float64[:], int64[:], int64[:]))(float64[:, :, :],"
       " float64[:, :], int64[:, :], float64[:, :], float64[:], float64, float64, float64[:], float64[:],"
       " float64[:, :], float64[:], int64[:], float64[:], boolean[:])", cache=True, nogil=True)
 def lay_lanes(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, last_pos, last_time,  # noqa: ANN001, ANN201
@@ -645,8 +667,8 @@ def lay_lanes(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, la
     one UAV (K+1, N, 3 nozzles; K, N volumes, chunks, refs; ``t0`` (N,) each lane's time): its own
     :func:`~aerial_print_env.sim.deposition.lay_beads` call when material flows, the pending flush of
     a stopped extruder when none does; the per-lane state (N,) updated in place. Returns the beads
-    (centre, volume, time, chunk, ref; lane by lane) and the count per lane after a leading status
-    (-1: a volume below 0 or not finite)."""
+    (centre, volume, time, chunk, ref, and the lane that laid each; lane by lane) and the count per
+    lane after a leading status (-1: a volume below 0 or not finite)."""
     k, n = extruded.shape
     parts = []
     counts = np.zeros(n + 1, np.int64)
@@ -686,4 +708,9 @@ def lay_lanes(positions, extruded, chunk, ref, t0, dt, spacing, arc, pending, la
         centre[m:m + c] = p[0]
         volume[m:m + c], when[m:m + c], bead_chunk[m:m + c], bead_ref[m:m + c] = p[1], p[2], p[3], p[4]
         m += c
-    return centre, volume, when, bead_chunk, bead_ref, counts
+    lane = np.empty(total, np.int64)
+    m = 0
+    for i in range(n):  # the parts came lane by lane
+        lane[m:m + counts[i + 1]] = i
+        m += counts[i + 1]
+    return centre, volume, when, bead_chunk, bead_ref, lane, counts

@@ -96,6 +96,12 @@ class Deposition:
         """Whether each bead fell further than the support tolerance (M,) (False until settled)."""
         return self._unsupported[: self.count]
 
+    def rows(self, start: int) -> tuple[np.ndarray, ...]:
+        """Views of the beads from index ``start`` on: centres (M, 3), volumes, UAVs, and their
+        fall and unsupported flag to be written in place (the support's settling of new beads)."""
+        sl = slice(start, self.count)
+        return self._centre[sl], self._volume[sl], self._uav[sl], self._drop[sl], self._unsupported[sl]
+
     def set_support(self, beads: np.ndarray, drop: np.ndarray, unsupported: np.ndarray) -> None:
         """Record how the given beads settled (:class:`~aerial_print_env.sim.support.SupportMap`)."""
         self._drop[beads] = drop

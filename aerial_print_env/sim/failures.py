@@ -139,7 +139,7 @@ def detect_failures(
 _NO_GRID = np.zeros((1, 1, 1), dtype=bool)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: a call per probe cost more than the probe
 def _occupied(occ, lo, voxel, x, y, z):  # noqa: ANN001, ANN202
     i = math.floor((x - lo[0]) / voxel)
     j = math.floor((y - lo[1]) / voxel)

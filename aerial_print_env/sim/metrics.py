@@ -117,6 +117,7 @@ class PathDistance:
         # arc length of the chunk's path at each move's start
         self.arc_start = np.ascontiguousarray(extrusion_arc(toolpath)[keep], dtype=np.float64)
         self.arc = None if arc is None else (float(arc[0]), float(arc[1]))
+        self._bins: tuple[np.ndarray, np.ndarray] | None = None  # bins(), built once
         self.planned_length = float(self.length.sum())
         self.planned_volume = float(ext.volume.sum())
         if self.arc is not None:
@@ -201,7 +202,15 @@ class PathDistance:
     # -- material along the path -------------------------------------------------------------
     def bins(self) -> tuple[np.ndarray, np.ndarray]:
         """Edges (B+1,) of the material-distribution bins along the chunk's arc length, m, and the
-        material planned in each (B,), m^3 (exact: the plan's volume density is piecewise constant)."""
+        material planned in each (B,), m^3 (exact: the plan's volume density is piecewise constant);
+        built once (read-only)."""
+        if self._bins is None:
+            self._bins = self._built_bins()
+            for a in self._bins:
+                a.flags.writeable = False
+        return self._bins
+
+    def _built_bins(self) -> tuple[np.ndarray, np.ndarray]:
         lo = float(self.arc_start.min())
         hi = float((self.arc_start + self.length).max())
         if self.arc is not None:
@@ -467,9 +476,10 @@ def print_metrics(
                           coverage_mm)
         per[cid] = summarise([q], bead_width, within_mm)
         parts.append(q)
-    total = summarise(parts, bead_width, within_mm)
+    # one chunk: its own summary is the whole print's (the same beads and bins, in the same order)
+    total = per[next(iter(paths))] if len(parts) == 1 else summarise(parts, bead_width, within_mm)
     used = float(volume.sum())  # every bead's material, measured against a plan or not
     planned = total.material_planned_l * 1e-3
-    total = PrintMetrics(**{**total.__dict__, "material_used_l": used * 1e3,
+    total = PrintMetrics(**{**total.__dict__, "within": dict(total.within), "material_used_l": used * 1e3,
                             "material_ratio": used / planned if planned > 0 else 0.0})
     return per, total

@@ -19,6 +19,16 @@ One model holds every UAV. Names, for UAV ``i``:
   motor with thrust along the site z axis and ``gear = (0, 0, 1, 0, 0, spin * kappa)`` so one
   unit of control is one newton plus its yaw reaction torque; ``ctrlrange = [0, T_max]``.
   With ``motor_time_constant > 0`` the actuator is a first-order filter (motor lag).
+  ``rotor_wrench="collective"`` lays the same wrench out for MuJoCo more cheaply: each
+  ``uav_{i}_rotor_{k}`` acts on the free joint ``uav_{i}_root`` with the rotor's body-frame torque
+  alone (``gear = (0, 0, 0, y_k, -x_k, spin * kappa)``: its thrust's moment about the body origin
+  plus its yaw reaction), and one more actuator ``uav_{i}_thrust`` at the site ``uav_{i}_thrust``
+  (the body origin) pushes along the body z axis with the rotors' summed thrust, which its caller
+  writes into its ``ctrl`` (:func:`collective_thrust`, each rotor's command clamped to the rotors'
+  ``ctrlrange`` as MuJoCo clamps it; the same motor lag). The same forces and torques (to
+  rounding), but MuJoCo's site transmission costs site actuators x degrees of freedom, so a world
+  of many UAVs steps faster: one site actuator per UAV, not four (``benchmarks/mujoco_share.py``).
+  The batched vector env's world uses it; the others keep a site per rotor.
 - body ``uav_{i}_tank``: welded at the body origin, mass = empty tank + density * material,
   inertia of a solid cylinder (:func:`aerial_print_env.flight.params.tank_inertia`); see
   :class:`TankMass` for how it empties at run time.
@@ -83,8 +93,11 @@ def start_height(fleet: FleetConfig) -> float:
     return TAKEOFF_CLEARANCE - float(r[2])
 
 
+ROTOR_WRENCHES = ("sites", "collective")  #: how the rotors' wrench reaches MuJoCo (module docstring)
+
+
 def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3: float,
-             capacity_m3: float, uav_affinity: int) -> tuple[str, str]:
+             capacity_m3: float, uav_affinity: int, rotor_wrench: str = "sites") -> tuple[str, str]:
     """The body tree and the actuators of UAV ``i``."""
     u, arm, ext = fleet.uav, fleet.arm, fleet.extruder
     name = f"uav_{i}"
@@ -99,6 +112,7 @@ def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3
         f'<body name="{name}" pos="{_v(pos)}">',
         f'  <freejoint name="{name}_root"/>',
         f'  <inertial pos="0 0 0" mass="{_f(u.mass)}" diaginertia="{_v(u.inertia)}"/>',
+        *([f'  <site name="{name}_thrust" pos="0 0 0" size="0.005"/>'] if rotor_wrench == "collective" else []),
         f'  <geom name="{name}_frame" type="box" size="{_f(half)} {_f(half)} 0.02" {coll} rgba="0.2 0.2 0.25 1"/>',
     ]
     for k in range(4):
@@ -133,14 +147,25 @@ def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3
     ]
     acts = []
     tau = u.motor_time_constant
-    for k in range(4):
-        gear = f"0 0 1 0 0 {_f(ROTOR_SPIN[k] * u.torque_coefficient)}"
-        rng = f'ctrlrange="0 {_f(u.max_rotor_thrust)}"'
+
+    def motor(label: str, target: str, gear: str, t_max: float | None) -> str:
+        rng = f'ctrlrange="0 {_f(t_max)}"' if t_max is not None else 'ctrllimited="false"'
         if tau > 0:
-            acts.append(f'<general name="{name}_rotor_{k}" site="{name}_rotor_{k}" gear="{gear}" {rng}'
-                        f' dyntype="filter" dynprm="{_f(tau)}" gaintype="fixed" gainprm="1" biastype="none"/>')
+            return (f'<general name="{label}" {target} gear="{gear}" {rng}'
+                    f' dyntype="filter" dynprm="{_f(tau)}" gaintype="fixed" gainprm="1" biastype="none"/>')
+        return f'<motor name="{label}" {target} gear="{gear}" {rng}/>'
+
+    for k in range(4):
+        yaw = _f(ROTOR_SPIN[k] * u.torque_coefficient)
+        if rotor_wrench == "collective":  # the rotor's torque about the body origin, body frame
+            arm_xy = rp[k] + [0, 0, 0.03]  # where its site would be: the thrust's point
+            gear, target = f"0 0 0 {_f(arm_xy[1])} {_f(-arm_xy[0])} {yaw}", f'joint="{name}_root"'
         else:
-            acts.append(f'<motor name="{name}_rotor_{k}" site="{name}_rotor_{k}" gear="{gear}" {rng}/>')
+            gear, target = f"0 0 1 0 0 {yaw}", f'site="{name}_rotor_{k}"'
+        acts.append(motor(f"{name}_rotor_{k}", target, gear, u.max_rotor_thrust))
+    if rotor_wrench == "collective":
+        # its command is a sum of commands clamped to the rotors' range already (collective_thrust)
+        acts.append(motor(f"{name}_thrust", f'site="{name}_thrust"', "0 0 1 0 0 0", None))
     if mode == "actuated":
         _, kv = servo_gains(arm)  # damping ratio 0.7 about the hinge
         acts.append(f'<position name="{name}_arm_servo" joint="{name}_arm" kp="{_f(arm.servo_kp)}"'
@@ -152,9 +177,12 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
                pads: "np.ndarray | list | tuple | None" = None, physics_rate_hz: float = 500.0,
                arm_mode: str | None = None, material_m3: "np.ndarray | float | None" = None,
                extra_geoms: str = "", extra_assets: str = "", collide_uavs: bool = False,
-               contacts: bool = True) -> str:
+               contacts: bool = True, rotor_wrench: str = "sites") -> str:
     """One MJCF document with ``n_uavs`` (default ``fleet.count``) UAVs on their pads
-    (``contacts=False``: MuJoCo's collision detection off, see the module docstring)."""
+    (``contacts=False``: MuJoCo's collision detection off; ``rotor_wrench``: a site per rotor, or
+    the collective thrust and the rotors' torques; see the module docstring)."""
+    if rotor_wrench not in ROTOR_WRENCHES:
+        raise ValueError(f"rotor_wrench must be one of {list(ROTOR_WRENCHES)}, got {rotor_wrench!r}")
     n = fleet.count if n_uavs is None else int(n_uavs)
     if n < 1:
         raise ValueError(f"n_uavs must be >= 1, got {n}")
@@ -179,11 +207,12 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
     integrator = integrator_for(mode)
     for i in range(n):
         pos = pad_xyz[i] + np.array([0.0, 0.0, z0])
-        b, a = _uav_xml(i, fleet, pos, mode, float(mat[i]), float(caps[i]), 3 if collide_uavs else 1)
+        b, a = _uav_xml(i, fleet, pos, mode, float(mat[i]), float(caps[i]), 3 if collide_uavs else 1, rotor_wrench)
         bodies.append(b)
         acts.append(a)
         keys_q += [*pos, 1.0, 0.0, 0.0, 0.0] + ([fleet.arm.tilt] if mode != "rigid" else [])
-        keys_c += [hover[i]] * 4 + ([fleet.arm.tilt] if mode == "actuated" else [])
+        keys_c += ([hover[i]] * 4 + ([4.0 * hover[i]] if rotor_wrench == "collective" else [])
+                   + ([fleet.arm.tilt] if mode == "actuated" else []))
     pads_xml = "\n".join(
         f'<geom name="pad_{i}" type="cylinder" pos="{_v(pad_xyz[i] + [0, 0, 0.002])}" size="0.25 0.002"'
         ' contype="0" conaffinity="0" rgba="0.2 0.5 0.9 0.5"/>' for i in range(n))
@@ -216,13 +245,15 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
 class FleetIndex:
     """Per-UAV addresses into a fleet model, as (N, ...) integer arrays for fancy indexing:
     ``body`` (N,), ``qpos`` (N, 7) free-joint position+quaternion, ``qvel`` (N, 6) linear
-    (world) + angular (body frame) velocity, ``ctrl`` (N, 4) rotor actuators, ``arm_qpos``,
+    (world) + angular (body frame) velocity, ``ctrl`` (N, 4) rotor actuators, ``thrust`` (N,) the
+    collective thrust actuator (``rotor_wrench="collective"``; -1 where absent), ``arm_qpos``,
     ``arm_qvel``, ``arm_ctrl`` (N,) (-1 where absent), ``nozzle_site``, ``tank_body`` (N,)."""
 
     body: np.ndarray
     qpos: np.ndarray
     qvel: np.ndarray
     ctrl: np.ndarray
+    thrust: np.ndarray
     arm_qpos: np.ndarray
     arm_qvel: np.ndarray
     arm_ctrl: np.ndarray
@@ -243,7 +274,7 @@ class FleetIndex:
             n = 0
             while nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{n}") >= 0:
                 n += 1
-        rows = {k: [] for k in ("body", "qpos", "qvel", "ctrl", "arm_qpos", "arm_qvel", "arm_ctrl",
+        rows = {k: [] for k in ("body", "qpos", "qvel", "ctrl", "thrust", "arm_qpos", "arm_qvel", "arm_ctrl",
                                 "nozzle_site", "tank_body")}
         for i in range(n):
             b = nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{i}")
@@ -254,6 +285,7 @@ class FleetIndex:
             rows["qpos"].append(model.jnt_qposadr[j] + np.arange(7))
             rows["qvel"].append(model.jnt_dofadr[j] + np.arange(6))
             rows["ctrl"].append([nid(mujoco.mjtObj.mjOBJ_ACTUATOR, f"uav_{i}_rotor_{k}") for k in range(4)])
+            rows["thrust"].append(nid(mujoco.mjtObj.mjOBJ_ACTUATOR, f"uav_{i}_thrust"))
             ja = nid(mujoco.mjtObj.mjOBJ_JOINT, f"uav_{i}_arm")
             rows["arm_qpos"].append(model.jnt_qposadr[ja] if ja >= 0 else -1)
             rows["arm_qvel"].append(model.jnt_dofadr[ja] if ja >= 0 else -1)
@@ -261,6 +293,19 @@ class FleetIndex:
             rows["nozzle_site"].append(nid(mujoco.mjtObj.mjOBJ_SITE, f"uav_{i}_nozzle"))
             rows["tank_body"].append(nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{i}_tank"))
         return cls(**{k: np.asarray(v, dtype=int) for k, v in rows.items()})
+
+
+@njit("void(float64[:], int64[:, :], int64[:], float64)", cache=True, nogil=True)
+def collective_thrust(ctrl, rotors, thrust, t_max):  # noqa: ANN001, ANN201
+    """``rotor_wrench="collective"``: each UAV's thrust actuator ``thrust`` (N,) commands the sum of
+    its rotors' commands ``ctrl[rotors]`` (N, 4), each clamped to [0, ``t_max``] (the rotors'
+    ``ctrlrange`` in the model) as MuJoCo clamps it (a NaN command is NaN for both)."""
+    for i in range(rotors.shape[0]):
+        total = 0.0
+        for k in range(4):
+            c = ctrl[rotors[i, k]]
+            total += min(max(c, 0.0), t_max) if c == c else c
+        ctrl[thrust[i]] = total
 
 
 class TankMass:

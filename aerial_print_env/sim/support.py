@@ -50,7 +50,7 @@ TILE = 8  # cells per tile side: the unit the sparse map allocates
 _T = TILE
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")  # inlined: a call per cell cost more than its work
 def _tile(tiles, used, i, j):
     """The pool index of the tile holding cell (i, j), allocated (empty) if it has none; the caller
     has reserved room in the pool (:meth:`SupportMap._reserve`)."""
@@ -62,14 +62,14 @@ def _tile(tiles, used, i, j):
     return t
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")  # inlined: a call per cell cost more than its work
 def _insert(lo, hi, count, tiles, used, ci, cj, a, b, join):
     """Add material [a, b] to cell (ci, cj) of the map, allocating its tile if it has none."""
     t = _tile(tiles, used, ci, cj)
     _insert_cell(lo[t], hi[t], count[t], ci % _T, cj % _T, a, b, join)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")  # inlined: a call per cell cost more than its work
 def _insert_cell(lo, hi, count, i, j, a, b, join):
     """Add material [a, b] to cell (i, j) of a tile, merging every interval it touches (within ``join``)."""
     k = 0
@@ -100,7 +100,7 @@ def _insert_cell(lo, hi, count, i, j, a, b, join):
     count[i, j] = c + 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")  # inlined: a call per cell cost more than its work
 def _top_below(lo, hi, count, tiles, nx, ny, i, j, bottom, below):
     """The top of the material of cell (i, j) (of the ``nx`` x ``ny`` map) that starts ``below``
     under ``bottom``, capped at ``bottom`` (the ground, z = 0, everywhere; off the map only the ground)."""
@@ -226,6 +226,20 @@ def footprint(radius: float, cell: float) -> np.ndarray:
     return np.stack([di[keep], dj[keep]], axis=1).astype(np.int64)
 
 
+_UP = np.zeros((0, 3))
+
+
+def _up(m: int) -> np.ndarray:
+    """``m`` layer normals +z (M, 3), planar layers: rows of one block grown as needed, so a step's
+    few beads cost no new array (the settling kernel only reads them; left writeable, as a
+    read-only array would compile the kernel a second time)."""
+    global _UP
+    if len(_UP) < m:
+        _UP = np.zeros((max(m, 2 * len(_UP), 64), 3))
+        _UP[:, 2] = 1.0
+    return _UP[:m]
+
+
 class SupportMap:
     """The material on the site as intervals per ground cell; settles new beads (module docstring)."""
 
@@ -306,20 +320,21 @@ class SupportMap:
         fill_part(self.lo, self.hi, self.count, self.tiles, self.used, self._low, self._high)
 
     def settle(self, centres: np.ndarray, volume: np.ndarray, force: bool = False,
-               axis: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+               axis: np.ndarray | None = None, out: tuple[np.ndarray, np.ndarray] | None = None,
+               ) -> tuple[np.ndarray, np.ndarray]:
         """Settle beads (M, 3) of ``volume`` (M,) m^3 in order; their fall (M,), m, and whether each
-        is unsupported (M,). ``axis`` (M, 3): each bead's layer normal, the planned tool axis (None:
-        +z, planar layers); the layer that holds a bead lies one layer height back along it."""
+        is unsupported (M,) (into ``out``, contiguous float64 and bool (M,), if given). ``axis``
+        (M, 3): each bead's layer normal, the planned tool axis (None: +z, planar layers); the layer
+        that holds a bead lies one layer height back along it."""
         centres = np.ascontiguousarray(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
-        volume = np.ascontiguousarray(np.broadcast_to(np.asarray(volume, dtype=np.float64), (len(centres),)))
-        if axis is None:
-            axis = np.zeros((len(centres), 3))
-            axis[:, 2] = 1.0
-        axis = np.ascontiguousarray(np.asarray(axis, dtype=np.float64).reshape(-1, 3))
-        drop = np.zeros(len(centres))
-        unsupported = np.zeros(len(centres), dtype=np.bool_)
-        if len(centres):
-            self._reserve(self._tiles_per_bead * len(centres))
+        m = len(centres)
+        volume = np.asarray(volume, dtype=np.float64)
+        if volume.shape != (m,) or not volume.flags.c_contiguous:  # a scalar or a strided block
+            volume = np.ascontiguousarray(np.broadcast_to(volume, (m,)))
+        axis = _up(m) if axis is None else np.ascontiguousarray(np.asarray(axis, dtype=np.float64).reshape(-1, 3))
+        drop, unsupported = (np.zeros(m), np.zeros(m, dtype=np.bool_)) if out is None else out
+        if m:
+            self._reserve(self._tiles_per_bead * m)
             nx, ny = self.shape
             settle_beads(self.lo, self.hi, self.count, self.tiles, self.used, nx, ny, self.x0, self.y0, self.cell,
                          self.query, self.occupy, centres, volume, axis, self.height, self.tolerance, self.min_fraction,

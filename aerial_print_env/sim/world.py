@@ -227,6 +227,7 @@ class FleetSim:
         self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
         self.renderer = None
         self._episode = 0  # counts resets: a reset may rewrite the pool's legs
+        self._params_full: VehicleParams | None = None  # _full_params
         self._rows_key: tuple | None = None
         self.reset(0)
 
@@ -255,7 +256,7 @@ class FleetSim:
         self._start_motors_at_ctrl()
         self.material = self.capacity.copy()
         self.tank.set(self.material)
-        params = VehicleParams.from_fleet(self.config.fleet, material_m3=self.material, n=self.n)
+        params = self._full_params()
         self.controller = SE3Controller(params,
                                         self.config.flight, on_invalid="flag", dt=self.dt)
         self.payload = PayloadFollower(self.tank, self.config.fleet, self.controller)
@@ -307,6 +308,13 @@ class FleetSim:
         self.last_rows = self._gather(0)
         if print_start:
             self._start_motors_on_command(np.array(sorted(print_start)))
+
+    def _full_params(self) -> VehicleParams:
+        """The fleet's vehicle parameters with full tanks (every reset's), built once (a frozen
+        dataclass that nothing writes into)."""
+        if self._params_full is None:
+            self._params_full = VehicleParams.from_fleet(self.config.fleet, material_m3=self.capacity, n=self.n)
+        return self._params_full
 
     def _start_motors_on_command(self, uavs: np.ndarray) -> None:
         """UAVs started mid-print get their first controller command as the (lagged) motors' state,
@@ -495,8 +503,9 @@ class FleetSim:
     def _after_step(self, nozzles: np.ndarray, vol: np.ndarray, chunk: np.ndarray, t0: float,
                     any_printing: bool = True, ref_s: np.ndarray | None = None) -> dict:
         dep = self.deposition
+        start = dep.count
         new = dep.deposit(nozzles, vol, chunk, t0, self.dt, ref_s) if any_printing or not dep.idle else _NONE_FAILED
-        self._settle(new)
+        self._settle_new(start)  # the beads just laid: start to dep.count
         used = vol.sum(axis=0) if any_printing else None  # nobody printing: no material moved
         if used is not None:
             self.material = np.maximum(self.material - used, 0.0)
@@ -579,18 +588,30 @@ class FleetSim:
         if not len(beads):
             return
         dep = self.deposition
-        centre = dep.centre[beads]
+        drop, unsupported = self._settled(dep.centre[beads], dep.volume[beads], dep.uav[beads])
+        dep.set_support(beads, drop, unsupported)
+
+    def _settle_new(self, start: int) -> None:
+        """:meth:`_settle` of the beads from index ``start`` on (a step's new beads), on views of the
+        deposition's arrays, its support written in place."""
+        dep = self.deposition
+        if dep.count > start:
+            centre, volume, uav, drop, unsupported = dep.rows(start)
+            self._settled(centre, volume, uav, (drop, unsupported))
+
+    def _settled(self, centre: np.ndarray, volume: np.ndarray, uav: np.ndarray,
+                 out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Beads (M, 3) of ``volume`` laid by ``uav`` (M,) marked on the part grid and settled: their
+        fall and unsupported flag (M,) (into ``out`` if given)."""
         self.grid.add(centre)
         axis = None
         if self._follow:  # layers along the planned tool axis: the layer below lies back along it
-            uav = dep.uav[beads]
-            axis = np.zeros((len(beads), 3))
+            axis = np.zeros((len(centre), 3))
             axis[:, 2] = 1.0
             own = uav >= 0
             axis[own] = self.last_rows[uav[own]][:, TOOL_AXIS]
             axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-        drop, unsupported = self.support.settle(centre, dep.volume[beads], axis=axis)
-        dep.set_support(beads, drop, unsupported)
+        return self.support.settle(centre, volume, axis=axis, out=out)
 
     def finish(self) -> np.ndarray:
         """Lay every UAV's pending material and settle it (the end of an episode); the new beads."""

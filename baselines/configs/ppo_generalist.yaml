@@ -24,12 +24,15 @@ env_kwargs:
     # sent the nozzle's setpoint (the wind's bias, which one snapshot does not show, whatever the
     # policy already corrects), the previous action and the last tick's external force per kg
     # (sim.force_sensor). The reward weighs the deviation against a tenth of the progress term,
-    # which the residual barely changes. Saved with the policy.
+    # which the residual barely changes. Saved with the policy. The batched worlds keep a site per
+    # rotor (batch_rotor_wrench: sites), as when this recipe's committed runs were trained: they
+    # reproduce bit for bit (the default, collective, is the same wrench rounded differently, and faster).
     env: {start: segment, max_episode_s: 5.0, policy_rate_hz: 10.0, residual_position: 0.008,
           residual_acceleration: 0.1, error_filter_s: 1.0, error_filter_reference: setpoint,
           observe_previous_action: true, observe_disturbance: true, reward_progress: 0.1,
           scenarios: [nominal, noisy, disturbed], residual_base: force_observer, residual_filter_s: 0.2,
-          reward_action_rate: 0.1}
+          reward_action_rate: 0.1,
+          batch_rotor_wrench: sites}
     # the mean wind turned to a random heading and scaled by 0 to 2 per episode (gusts, arm, payload
     # and motor lag as in disturbed): the policy must read the wind from its observation, not learn
     # disturbed's one wind by heart, and so leaves calm air alone

@@ -201,3 +201,36 @@ def test_bad_reset_options_are_refused_by_name(kwargs, options, error, message) 
     env = AerialPrintEnv(**kwargs())
     with pytest.raises(error, match=message):
         env.reset(seed=0, options=options)
+
+
+def test_a_repeated_start_resets_as_a_fresh_env_does(kwargs) -> None:
+    """A reset on a start met before keeps nothing of the earlier episodes: the same tanks, parts
+    printed before, support map and episode as a fresh env's reset there, step for step (a chunk
+    above another, mid-way, so that the parts below and its own first segments are laid)."""
+    kw = kwargs(start="segment", max_episode_s=0.4)
+    probe = AerialPrintEnv(**kw)
+    cid = max(probe.chunk_ids, key=lambda c: len(probe._below(c)))
+    rows = len(probe.assets.tracks[cid].rows)
+    options = {"chunk": cid, "row": rows // 2}
+    warm = AerialPrintEnv(**kw)
+    for other in ({"chunk": cid, "row": rows // 3}, options, {"chunk": cid, "row": rows // 4}):
+        warm.reset(seed=1, options=other)  # earlier episodes (the second start is the one repeated)
+    action = np.full(6, 0.1, np.float32)
+    runs = []
+    for env in (warm, AerialPrintEnv(**kw)):
+        obs, _ = env.reset(seed=2, options=options)
+        sim = env.sim
+        k = int(sim.support.used[0])
+        state = (sim.material.copy(), sim.deposition.count, sim.support.tiles.copy(), sim.support.lo[:k].copy(),
+                 sim.support.count[:k].copy())
+        steps = [env.step(action)[:2] for _ in range(10)]
+        runs.append((obs, state, steps, sim.deposition.drop.copy()))
+    (obs_a, state_a, steps_a, drop_a), (obs_b, state_b, steps_b, drop_b) = runs
+    assert state_a[1] > 0 and len(probe._below(cid)) > 0  # parts were laid before the episode
+    np.testing.assert_array_equal(obs_a, obs_b)
+    for a, b in zip(state_a, state_b):
+        np.testing.assert_array_equal(a, b)
+    for (oa, ra), (ob, rb) in zip(steps_a, steps_b):
+        np.testing.assert_array_equal(oa, ob)
+        assert ra == rb
+    np.testing.assert_array_equal(drop_a, drop_b)

@@ -1,5 +1,7 @@
 """The batched vector env: make_vec, spaces, SAME_STEP autoreset, seeds, render, and each sub-env's
-trajectory against the single env's for the same seeds (to 1e-9)."""
+trajectory against the single env's for the same seeds: bit for bit with a site per rotor, as the
+single env has (``env.batch_rotor_wrench: sites``, which the exact tests below set), to 1e-9 with
+the default collective thrust (the same wrench, rounded differently)."""
 
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ N, SEED = 3, 10
 # float32 observations of values that differ by ~1e-13 (the lanes' offsets round positions) may
 # land one float32 ulp apart: allowed on top of the 1e-9
 OBS_RTOL = float(np.finfo(np.float32).eps)
+EXACT = {"batch_rotor_wrench": "sites"}  # the world's rotors as the single env's: the same rounding
 
 
 def make_vec(kwargs, spacing: float | None = None, **env) -> VectorEnv:
@@ -47,10 +50,11 @@ def test_make_vec_gives_the_batched_env(kwargs) -> None:
 
 
 def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: dict | None = None,
-         idle: int | None = None, **env) -> tuple[float, float, int, float]:
+         idle: int | None = None, tol: float = 1e-9, **env) -> tuple[float, float, int, float]:
     """Step the batched env and N single envs with the same seeds and actions (``env``: more env
     settings); the largest observation difference beyond the allowance, the largest difference of
-    the float64 state and rewards, the number of episode ends, and the largest observation difference."""
+    the float64 state and rewards, the number of episode ends, and the largest observation difference
+    (the tool-axis sums and force readings are checked on the way, to ``tol``)."""
     kw = kwargs(**{"max_episode_s": 0.6, "start": "segment", **env})
     venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario,
                                 idle_simulators=idle, **kw)
@@ -82,11 +86,11 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: 
                 for name in ("pos", "vel", "nozzle", "omega"):
                     state_diff = max(state_diff, float(np.abs(getattr(lane, name) - getattr(e.sim, name)).max()))
                 state_diff = max(state_diff, float(np.abs(lane.measured.nozzle - e.sim.measured.nozzle).max()))
-                assert tool_axis_metrics(lane) == pytest.approx(tool_axis_metrics(e.sim), rel=1e-9, abs=1e-9), \
+                assert tool_axis_metrics(lane) == pytest.approx(tool_axis_metrics(e.sim), rel=tol, abs=tol), \
                     f"step {t}, env {i}"
                 # the force sensor's reading of the step, the lane's simulator's own once synced
                 np.testing.assert_allclose(lane.external_acceleration(), e.sim.external_acceleration(),
-                                           rtol=1e-9, atol=1e-12, err_msg=f"step {t}, env {i}")
+                                           rtol=tol, atol=1e-12, err_msg=f"step {t}, env {i}")
             assert vi["chunk"][i] == info["chunk"] and vi["phase"][i] == info["phase"]
             if seen is not None:  # which lanes flew each simulator, and how many the env holds
                 seen.setdefault(id(venv.envs[i].sim), set()).add(i)
@@ -95,7 +99,7 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: 
             obs_diff = max(obs_diff, float(np.abs(vo[i] - o).max()))
     for i in range(N):  # the sums each lane's episodes ended with are the single env's
         lane, single = axis_log["lane", i], axis_log["single", i]
-        same = all(a == pytest.approx(b, rel=1e-9, abs=1e-9) for a, b in zip(lane, single))
+        same = all(a == pytest.approx(b, rel=tol, abs=tol) for a, b in zip(lane, single))
         assert len(lane) == len(single) and same, f"env {i}: {lane} != {single}"
     return obs_excess, state_diff, ends, obs_diff
 
@@ -119,9 +123,26 @@ def _excess(a: np.ndarray, b: np.ndarray) -> float:
 @pytest.mark.parametrize("scenario", ["nominal", "noisy", "disturbed", "windy"])
 def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
     """At the default spacing (every lane at the origin) each sub-env is the single env bit for bit."""
-    _, state_diff, ends, obs_diff = _run(kwargs, scenario, 150)
+    _, state_diff, ends, obs_diff = _run(kwargs, scenario, 150, **EXACT)
     assert ends >= N  # every sub-env went through at least one autoreset
     assert state_diff == 0.0 and obs_diff == 0.0
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "noisy", "disturbed"])
+def test_the_collective_thrust_flies_the_single_env_to_1e_9(kwargs, scenario: str) -> None:
+    """The default world hands MuJoCo each UAV's summed thrust and its rotors' torques: the single
+    env's wrench rounded differently, so each sub-env is the single env to 1e-9 (states, rewards,
+    tool-axis sums, force readings; observations within one float32 step more), across autoresets."""
+    obs_excess, state_diff, ends, _ = _run(kwargs, scenario, 150)
+    assert ends >= N and obs_excess <= 0.0 and state_diff <= 1e-9
+
+
+def test_the_collective_thrust_in_windy_stays_within_1e_7(kwargs) -> None:
+    """In ``windy`` the controller's rotor allocation (a rotor at its limit) turns a rounding-level
+    difference into ~1e-9 of thrust at some steps, as a lane spacing does: each sub-env stays the
+    single env's to 1e-7 (``sites`` gives it bit for bit, above)."""
+    obs_excess, state_diff, ends, _ = _run(kwargs, "windy", 150, tol=1e-7)
+    assert ends >= N and state_diff <= 1e-7 and obs_excess <= 1e-7  # observations: to 1e-7 and a float32 step
 
 
 @pytest.mark.parametrize("scenario", ["disturbed", "noisy"])
@@ -130,7 +151,7 @@ def test_memory_fields_are_the_single_envs(kwargs, scenario: str) -> None:
     the last tick's external force, in ``noisy`` with each lane's own force-sensor error), folded for
     all lanes at once, is each single env's, bit for bit."""
     _, state_diff, ends, obs_diff = _run(kwargs, scenario, 60, error_filter_s=0.2, observe_previous_action=True,
-                                         error_filter_reference="commanded", observe_disturbance=True)
+                                         error_filter_reference="commanded", observe_disturbance=True, **EXACT)
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
@@ -139,7 +160,7 @@ def test_action_shaping_is_the_single_envs(kwargs) -> None:
     view its rows), give each single env's trajectory and rewards bit for bit, across autoresets."""
     _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 60, residual_filter_s=0.3, reward_action_rate=0.5,
                                          error_filter_s=0.2, observe_previous_action=True,
-                                         error_filter_reference="commanded")
+                                         error_filter_reference="commanded", **EXACT)
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
@@ -150,7 +171,7 @@ def test_the_per_tick_force_feed_forward_is_the_single_envs(kwargs, scenario: st
     env's trajectory bit for bit (and the observation's step mean is the mean of the same noise)."""
     _, state_diff, ends, obs_diff = _run(kwargs, scenario, 60, error_filter_s=0.2, observe_previous_action=True,
                                          error_filter_reference="setpoint", observe_disturbance=True,
-                                         residual_base="force_observer_tick")
+                                         residual_base="force_observer_tick", **EXACT)
     assert ends >= N and state_diff == 0.0 and obs_diff == 0.0
 
 
@@ -191,7 +212,7 @@ def test_lanes_share_idle_simulators_and_still_fly_the_single_env(kwargs, idle: 
     own (at most lanes x chunks, fewer as lanes share: tests/envs/test_sim_shelf.py); with one idle
     simulator per chunk, at most lanes + chunks."""
     seen: dict = {}
-    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 400, seen=seen, idle=idle, max_episode_s=1.5)
+    _, state_diff, ends, obs_diff = _run(kwargs, "disturbed", 400, seen=seen, idle=idle, max_episode_s=1.5, **EXACT)
     chunks = len(AerialPrintEnv(**kwargs()).chunk_ids)
     assert ends >= 2 * N and state_diff == 0.0 and obs_diff == 0.0
     assert any(len(lanes) > 1 for key, lanes in seen.items() if key != "kept")

@@ -37,7 +37,7 @@ def test_lay_lanes_is_each_lanes_deposit(seed: int, n: int, k: int, calls: int) 
         expected = [d.deposit(np.ascontiguousarray(pos[:, i:i + 1]), np.ascontiguousarray(vol[:, i:i + 1]),
                               chunk[:, i:i + 1], float(t0[i]), DT, np.ascontiguousarray(ref[:, i:i + 1]))
                     for i, d in enumerate(lanes)]
-        centre, volume, when, bead_chunk, bead_ref, counts = lay_lanes(
+        centre, volume, when, bead_chunk, bead_ref, lane, counts = lay_lanes(
             pos, vol, chunk, ref, t0, DT, SPACING, *(state[f] for f, _, _ in _DEP_STATE))
         assert counts[0] == 0
         ends = np.cumsum(counts)
@@ -50,6 +50,7 @@ def test_lay_lanes_is_each_lanes_deposit(seed: int, n: int, k: int, calls: int) 
             np.testing.assert_array_equal(when[a:b], d.time[new])
             np.testing.assert_array_equal(bead_chunk[a:b], d.chunk[new])
             np.testing.assert_array_equal(bead_ref[a:b], d.ref[new])
+            np.testing.assert_array_equal(lane[a:b], np.full(b - a, i))
             for f, view in state.items():
                 np.testing.assert_array_equal(view[i], getattr(d, f)[0], err_msg=f)
         t0 = t0 + k * DT

@@ -111,3 +111,49 @@ def test_extra_geoms_are_inserted():
     xml = fleet_mjcf(FLEET, n_uavs=1, extra_geoms=part)
     m = mujoco.MjModel.from_xml_string(xml)
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "part") >= 0
+
+
+@pytest.mark.parametrize("mode, tau", [("rigid", 0.0), ("passive", 0.03), ("actuated", 0.03)])
+def test_the_collective_layout_applies_the_rotor_sites_wrench(mode, tau):
+    """``rotor_wrench="collective"``: one thrust actuator per UAV at its body origin, commanded the
+    rotors' clamped sum (``collective_thrust``), and each rotor's torque on the free joint give every
+    degree of freedom the generalised force the four rotor sites give, to rounding, in any attitude,
+    with motor lag the same filtered forces (the thrust's filter state the rotors' sum)."""
+    from aerial_print_env.sim.mjcf import collective_thrust
+
+    fleet = FleetConfig(count=3, uav=UAVConfig(motor_time_constant=tau))
+    kw = dict(n_uavs=3, arm_mode=mode, contacts=False)
+    worlds = [mujoco.MjModel.from_xml_string(fleet_mjcf(fleet, rotor_wrench=w, **kw)) for w in ("sites", "collective")]
+    (ms, mc), rng = worlds, np.random.default_rng(4)
+    ds, dc = mujoco.MjData(ms), mujoco.MjData(mc)
+    idx_s, idx_c = FleetIndex.from_model(ms), FleetIndex.from_model(mc)
+    assert np.all(idx_s.thrust == -1) and np.all(idx_c.thrust >= 0) and mc.nu == ms.nu + 3
+    for d, m in ((ds, ms), (dc, mc)):
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+    np.testing.assert_allclose(dc.ctrl[idx_c.thrust], ds.ctrl[idx_s.ctrl].sum(axis=1), rtol=1e-12)
+    tmax = float(mc.actuator_ctrlrange[idx_c.ctrl[0, 0], 1])  # the rotors' range as the model holds it
+    assert tmax == pytest.approx(fleet.uav.max_rotor_thrust, rel=1e-8)
+    assert not mc.actuator_ctrllimited[idx_c.thrust].any()  # its command is a sum of clamped ones
+    for _ in range(5):
+        quat = Rotation.random(3, random_state=rng).as_quat()[:, [3, 0, 1, 2]]
+        for d, idx in ((ds, idx_s), (dc, idx_c)):
+            d.qpos[idx.qpos[:, 3:]] = quat
+            d.qvel[idx.qvel] = rng.normal(size=idx.qvel.shape) if d is ds else ds.qvel[idx_s.qvel]
+        cmd = rng.uniform(-0.2 * tmax, 1.2 * tmax, (3, 4))  # some outside [0, T_max]: MuJoCo clamps them
+        ds.ctrl[idx_s.ctrl], dc.ctrl[idx_c.ctrl] = cmd, cmd
+        collective_thrust(dc.ctrl, idx_c.ctrl.astype(np.int64), idx_c.thrust.astype(np.int64), tmax)
+        np.testing.assert_allclose(dc.ctrl[idx_c.thrust], np.clip(cmd, 0, tmax).sum(axis=1), rtol=1e-12)
+        if tau > 0:  # the motors' state: the thrust's filter holds the rotors' sum
+            act = rng.uniform(0, tmax, (3, 4))
+            ds.act[ms.actuator_actadr[idx_s.ctrl]] = act
+            dc.act[mc.actuator_actadr[idx_c.ctrl]] = act
+            dc.act[mc.actuator_actadr[idx_c.thrust]] = act.sum(axis=1)
+        for d, m in ((ds, ms), (dc, mc)):
+            mujoco.mj_forward(m, d)
+        np.testing.assert_allclose(dc.qfrc_actuator, ds.qfrc_actuator, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(dc.qacc, ds.qacc, rtol=1e-10, atol=1e-10)
+        if tau > 0:
+            np.testing.assert_allclose(dc.act_dot[mc.actuator_actadr[idx_c.thrust]],
+                                       ds.act_dot[ms.actuator_actadr[idx_s.ctrl]].sum(axis=1), rtol=1e-12, atol=1e-9)
+    with pytest.raises(ValueError, match="rotor_wrench must be one of .* got 'jets'"):
+        fleet_mjcf(fleet, rotor_wrench="jets")
