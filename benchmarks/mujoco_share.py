@@ -18,6 +18,7 @@ dense Jacobian over every DoF of the world, a joint actuator's is its gear.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import time
 
@@ -55,7 +56,7 @@ def main() -> None:
     head = (f"{'rotor wrench':<12} {'N':>3} {'nv':>4} {'nu':>4} {'mj_step':>8}"
             + "".join(f" {p.removeprefix('mj_'):>15}" for p in PARTS))
     print(head + f" {'transmission share of forward':>30}")
-    for layout, n in [(layout, n) for layout in ("sites", "collective") for n in args.sizes]:
+    for layout, n in itertools.product(("sites", "collective"), args.sizes):
         env = AerialPrintVectorEnv(n, **small_world_kwargs(env={"max_episode_s": 4.0, "batch_rotor_wrench": layout}),
                                    scenario="disturbed")
         env.reset(seed=0)

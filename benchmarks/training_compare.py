@@ -1,15 +1,16 @@
-"""Compare a training run with a committed one: its held-out target checks and a checkpoint's weights.
+r"""Compare a training run with a committed one: its held-out target checks and a checkpoint's weights.
 
     python benchmarks/bench_training.py --config baselines/configs/ppo_generalist_tick.yaml --to-target \
         --seed 1 --run /tmp/s1
-    python benchmarks/training_compare.py /tmp/s1 baselines/results/generalist_tick/target_tick_s1.csv \\
+    python benchmarks/training_compare.py /tmp/s1 baselines/results/generalist_tick/target_tick_s1.csv \
         --checkpoint 261120 --policy aerial_print_env/data/policies/residual_ppo_generalist.zip
 
 Every row of the run's ``target.csv`` must equal the committed file's, but for the wall time
 (``wall_s``); with ``--checkpoint STEPS`` the run's ``checkpoints/policy_STEPS_steps.zip`` must
 hold the same network and optimiser state as ``--policy`` (the zips' ``policy.pth`` and
 ``policy.optimizer.pth``, byte for byte; their ``data`` member records paths and dates). Prints what it
-compared and exits 1 if anything differs: a seeded run is the same run on any machine.
+compared and exits 1 if anything differs: a seeded run repeats itself (on a machine whose numpy
+rounds as the committed run's did).
 """
 
 from __future__ import annotations
@@ -49,10 +50,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", type=int, help="steps of the run's checkpoint to compare with --policy")
     ap.add_argument("--policy", type=Path, help="the committed policy zip that checkpoint must equal")
     args = ap.parse_args(argv)
+    if (args.checkpoint is None) != (args.policy is None):
+        ap.error("--checkpoint and --policy go together: the run's checkpoint and the policy it must equal")
+    missing = [p for p in (args.run / "target.csv", args.committed) if not p.is_file()]
+    if args.checkpoint is not None:
+        missing += [p for p in (args.run / "checkpoints" / f"policy_{args.checkpoint}_steps.zip", args.policy)
+                    if not p.is_file()]
+    if missing:
+        print("missing: " + ", ".join(map(str, missing)))
+        return 1
     bad = check_rows(args.run / "target.csv", args.committed)
     print(f"target checks: {args.run / 'target.csv'} against {args.committed}: "
           + ("the same, wall times aside" if not bad else f"{len(bad)} difference(s)"))
-    if args.checkpoint is not None and args.policy is not None:
+    if args.checkpoint is not None:
         zip_path = args.run / "checkpoints" / f"policy_{args.checkpoint}_steps.zip"
         diff = check_weights(zip_path, args.policy)
         print(f"weights: {zip_path} against {args.policy}: " + ("the same" if not diff else ", ".join(diff)))

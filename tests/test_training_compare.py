@@ -35,3 +35,5 @@ def test_wall_times_may_differ_and_nothing_else(tmp_path, capsys) -> None:
     assert mod.main(args) == 1 and "policy.pth differs" in capsys.readouterr().out
     (run / "target.csv").write_text(CSV.split("\n")[0] + "\n" + CSV.split("\n")[1] + "\n")  # a check missing
     assert mod.main([str(run), str(committed)]) == 1 and "1 checks in the run, 2 committed" in capsys.readouterr().out
+    (run / "checkpoints" / "policy_30720_steps.zip").unlink()  # no such checkpoint: named, not a traceback
+    assert mod.main(args) == 1 and "missing: " in capsys.readouterr().out

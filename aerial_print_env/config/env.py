@@ -6,6 +6,9 @@ from dataclasses import dataclass
 
 from .schema import ConfigError, bounded, choice
 
+#: how the batched vector env's world hands MuJoCo the rotors' wrench (sim.mjcf, ``env.batch_rotor_wrench``)
+ROTOR_WRENCHES = ("collective", "sites")
+
 #: the procedural structure families ``env.structures`` may name as ``family:<name>``
 #: (built by :mod:`aerial_print_env.geometry.families`, which documents their size ranges)
 STRUCTURE_FAMILIES = ("dome", "wall", "tower")
@@ -90,6 +93,13 @@ class EnvConfig:
                                                          " (0: any free one)")
     render_width: int = bounded(640, lo=16, hi=4096)
     render_height: int = bounded(480, lo=16, hi=4096)
+    batch_rotor_wrench: str = choice("collective", ROTOR_WRENCHES,
+                                     doc="batched vector env: how its world hands each rotor's thrust and torque"
+                                         " to MuJoCo: one thrust actuator per UAV and the rotors' torques"
+                                         " ('collective': the same wrench, to rounding; each lane is the single"
+                                         " env's to 1e-9, 1e-7 in windy, and the world steps faster) or a site"
+                                         " per rotor as every other world ('sites': each lane the single env's"
+                                         " bit for bit)")
     structures: tuple[str, ...] = bounded((), doc="single-UAV env: structures drawn per reset, each a built-in mesh"
                                                   " name, a mesh file (STL/OBJ/PLY, in mesh_units) or a family"
                                                   " 'family:dome', 'family:wall', 'family:tower' (random size);"
@@ -100,12 +110,6 @@ class EnvConfig:
                                                  " wind.random_heading); empty: the config's scenario alone")
     structure_pool: int = bounded(8, lo=1, hi=4096, doc="built structures' assets kept in memory (least recently"
                                                         " used evicted; the disk cache keeps more)")
-    batch_rotor_wrench: str = choice("collective", ("collective", "sites"),
-                                     doc="batched vector env: how its world hands each rotor's thrust and torque"
-                                         " to MuJoCo: one thrust actuator per UAV and the rotors' torques"
-                                         " ('collective': the same wrench, to rounding; each lane is the single"
-                                         " env's to 1e-9, and the world steps faster) or a site per rotor as"
-                                         " every other world ('sites': each lane the single env's bit for bit)")
     structure_variants: int = bounded(0, lo=0, hi=10**9,
                                       doc="distinct structures per family, drawn by index so that they repeat and"
                                           " the caches serve them (0: new dimensions every reset)")

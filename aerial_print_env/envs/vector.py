@@ -12,8 +12,8 @@ noise come from each sub-env's own generator), so sub-env i's trajectory is the
 single env's for the same seed (``tests/envs/test_vector.py``): to 1e-9 by default, where the world
 hands MuJoCo each UAV's rotor wrench as one collective thrust and the rotors' torques
 (``env.batch_rotor_wrench: collective``, :mod:`~aerial_print_env.sim.mjcf`: the same wrench, rounded
-differently, and a world of many UAVs steps faster), bit for bit with a site per rotor as the single
-env has (``sites``) at the default spacing; to 1e-9 with a spacing.
+differently, and a world of many UAVs steps faster; 1e-7 in ``windy``), bit for bit with a site per
+rotor as the single env has (``sites``) at the default spacing; to 1e-9 with a spacing (``disturbed``).
 
 A step does what each sub-env's ``after_sim_step`` does for all lanes at once, with the same
 per-lane arithmetic: one fold of the observation memory (the sub-envs' memories view its rows), one

@@ -72,6 +72,8 @@ from .world import (_BAD_WARNING_IDS, _DOCKED, _FINISHED, _NO_FAILURE, _NO_PIN, 
 
 _ONE_TRUE, _ONE_FALSE = np.ones(1, dtype=bool), np.zeros(1, dtype=bool)  # a printing UAV: checked, no obstacle
 #: model fields ``mj_setConst`` derives from the masses, copied with them: per body, per dof, per actuator
+#: (a lane's rotor ``actuator_acc0`` is its site actuator's; with the collective thrust the world's
+#: rotors are joint actuators and its thrust keeps its own: MuJoCo reads acc0 only for muscles)
 _BODY_FIELDS = ("body_mass", "body_inertia", "body_subtreemass", "body_invweight0")
 _DOF_FIELDS = ("dof_invweight0", "dof_M0")
 _ACT_FIELDS = ("actuator_acc0",)

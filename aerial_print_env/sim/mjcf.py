@@ -4,10 +4,11 @@ API (stable; the fleet simulator builds on it)::
 
     xml = fleet_mjcf(fleet, n_uavs=None, pads=None, physics_rate_hz=500.0, arm_mode=None,
                      material_m3=None, extra_geoms="", extra_assets="", collide_uavs=False,
-                     contacts=True)
+                     contacts=True, rotor_wrench="sites")
     model = mujoco.MjModel.from_xml_string(xml)
     idx = FleetIndex.from_model(model, n)     # per-UAV address arrays for vectorised access
     tank = TankMass(model, idx, fleet)        # tank.set(material_m3 (N,)): the tanks empty
+    collective_thrust(data.ctrl, rotors, thrust, t_max)  # rotor_wrench="collective": after each ctrl write
 
 One model holds every UAV. Names, for UAV ``i``:
 
@@ -62,6 +63,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
+from ..config.env import ROTOR_WRENCHES
 from ..config.fleet import FleetConfig
 from ..flight.allocation import ROTOR_SPIN, rotor_positions
 from ..flight.arm import servo_gains
@@ -91,9 +93,6 @@ def start_height(fleet: FleetConfig) -> float:
     """Body-origin height of the hover keyframe above a pad, m."""
     r = arm_vector(fleet.arm.tilt, fleet.arm.length_to_joint, fleet.arm.length_to_nozzle)
     return TAKEOFF_CLEARANCE - float(r[2])
-
-
-ROTOR_WRENCHES = ("sites", "collective")  #: how the rotors' wrench reaches MuJoCo (module docstring)
 
 
 def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3: float,
@@ -157,9 +156,8 @@ def _uav_xml(i: int, fleet: FleetConfig, pos: np.ndarray, mode: str, material_m3
 
     for k in range(4):
         yaw = _f(ROTOR_SPIN[k] * u.torque_coefficient)
-        if rotor_wrench == "collective":  # the rotor's torque about the body origin, body frame
-            arm_xy = rp[k] + [0, 0, 0.03]  # where its site would be: the thrust's point
-            gear, target = f"0 0 0 {_f(arm_xy[1])} {_f(-arm_xy[0])} {yaw}", f'joint="{name}_root"'
+        if rotor_wrench == "collective":  # its thrust's moment about the body origin (r x T z), and yaw, body frame
+            gear, target = f"0 0 0 {_f(rp[k][1])} {_f(-rp[k][0])} {yaw}", f'joint="{name}_root"'
         else:
             gear, target = f"0 0 1 0 0 {yaw}", f'site="{name}_rotor_{k}"'
         acts.append(motor(f"{name}_rotor_{k}", target, gear, u.max_rotor_thrust))
@@ -211,8 +209,12 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
         bodies.append(b)
         acts.append(a)
         keys_q += [*pos, 1.0, 0.0, 0.0, 0.0] + ([fleet.arm.tilt] if mode != "rigid" else [])
-        keys_c += ([hover[i]] * 4 + ([4.0 * hover[i]] if rotor_wrench == "collective" else [])
-                   + ([fleet.arm.tilt] if mode == "actuated" else []))
+        h = _f(hover[i])  # each rotor's command as written; the thrust's their sum as collective_thrust adds it
+        total = 0.0
+        for _ in range(4):
+            total += float(h)
+        keys_c += ([h] * 4 + ([repr(total)] if rotor_wrench == "collective" else [])  # repr: read back exactly
+                   + ([_f(fleet.arm.tilt)] if mode == "actuated" else []))
     pads_xml = "\n".join(
         f'<geom name="pad_{i}" type="cylinder" pos="{_v(pad_xyz[i] + [0, 0, 0.002])}" size="0.25 0.002"'
         ' contype="0" conaffinity="0" rgba="0.2 0.5 0.9 0.5"/>' for i in range(n))
@@ -236,7 +238,7 @@ def fleet_mjcf(fleet: FleetConfig, *, n_uavs: int | None = None,
 <actuator>
 {chr(10).join(acts)}
 </actuator>
-<keyframe><key name="hover" qpos="{_v(keys_q)}" ctrl="{_v(keys_c)}"/></keyframe>
+<keyframe><key name="hover" qpos="{_v(keys_q)}" ctrl="{' '.join(keys_c)}"/></keyframe>
 </mujoco>
 """
 
@@ -253,12 +255,12 @@ class FleetIndex:
     qpos: np.ndarray
     qvel: np.ndarray
     ctrl: np.ndarray
-    thrust: np.ndarray
     arm_qpos: np.ndarray
     arm_qvel: np.ndarray
     arm_ctrl: np.ndarray
     nozzle_site: np.ndarray
     tank_body: np.ndarray
+    thrust: np.ndarray
 
     @property
     def n(self) -> int:
@@ -274,8 +276,8 @@ class FleetIndex:
             n = 0
             while nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{n}") >= 0:
                 n += 1
-        rows = {k: [] for k in ("body", "qpos", "qvel", "ctrl", "thrust", "arm_qpos", "arm_qvel", "arm_ctrl",
-                                "nozzle_site", "tank_body")}
+        rows = {k: [] for k in ("body", "qpos", "qvel", "ctrl", "arm_qpos", "arm_qvel", "arm_ctrl",
+                                "nozzle_site", "tank_body", "thrust")}
         for i in range(n):
             b = nid(mujoco.mjtObj.mjOBJ_BODY, f"uav_{i}")
             if b < 0:
@@ -299,10 +301,10 @@ class FleetIndex:
 def collective_thrust(ctrl, rotors, thrust, t_max):  # noqa: ANN001, ANN201
     """``rotor_wrench="collective"``: each UAV's thrust actuator ``thrust`` (N,) commands the sum of
     its rotors' commands ``ctrl[rotors]`` (N, 4), each clamped to [0, ``t_max``] (the rotors'
-    ``ctrlrange`` in the model) as MuJoCo clamps it (a NaN command is NaN for both)."""
+    ``ctrlrange`` in the model) as MuJoCo clamps it (a NaN command is NaN for both), added in order."""
     for i in range(rotors.shape[0]):
         total = 0.0
-        for k in range(4):
+        for k in range(rotors.shape[1]):
             c = ctrl[rotors[i, k]]
             total += min(max(c, 0.0), t_max) if c == c else c
         ctrl[thrust[i]] = total

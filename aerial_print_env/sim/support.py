@@ -235,8 +235,9 @@ def _up(m: int) -> np.ndarray:
     read-only array would compile the kernel a second time)."""
     global _UP
     if len(_UP) < m:
-        _UP = np.zeros((max(m, 2 * len(_UP), 64), 3))
-        _UP[:, 2] = 1.0
+        up = np.zeros((max(m, 2 * len(_UP), 64), 3))
+        up[:, 2] = 1.0
+        _UP = up
     return _UP[:m]
 
 

@@ -311,7 +311,7 @@ class FleetSim:
 
     def _full_params(self) -> VehicleParams:
         """The fleet's vehicle parameters with full tanks (every reset's), built once (a frozen
-        dataclass that nothing writes into)."""
+        dataclass; the controller packs copies of its arrays and replaces it as the tanks empty)."""
         if self._params_full is None:
             self._params_full = VehicleParams.from_fleet(self.config.fleet, material_m3=self.capacity, n=self.n)
         return self._params_full

@@ -73,7 +73,7 @@ def _rollout(venv, steps: int) -> tuple[np.ndarray, list[np.ndarray], list[np.nd
 
 def test_batched_envs_in_processes_are_the_one_process_batched_env(kwargs) -> None:
     """2 processes x 2 lanes: 4 slots seeded seed + k (lane and process), reproducible, and slot by slot
-    the trajectory of the 4-lane batched env in this process (each lane is the single env's)."""
+    the trajectory of the 4-lane batched env in this process (each lane is the single env's, to 1e-9)."""
     venv = make_batched_vec_env(kwargs, 2, seed=7, procs=2)
     try:
         assert venv.num_envs == 4

@@ -222,7 +222,7 @@ def test_a_repeated_start_resets_as_a_fresh_env_does(kwargs) -> None:
         sim = env.sim
         k = int(sim.support.used[0])
         state = (sim.material.copy(), sim.deposition.count, sim.support.tiles.copy(), sim.support.lo[:k].copy(),
-                 sim.support.count[:k].copy())
+                 sim.support.hi[:k].copy(), sim.support.count[:k].copy())
         steps = [env.step(action)[:2] for _ in range(10)]
         runs.append((obs, state, steps, sim.deposition.drop.copy()))
     (obs_a, state_a, steps_a, drop_a), (obs_b, state_b, steps_b, drop_b) = runs

@@ -50,11 +50,13 @@ def test_make_vec_gives_the_batched_env(kwargs) -> None:
 
 
 def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: dict | None = None,
-         idle: int | None = None, tol: float = 1e-9, **env) -> tuple[float, float, int, float]:
+         idle: int | None = None, tol: float = 1e-9, layout: str | None = None,
+         **env) -> tuple[float, float, int, float]:
     """Step the batched env and N single envs with the same seeds and actions (``env``: more env
     settings); the largest observation difference beyond the allowance, the largest difference of
     the float64 state and rewards, the number of episode ends, and the largest observation difference
-    (the tool-axis sums and force readings are checked on the way, to ``tol``)."""
+    (the tool-axis sums and force readings are checked on the way, to ``tol``; ``layout``: the world's
+    rotor wrench it must have)."""
     kw = kwargs(**{"max_episode_s": 0.6, "start": "segment", **env})
     venv = AerialPrintVectorEnv(N, **({} if spacing is None else {"env_spacing": spacing}), scenario=scenario,
                                 idle_simulators=idle, **kw)
@@ -66,6 +68,9 @@ def _run(kwargs, scenario: str, steps: int, spacing: float | None = None, seen: 
             e.metrics = _logging_metrics(e, axis_log.setdefault((kind, i), []))
     vo, _ = venv.reset(seed=SEED)
     so = [e.reset(seed=SEED + i)[0] for i, e in enumerate(singles)]
+    if layout is not None:  # the world is built as asked (by default: the collective thrust)
+        assert venv.world.rotor_wrench == layout
+        assert (venv.world.index.thrust >= 0).all() == (layout == "collective")
     np.testing.assert_array_equal(vo, np.stack(so))
     obs_excess, state_diff, ends, obs_diff = -1.0, 0.0, 0, 0.0
     for t in range(steps):
@@ -122,7 +127,8 @@ def _excess(a: np.ndarray, b: np.ndarray) -> float:
 
 @pytest.mark.parametrize("scenario", ["nominal", "noisy", "disturbed", "windy"])
 def test_each_sub_env_is_the_single_env(kwargs, scenario: str) -> None:
-    """At the default spacing (every lane at the origin) each sub-env is the single env bit for bit."""
+    """With a site per rotor (``sites``) at the default spacing (every lane at the origin) each sub-env
+    is the single env bit for bit."""
     _, state_diff, ends, obs_diff = _run(kwargs, scenario, 150, **EXACT)
     assert ends >= N  # every sub-env went through at least one autoreset
     assert state_diff == 0.0 and obs_diff == 0.0
@@ -133,7 +139,7 @@ def test_the_collective_thrust_flies_the_single_env_to_1e_9(kwargs, scenario: st
     """The default world hands MuJoCo each UAV's summed thrust and its rotors' torques: the single
     env's wrench rounded differently, so each sub-env is the single env to 1e-9 (states, rewards,
     tool-axis sums, force readings; observations within one float32 step more), across autoresets."""
-    obs_excess, state_diff, ends, _ = _run(kwargs, scenario, 150)
+    obs_excess, state_diff, ends, _ = _run(kwargs, scenario, 150, layout="collective")
     assert ends >= N and obs_excess <= 0.0 and state_diff <= 1e-9
 
 
@@ -141,7 +147,7 @@ def test_the_collective_thrust_in_windy_stays_within_1e_7(kwargs) -> None:
     """In ``windy`` the controller's rotor allocation (a rotor at its limit) turns a rounding-level
     difference into ~1e-9 of thrust at some steps, as a lane spacing does: each sub-env stays the
     single env's to 1e-7 (``sites`` gives it bit for bit, above)."""
-    obs_excess, state_diff, ends, _ = _run(kwargs, "windy", 150, tol=1e-7)
+    obs_excess, state_diff, ends, _ = _run(kwargs, "windy", 150, tol=1e-7, layout="collective")
     assert ends >= N and state_diff <= 1e-7 and obs_excess <= 1e-7  # observations: to 1e-7 and a float32 step
 
 
@@ -176,9 +182,9 @@ def test_the_per_tick_force_feed_forward_is_the_single_envs(kwargs, scenario: st
 
 
 def test_spaced_lanes_are_the_single_env_to_1e_9(kwargs) -> None:
-    """Lanes on a 100 m grid: the offsets round the positions differently, within 1e-9 (observations
-    within one float32 step)."""
-    obs_excess, state_diff, ends, _ = _run(kwargs, "disturbed", 150, spacing=100.0)
+    """Lanes on a 100 m grid, a site per rotor: the offsets round the positions differently, within 1e-9
+    (observations within one float32 step)."""
+    obs_excess, state_diff, ends, _ = _run(kwargs, "disturbed", 150, spacing=100.0, **EXACT)
     assert ends >= N and obs_excess <= 0.0 and state_diff <= 1e-9
 
 
