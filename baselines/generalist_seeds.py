@@ -47,11 +47,13 @@ def chosen(run: Path, rows: list[dict[str, float]]) -> tuple[dict[str, float], P
     """The check with the lowest finite ratio whose policy is saved, and its zip: a check of the final
     policy (``final`` 1) is ``policy.zip``; any other is the checkpoint of exactly its steps (in a
     target.csv written before the ``final`` column, the last check may stand for ``policy.zip``)."""
+    from aerial_print_env.evaluation.policy import checkpoint_path
+
     marked = any("final" in r for r in rows)
     last = int(max(r["timesteps"] for r in rows))
     for r in sorted((r for r in rows if np.isfinite(r["rms_ratio"])), key=lambda r: (r["rms_ratio"], r["timesteps"])):
         steps = int(r["timesteps"])
-        ckpt = run / "checkpoints" / f"policy_{steps}_steps.zip"
+        ckpt = checkpoint_path(run, steps)
         if marked:
             path = run / "policy.zip" if r.get("final", 0.0) > 0.5 else ckpt
         else:  # an older target.csv: its last check stands for policy.zip when no checkpoint has its steps
@@ -64,9 +66,10 @@ def chosen(run: Path, rows: list[dict[str, float]]) -> tuple[dict[str, float], P
 
 def stats_of(zip_path: Path) -> Path:
     """The normalisation statistics saved with a checkpoint or a final policy."""
+    from aerial_print_env.evaluation.policy import CHECKPOINT_PREFIX, checkpoint_steps
+
     if zip_path.parent.name == "checkpoints":
-        steps = zip_path.stem.split("_")[1]
-        return zip_path.with_name(f"policy_vecnormalize_{steps}_steps.pkl")
+        return zip_path.with_name(f"{CHECKPOINT_PREFIX}_vecnormalize_{checkpoint_steps(zip_path)}_steps.pkl")
     return zip_path.with_name(zip_path.stem + ".vecnormalize.pkl")
 
 
@@ -77,48 +80,45 @@ def load_run_config(run: Path) -> Any:
     return load_train_config(run / "config.yaml")
 
 
+def mean_rms_on_checks(cfg: Any, env_over: dict, actor_of: Any) -> float:
+    """Mean RMS (mm) on the held-out episodes of the run's config ``cfg`` (``target_seeds`` in its
+    ``target_scenario``), the env's settings with ``env_over`` laid over them, flown by the actor
+    ``actor_of(env)`` gives."""
+    from aerial_print_env.evaluation.runner import run_episode
+    from aerial_print_env.training.train import default_env_factory
+
+    over = dict(cfg.env_kwargs.get("overrides") or {})
+    over["env"] = {**(over.get("env") or {}), **env_over}
+    env = default_env_factory(cfg, {"overrides": over})()
+    act = actor_of(env)
+    options = {"scenario": cfg.target_scenario} if cfg.target_scenario else None
+    rms = float(np.mean([run_episode(env, act, s, options=options)["rms_mm"] for s in cfg.target_seeds]))
+    env.close()
+    return rms
+
+
 def classical_on_checks(cfg: Any) -> dict[str, float]:
     """Mean RMS (mm) of the run's base first, then ``se3_fob``, ``se3_dob`` and ``se3`` (those that
     are not the base) on the held-out episodes of the run's config ``cfg``."""
-    from aerial_print_env.evaluation.runner import run_episode
-    from aerial_print_env.training.curve import base_controller
-    from aerial_print_env.training.train import default_env_factory
+    from aerial_print_env.evaluation.controllers import base_controller, zero_actor
 
     base = base_controller(cfg.env_kwargs)
     others = {"se3_fob": {"residual_base": "force_observer"},
               "se3_dob": {"residual_base": "observer", "error_filter_reference": "commanded"},
               "se3": {"residual_base": "none", "error_filter_reference": "commanded"}}
     laws = {base: {}, **{k: v for k, v in others.items() if k != base}}
-    out = {}
-    for name, env_over in laws.items():
-        over = dict(cfg.env_kwargs.get("overrides") or {})
-        over["env"] = {**(over.get("env") or {}), **env_over}
-        env = default_env_factory(cfg, {"overrides": over})()
-        zero = np.zeros(env.action_space.shape, env.action_space.dtype)
-        options = {"scenario": cfg.target_scenario} if cfg.target_scenario else None
-        out[name] = float(np.mean([run_episode(env, lambda o: zero, s, options=options)["rms_mm"]
-                                   for s in cfg.target_seeds]))
-        env.close()
-    return out
+    return {name: mean_rms_on_checks(cfg, env_over, lambda env: zero_actor(env.action_space))
+            for name, env_over in laws.items()}
 
 
 def policy_on_checks(cfg: Any, policy: Path) -> float:
     """Mean RMS (mm) of a saved policy (its own env settings) on the held-out episodes of the run's config."""
     from aerial_print_env.evaluation.policy import load_policy, policy_env_overrides, scales_path, stats_path
-    from aerial_print_env.evaluation.runner import run_episode
-    from aerial_print_env.training.train import default_env_factory
 
     for need in (stats_path(policy), scales_path(policy)):
-        if not need.is_file():  # a bare checkpoint: copy it with --ship, or name a shipped stem
+        if not need.is_file():  # its statistics and settings must lie beside it (a checkpoint: its run's)
             raise FileNotFoundError(f"--also {policy}: no {need.name} beside it (its statistics and settings)")
-    over = dict(cfg.env_kwargs.get("overrides") or {})
-    over["env"] = {**(over.get("env") or {}), **policy_env_overrides(policy)}
-    env = default_env_factory(cfg, {"overrides": over})()
-    act = load_policy(policy)
-    options = {"scenario": cfg.target_scenario} if cfg.target_scenario else None
-    rms = float(np.mean([run_episode(env, act, s, options=options)["rms_mm"] for s in cfg.target_seeds]))
-    env.close()
-    return rms
+    return mean_rms_on_checks(cfg, policy_env_overrides(policy), lambda env: load_policy(policy))
 
 
 def select_on_protocol(run: Path, final: int, seeds: list[int], out_csv: Path, classical_runs: dict,
@@ -133,18 +133,20 @@ def select_on_protocol(run: Path, final: int, seeds: list[int], out_csv: Path, c
     chosen one's row (``rms_ratio``: its worst ratio) and its zip."""
     import tempfile
 
+    from aerial_print_env.data import EVAL_CONFIG
     from aerial_print_env.evaluation.config import load_eval_config
     from aerial_print_env.evaluation.controllers import ControllerSpec, classical_controllers
+    from aerial_print_env.evaluation.policy import CHECKPOINT_PREFIX, checkpoint_steps
     from aerial_print_env.evaluation.runner import GymEnvMaker, evaluate, shared_env_settings
 
     classical = classical_controllers()
-    steps_of = {int(c.stem.split("_")[1]): c for c in (run / "checkpoints").glob("policy_*_steps.zip")}
+    steps_of = {checkpoint_steps(c): c for c in (run / "checkpoints").glob(f"{CHECKPOINT_PREFIX}_*_steps.zip")}
     candidates = sorted(steps_of.items()) + [(final, run / "policy.zip")]
     specs = [ControllerSpec(f"policy_{i}", policy=str(path)) for i, (_, path) in enumerate(candidates)]
-    cfg = load_eval_config(Path(__file__).resolve().parent / "configs" / "eval.yaml",
-                           {"seeds": list(seeds), "workers": workers})
-    # the classical controllers in the candidates' settings, as the evaluation flies them beside a policy
-    shared = shared_env_settings(specs[:1])
+    cfg = load_eval_config(EVAL_CONFIG, {"seeds": list(seeds), "workers": workers})
+    # the classical controllers in the candidates' settings (one run's: they share them), as the
+    # evaluation flies them beside a policy
+    shared = shared_env_settings(specs)
     with tempfile.TemporaryDirectory() as tmp:  # one candidate at a time: each run's envs are freed with it
         key = json.dumps(shared, sort_keys=True)
         if key not in classical_runs:
@@ -153,14 +155,15 @@ def select_on_protocol(run: Path, final: int, seeds: list[int], out_csv: Path, c
         ref = classical_runs[key]
         got = {spec.name: evaluate([spec], cfg, tmp, progress=False) for spec in specs}
     scenarios = ref.scenarios
+    best = {sc: min(ref.mean(c.name, sc, "rms_mm") for c in classical) for sc in scenarios}
+    se3_coverage = {sc: ref.mean("se3", sc, "coverage") for sc in scenarios}
     rows = []
     for spec, (steps, path) in zip(specs, candidates):
         row = {"timesteps": float(steps), "final": float(path.name == "policy.zip")}
         res = got[spec.name]
         for sc in scenarios:
-            best = min(ref.mean(c.name, sc, "rms_mm") for c in classical)
-            row[f"ratio_{sc}"] = res.mean(spec.name, sc, "rms_mm") / best
-            row[f"coverage_vs_se3_{sc}"] = res.mean(spec.name, sc, "coverage") - ref.mean("se3", sc, "coverage")
+            row[f"ratio_{sc}"] = res.mean(spec.name, sc, "rms_mm") / best[sc]
+            row[f"coverage_vs_se3_{sc}"] = res.mean(spec.name, sc, "coverage") - se3_coverage[sc]
         row["rms_ratio"] = max(row[f"ratio_{sc}"] for sc in scenarios)
         row["keeps_coverage"] = float(all(row[f"coverage_vs_se3_{sc}"] >= -1e-9 for sc in scenarios))
         rows.append((row, path))
@@ -218,6 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     from aerial_print_env.evaluation.cli_args import parse_seeds
+    from aerial_print_env.evaluation.policy import scales_path
 
     configs = [load_run_config(run) for run in args.runs]
     select_seeds = parse_seeds(args.select_seeds) if args.select_seeds else None
@@ -267,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
         stem.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, stem.with_name(stem.name + ".zip"))
         shutil.copyfile(stats_of(src), stem.with_name(stem.name + ".vecnormalize.pkl"))
-        shutil.copyfile(args.runs[k] / "policy.residual.json", stem.with_name(stem.name + ".residual.json"))
+        shutil.copyfile(scales_path(src), stem.with_name(stem.name + ".residual.json"))
         lines.append(f"Shipped: `{src}` -> `{stem}.zip` (with its statistics and settings).")
     plot(runs, laws, args.out / "curve.png")
     text = "\n".join(lines) + "\n"

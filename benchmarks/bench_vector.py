@@ -30,6 +30,7 @@ import time
 import mujoco
 import numpy as np
 
+from aerial_print_env.config.env import ROTOR_WRENCHES
 from aerial_print_env.envs.single import AerialPrintEnv
 from aerial_print_env.envs.small_world import small_world_kwargs
 from aerial_print_env.envs.vector import AerialPrintVectorEnv
@@ -91,7 +92,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=12800, help="env steps per run (a batched run: steps // N calls)")
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64])
     ap.add_argument("--scenario", default="disturbed")
-    ap.add_argument("--rotor-wrench", default="collective", choices=("collective", "sites"),
+    ap.add_argument("--rotor-wrench", default="collective", choices=ROTOR_WRENCHES,
                     help="env.batch_rotor_wrench of the batched world (the single env has a site per rotor either way)")
     ap.add_argument("--episode-s", type=float, default=4.0, help="simulated seconds per episode")
     ap.add_argument("--repeats", type=int, default=5,

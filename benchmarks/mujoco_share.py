@@ -25,6 +25,7 @@ import time
 import mujoco
 import numpy as np
 
+from aerial_print_env.config.env import ROTOR_WRENCHES
 from aerial_print_env.envs.small_world import small_world_kwargs
 from aerial_print_env.envs.vector import AerialPrintVectorEnv
 
@@ -56,7 +57,7 @@ def main() -> None:
     head = (f"{'rotor wrench':<12} {'N':>3} {'nv':>4} {'nu':>4} {'mj_step':>8}"
             + "".join(f" {p.removeprefix('mj_'):>15}" for p in PARTS))
     print(head + f" {'transmission share of forward':>30}")
-    for layout, n in itertools.product(("sites", "collective"), args.sizes):
+    for layout, n in itertools.product(sorted(ROTOR_WRENCHES, reverse=True), args.sizes):  # sites first
         env = AerialPrintVectorEnv(n, **small_world_kwargs(env={"max_episode_s": 4.0, "batch_rotor_wrench": layout}),
                                    scenario="disturbed")
         env.reset(seed=0)

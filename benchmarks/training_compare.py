@@ -21,6 +21,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+from aerial_print_env.evaluation.policy import checkpoint_path
+
 WEIGHTS = ("policy.pth", "policy.optimizer.pth")  #: the zip members that hold the trained state
 
 
@@ -52,18 +54,17 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if (args.checkpoint is None) != (args.policy is None):
         ap.error("--checkpoint and --policy go together: the run's checkpoint and the policy it must equal")
+    zip_path = checkpoint_path(args.run, args.checkpoint) if args.checkpoint is not None else None
     missing = [p for p in (args.run / "target.csv", args.committed) if not p.is_file()]
-    if args.checkpoint is not None:
-        missing += [p for p in (args.run / "checkpoints" / f"policy_{args.checkpoint}_steps.zip", args.policy)
-                    if not p.is_file()]
+    if zip_path is not None:
+        missing += [p for p in (zip_path, args.policy) if not p.is_file()]
     if missing:
         print("missing: " + ", ".join(map(str, missing)))
         return 1
     bad = check_rows(args.run / "target.csv", args.committed)
     print(f"target checks: {args.run / 'target.csv'} against {args.committed}: "
           + ("the same, wall times aside" if not bad else f"{len(bad)} difference(s)"))
-    if args.checkpoint is not None:
-        zip_path = args.run / "checkpoints" / f"policy_{args.checkpoint}_steps.zip"
+    if zip_path is not None:
         diff = check_weights(zip_path, args.policy)
         print(f"weights: {zip_path} against {args.policy}: " + ("the same" if not diff else ", ".join(diff)))
         bad += diff

@@ -5,7 +5,6 @@ from __future__ import annotations
 import importlib.util
 import json
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
@@ -13,6 +12,7 @@ from aerial_print_env.cli.main import main
 from aerial_print_env.config import load_config
 from aerial_print_env.geometry import save_plan
 from aerial_print_env.planning import TaskGraph, violations
+from tests.baselines.scripts import load_script
 
 from .planning.conftest import tower_grid
 
@@ -106,15 +106,6 @@ schedule:
 """
 
 
-def _bench_schedule() -> ModuleType:
-    """benchmarks/bench_schedule.py as a module (the benchmarks folder is not a package)."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_schedule.py"
-    spec = importlib.util.spec_from_file_location("bench_schedule", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_benchmark_reports_the_cli_figures(tmp_path, capsys) -> None:
     """The schedule benchmark runs ``aerial-print plan --config FILE --slice``'s own code path: on the
     same config it reports the makespans and bound the CLI writes, from the same schedule."""
@@ -124,7 +115,7 @@ def test_benchmark_reports_the_cli_figures(tmp_path, capsys) -> None:
     assert main(["plan", "--config", str(config), "--slice", "--out", str(out), "--quiet", "--no-pictures"]) == 0
     doc = json.loads((out / "schedule.json").read_text())
     assert doc["durations"] == "toolpath"
-    bench = _bench_schedule()
+    bench = load_script("bench_schedule", "benchmarks")
     [row] = bench.run("small", config, load_config(config), [("as configured", {})], out=tmp_path / "bench")
     assert row["par_h"] * 3600 == pytest.approx(doc["makespan_s"], rel=1e-12)
     assert row["seq_h"] * 3600 == pytest.approx(doc["sequential_makespan_s"], rel=1e-12)

@@ -65,6 +65,16 @@ FEED_FORWARD_ENV = {"observe_disturbance": True, "error_filter_reference": "setp
 #: at the next (a zero action flies it)
 PER_TICK_ENV = {"residual_base": "force_observer_tick"}
 
+#: the classical controller (its evaluation name) a zero residual flies, by ``env.residual_base``
+BASE_CONTROLLERS = {"none": "se3", "observer": "se3_dob", "force_observer": "se3_fob",
+                    "force_observer_tick": "se3_fob_tick"}
+
+
+def base_controller(env_kwargs: Mapping[str, Any]) -> str:
+    """The evaluation name of the law a zero residual flies in a training config's ``env_kwargs``."""
+    env = ((env_kwargs or {}).get("overrides") or {}).get("env") or {}
+    return BASE_CONTROLLERS.get(str(env.get("residual_base", "none")), "se3")
+
 
 def with_observer_filter(env: Mapping[str, Any], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """``env`` settings plus what the nozzle disturbance observer must see: the filtered,

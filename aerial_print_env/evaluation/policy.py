@@ -8,6 +8,7 @@ deterministic actions, so the evaluation needs neither the training envs nor SB3
 from __future__ import annotations
 
 import pickle
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -31,15 +32,32 @@ def classical_settings(shared: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in shared.items() if k not in POLICY_ONLY_KEYS}
 
 
+#: a training run's checkpoints: ``RUN/checkpoints/<prefix>_<N>_steps.zip`` (SB3's CheckpointCallback)
+CHECKPOINT_PREFIX = "policy"
+#: the key of a policy's ``.residual.json`` that says whether it trained on normalised observations
+NORMALISED_KEY = "normalised_observations"
+_STEPS = re.compile(r"(.+)_(\d+)_steps")
+
+
+def checkpoint_path(run: str | Path, steps: int) -> Path:
+    """The checkpoint a training run saved at ``steps`` environment steps."""
+    return Path(run) / "checkpoints" / f"{CHECKPOINT_PREFIX}_{int(steps)}_steps.zip"
+
+
+def checkpoint_steps(path: str | Path) -> int | None:
+    """The environment steps in a checkpoint's name (``<prefix>_<N>_steps.zip``), None for another name."""
+    p = Path(path)
+    step = _STEPS.fullmatch(p.name[: -len(".zip")] if p.name.endswith(".zip") else p.name)
+    return int(step.group(2)) if step is not None else None
+
+
 def stats_path(policy_path: str | Path) -> Path:
     """Where the normalisation statistics of ``policy_path`` (a ``.zip``) live: ``<stem>.vecnormalize.pkl``,
     or for a training checkpoint ``<prefix>_<N>_steps.zip`` SB3's ``<prefix>_vecnormalize_<N>_steps.pkl``."""
-    import re
-
     p = Path(policy_path)
     stem = p.name[: -len(".zip")] if p.name.endswith(".zip") else p.name
     own = p.with_name(stem + ".vecnormalize.pkl")
-    step = re.fullmatch(r"(.+)_(\d+)_steps", stem)
+    step = _STEPS.fullmatch(stem)
     if not own.is_file() and step is not None:
         sb3 = p.with_name(f"{step.group(1)}_vecnormalize_{step.group(2)}_steps.pkl")
         if sb3.is_file():
@@ -60,14 +78,25 @@ def scales_path(policy_path: str | Path) -> Path:
     return own
 
 
-def policy_env_overrides(policy_path: str | Path) -> dict[str, float | int | bool]:
-    """The ``env`` settings (residual scales, observation fields) a saved policy acts in; {} when none were saved."""
+def _saved_settings(zip_path: Path, lenient: bool = False) -> dict[str, Any]:
+    """A policy's ``.residual.json`` (:func:`scales_path`) as a dict; {} when none was saved (``lenient``:
+    also when it cannot be read)."""
     import json
 
-    path = scales_path(resolve_policy_path(policy_path))
+    path = scales_path(zip_path)
     if not path.is_file():
         return {}
-    data = json.loads(path.read_text())
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        if lenient:
+            return {}
+        raise
+
+
+def policy_env_overrides(policy_path: str | Path) -> dict[str, float | int | bool]:
+    """The ``env`` settings (residual scales, observation fields) a saved policy acts in; {} when none were saved."""
+    data = _saved_settings(resolve_policy_path(policy_path))
     return {k: data[k] for k in POLICY_ENV_KEYS if k in data}
 
 
@@ -226,19 +255,9 @@ class ResidualPolicy:
         return self.model.action_space
 
 
-#: the key of a policy's ``.residual.json`` that says whether it trained on normalised observations
-NORMALISED_KEY = "normalised_observations"
-
-
 def _trained_normalised(zip_path: Path) -> bool:
     """Whether the policy's saved settings say it trained on normalised observations (False if unknown)."""
-    import json
-
-    path = scales_path(zip_path)
-    try:
-        return bool(json.loads(path.read_text()).get(NORMALISED_KEY, False)) if path.is_file() else False
-    except (OSError, ValueError):
-        return False
+    return bool(_saved_settings(zip_path, lenient=True).get(NORMALISED_KEY, False))
 
 
 def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu") -> ResidualPolicy:
@@ -248,10 +267,11 @@ def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu") 
     model = cls.load(zip_path, device=device)
     obs_rms, clip_obs, eps = None, 10.0, 1e-8
     stats = stats_path(zip_path)
-    if not stats.is_file() and _trained_normalised(zip_path):
-        raise FileNotFoundError(f"policy {zip_path} was trained on normalised observations, but its statistics"
-                                f" {stats} are missing: without them it would see raw observations")
-    if stats.is_file():
+    if not stats.is_file():
+        if _trained_normalised(zip_path):
+            raise FileNotFoundError(f"policy {zip_path} was trained on normalised observations, but its statistics"
+                                    f" {stats} are missing: without them it would see raw observations")
+    else:
         with stats.open("rb") as fh:
             vecnorm = pickle.load(fh)
         if getattr(vecnorm, "norm_obs", False):

@@ -139,6 +139,8 @@ class BatchWorld:
         self._rotors = np.ascontiguousarray(idx.ctrl, dtype=np.int64)
         self._thrust = np.ascontiguousarray(idx.thrust, dtype=np.int64)
         self._t_max = float(self.model.actuator_ctrlrange[idx.ctrl[0, 0], 1])  # the rotors' range, as MuJoCo has it
+        adr = self.model.actuator_actadr  # the motor-lag states (-1: none)
+        self._rotor_act, self._thrust_act = adr[self._rotors], adr[self._thrust]
         self._lbody = _uav_bodies(lm, int(li.body[0]))
         self._bbody = np.array([_uav_bodies(self.model, int(idx.body[i])) for i in range(n)], np.int64)
         self._tank = int(li.tank_body[0])
@@ -159,7 +161,6 @@ class BatchWorld:
         self._arm_q = np.ascontiguousarray(idx.arm_qpos, dtype=np.int64)
         self._arm_v = np.ascontiguousarray(idx.arm_qvel, dtype=np.int64)
         self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
-        self._bad = self._bad_count()
         # every chunk's print track in one pool; a lane's rows are found by its chunk
         cids = sorted(tracks)
         self.pool = TrackPool([tracks[c] for c in cids])
@@ -170,6 +171,8 @@ class BatchWorld:
         self.sims: list[FleetSim | None] = [None] * n
         self.step_force = StepForce(n)  # every lane's force-sensor sum over the step's ticks
         self.tick_force = np.zeros((n, 3))  # every lane's force-sensor reading of its last tick
+        # every lane's force-sensor error of its episode (set as the lane loads): on or off, and its bias
+        self._err_on, self._err_bias = np.zeros(n, bool), np.zeros((n, 3))
         # the lanes' state between steps, every lane's at once (the source of truth; a lane's own
         # simulator holds it once synced, see ``sync``): the true state (N, STATE_WIDTH), the measured
         # state, the print tracks (N, TRACK_WIDTH) in the world's pool and tick, the wind, the chunk
@@ -241,10 +244,9 @@ class BatchWorld:
         d.act[ba[ba >= 0]] = ld.act[la[la >= 0]]
         if self._collective:  # the thrust actuator: the rotors' summed command, and motor state
             collective_thrust(d.ctrl, self._rotors[i:i + 1], self._thrust[i:i + 1], self._t_max)
-            adr = self.model.actuator_actadr
-            rotor_act, thrust_act = adr[self._rotors[i]], adr[self._thrust[i]]
-            if thrust_act >= 0:
-                d.act[thrust_act] = float(np.sum(d.act[rotor_act]))
+            if self._thrust_act[i] >= 0:
+                d.act[self._thrust_act[i]] = float(np.sum(d.act[self._rotor_act[i]]))
+        self._err_on[i], self._err_bias[i] = sim.force_error.enabled, sim.force_error.bias[0]
         d.xfrc_applied[self._bbody[i]] = ld.xfrc_applied[self._lbody]
         self._copy_masses(i, sim)
         self.origin[i] = self.tick - sim.tick
@@ -432,11 +434,10 @@ class BatchWorld:
         self.step_force.start()
         fed = feed_forward > 0
         if fed:  # the tick's residual block, on the acceleration residual as given
-            base_acc = residual[:, RES_ACC].copy()
+            base_acc = residual[:, RES_ACC]  # the block as given (the ticks write a copy of it)
             residual = residual.copy()
             mass = vehicle_masses(m, self.index.body)
-            on = np.array([s.force_error.enabled for s in sims])
-            bias = np.concatenate([s.force_error.bias for s in sims])
+            on, bias = self._err_on, self._err_bias
             white = np.zeros((k_ticks, n, 3))
             for i in np.flatnonzero(on).tolist():  # each lane's per-tick sensor noise, as its own step draws it
                 key = reading_key(sims[i]._episode, self.tick - self.origin[i] + k_ticks)  # its reading after the step
@@ -477,12 +478,11 @@ class BatchWorld:
             else:
                 measured = (st[:, S_POS], true_vel, rot, st[:, S_OMEGA])
         self._wind = wind
-        count = self._bad_count()
-        bad, self._bad = count != self._bad, count
+        # the counters are 0 at every step's start (the keyframe reset zeroed them, and they are cleared below)
+        bad = self._bad_count() != 0
         if bad:  # MuJoCo's reset left the firing counter at 1: clear them all, so that the next event shows too
             for w in self._warnings:
                 w.number = 0
-            self._bad = 0
         self.state = st
         if mo is None:
             self.measured = Measured(st[:, S_POS], st[:, S_VEL], rot, st[:, S_OMEGA], st[:, S_ARM], st[:, S_ARM_RATE],
@@ -538,7 +538,7 @@ class BatchWorld:
                           beads[4][a:b])
                 new = np.arange(start, d.count)
                 s.last_rows = rows[i:i + 1]
-                s._settle_new(start)
+                s._settle(start)
             if i in payload:
                 self._clock(i, s)
                 s.payload.update(s.material, s.time)

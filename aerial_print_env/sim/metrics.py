@@ -477,7 +477,7 @@ def print_metrics(
         per[cid] = summarise([q], bead_width, within_mm)
         parts.append(q)
     # one chunk: its own summary is the whole print's (the same beads and bins, in the same order)
-    total = per[cid] if len(parts) == 1 else summarise(parts, bead_width, within_mm)
+    total = next(iter(per.values())) if len(parts) == 1 else summarise(parts, bead_width, within_mm)
     used = float(volume.sum())  # every bead's material, measured against a plan or not
     planned = total.material_planned_l * 1e-3
     total = PrintMetrics(**{**total.__dict__, "within": dict(total.within), "material_used_l": used * 1e3,

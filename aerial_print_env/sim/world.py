@@ -227,7 +227,9 @@ class FleetSim:
         self._warnings = tuple(self.data.warning[i] for i in _BAD_WARNING_IDS)
         self.renderer = None
         self._episode = 0  # counts resets: a reset may rewrite the pool's legs
-        self._params_full: VehicleParams | None = None  # _full_params
+        # the vehicle parameters with full tanks, every reset's (a frozen dataclass; the controller
+        # packs copies of its arrays and replaces it as the tanks empty)
+        self._params_full = VehicleParams.from_fleet(self.config.fleet, material_m3=self.capacity, n=self.n)
         self._rows_key: tuple | None = None
         self.reset(0)
 
@@ -256,7 +258,7 @@ class FleetSim:
         self._start_motors_at_ctrl()
         self.material = self.capacity.copy()
         self.tank.set(self.material)
-        params = self._full_params()
+        params = self._params_full
         self.controller = SE3Controller(params,
                                         self.config.flight, on_invalid="flag", dt=self.dt)
         self.payload = PayloadFollower(self.tank, self.config.fleet, self.controller)
@@ -308,13 +310,6 @@ class FleetSim:
         self.last_rows = self._gather(0)
         if print_start:
             self._start_motors_on_command(np.array(sorted(print_start)))
-
-    def _full_params(self) -> VehicleParams:
-        """The fleet's vehicle parameters with full tanks (every reset's), built once (a frozen
-        dataclass; the controller packs copies of its arrays and replaces it as the tanks empty)."""
-        if self._params_full is None:
-            self._params_full = VehicleParams.from_fleet(self.config.fleet, material_m3=self.capacity, n=self.n)
-        return self._params_full
 
     def _start_motors_on_command(self, uavs: np.ndarray) -> None:
         """UAVs started mid-print get their first controller command as the (lagged) motors' state,
@@ -424,7 +419,7 @@ class FleetSim:
         self.step_force.start()
         fed = feed_forward > 0
         if fed:  # the tick's residual block, on the acceleration residual as given
-            base_acc = residual[:, RES_ACC].copy()
+            base_acc = residual[:, RES_ACC]  # the block as given (the ticks write a copy of it)
             residual = residual.copy()
             mass = vehicle_masses(m, self.index.body)
             err = self.force_error
@@ -505,7 +500,7 @@ class FleetSim:
         dep = self.deposition
         start = dep.count
         new = dep.deposit(nozzles, vol, chunk, t0, self.dt, ref_s) if any_printing or not dep.idle else _NONE_FAILED
-        self._settle_new(start)  # the beads just laid: start to dep.count
+        self._settle(start)  # the beads just laid: start to dep.count
         used = vol.sum(axis=0) if any_printing else None  # nobody printing: no material moved
         if used is not None:
             self.material = np.maximum(self.material - used, 0.0)
@@ -537,8 +532,9 @@ class FleetSim:
             self.failure_chunk[u] = self.mission.chunk[u]
             self.failure_other[u] = hit[u]
             abandoned += self.mission.fail(int(u))
+            start = self.deposition.count
             flushed = self.deposition.finish([int(u)])  # only the failed UAV's pending material
-            self._settle(flushed)
+            self._settle(start)
             new = np.concatenate([new, flushed])
             q = self.data.qpos[self.index.qpos[u]]
             if code[u] != Failure.NAN_STATE and np.all(np.isfinite(q)):
@@ -583,26 +579,14 @@ class FleetSim:
             self.falling[u] = False
             self._pin_version += 1
 
-    def _settle(self, beads: np.ndarray) -> None:
-        """New beads join the part grid (collisions) and settle onto what supports them."""
-        if not len(beads):
+    def _settle(self, start: int) -> None:
+        """The beads laid from index ``start`` on (every deposition method lays a run of them) join
+        the part grid (collisions) and settle onto what supports them, on views of the deposition's
+        arrays: their fall and unsupported flag written in place."""
+        dep = self.deposition
+        if dep.count <= start:
             return
-        dep = self.deposition
-        drop, unsupported = self._settled(dep.centre[beads], dep.volume[beads], dep.uav[beads])
-        dep.set_support(beads, drop, unsupported)
-
-    def _settle_new(self, start: int) -> None:
-        """:meth:`_settle` of the beads from index ``start`` on (a step's new beads), on views of the
-        deposition's arrays, its support written in place."""
-        dep = self.deposition
-        if dep.count > start:
-            centre, volume, uav, drop, unsupported = dep.rows(start)
-            self._settled(centre, volume, uav, (drop, unsupported))
-
-    def _settled(self, centre: np.ndarray, volume: np.ndarray, uav: np.ndarray,
-                 out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Beads (M, 3) of ``volume`` laid by ``uav`` (M,) marked on the part grid and settled: their
-        fall and unsupported flag (M,) (into ``out`` if given)."""
+        centre, volume, uav, drop, unsupported = dep.rows(start)
         self.grid.add(centre)
         axis = None
         if self._follow:  # layers along the planned tool axis: the layer below lies back along it
@@ -611,12 +595,13 @@ class FleetSim:
             own = uav >= 0
             axis[own] = self.last_rows[uav[own]][:, TOOL_AXIS]
             axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-        return self.support.settle(centre, volume, axis=axis, out=out)
+        self.support.settle(centre, volume, axis=axis, out=(drop, unsupported))
 
     def finish(self) -> np.ndarray:
         """Lay every UAV's pending material and settle it (the end of an episode); the new beads."""
+        start = self.deposition.count
         new = self.deposition.finish()
-        self._settle(new)
+        self._settle(start)
         return new
 
     # -- views -----------------------------------------------------------------------------

@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import Any, Mapping
 
 import matplotlib
 
@@ -13,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..evaluation.controllers import base_controller
 from ..figures import save_figure
 
 
@@ -24,17 +24,6 @@ def read_progress(csv_path: str | Path) -> dict[str, np.ndarray]:
         raise ValueError(f"{csv_path} holds no logged row")
     keys = rows[0].keys()
     return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else math.nan for r in rows]) for k in keys}
-
-
-#: the classical controller (its evaluation name) a zero residual flies, by ``env.residual_base``
-BASE_CONTROLLERS = {"none": "se3", "observer": "se3_dob", "force_observer": "se3_fob",
-                    "force_observer_tick": "se3_fob_tick"}
-
-
-def base_controller(env_kwargs: Mapping[str, Any]) -> str:
-    """The evaluation name of the law a zero residual flies in a training config's ``env_kwargs``."""
-    env = ((env_kwargs or {}).get("overrides") or {}).get("env") or {}
-    return BASE_CONTROLLERS.get(str(env.get("residual_base", "none")), "se3")
 
 
 def _target_reference(run: Path) -> tuple[float, str]:

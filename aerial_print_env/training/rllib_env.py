@@ -26,6 +26,10 @@ from ..evaluation.scenarios import env_kwargs as scenario_kwargs
 EPISODE_KEY = "fleet_episode"
 
 
+#: an episode's summary before its first step: its return, UAVs failed and finished
+_NO_SUMMARY = {"return": 0.0, "failed": 0, "finished": 0}
+
+
 def fleet_env_kwargs(env_config: dict[str, Any]) -> dict[str, Any]:
     """``parallel_env`` keywords from an RLlib ``env_config``: residual mode, its ``overrides``
     (nested config sections), the ``scenario`` (a name of ``configs/`` or a YAML path; None: the
@@ -58,17 +62,17 @@ class FleetMultiAgentEnv(ParallelPettingZooEnv):
         if env is None:
             from ..envs import parallel_env
 
-            env = parallel_env(**fleet_env_kwargs({k: v for k, v in dict(config).items() if k != "seed"}))
+            env = parallel_env(**fleet_env_kwargs(config))  # it reads overrides, small_world and scenario
         super().__init__(env)
         self.possible_agents = list(self.par_env.possible_agents)  # the wrapper's come from a set: unordered
         self.agents = list(self.par_env.agents)
         # episode seeds of its own: the run's seed, this env's runner and place in it (RLlib's EnvContext),
         # and the episode's number, so that no two envs of a run replay one episode and every episode is seeded
-        seed = config.get("seed") if isinstance(config, dict) else None
+        seed = config.get("seed")  # a dict, or RLlib's EnvContext (a dict with the runner's indices)
         self._stream = None if seed is None else (int(seed), int(getattr(config, "worker_index", 0)),
                                                   int(getattr(config, "vector_index", 0)))
         self._episodes = 0
-        self._summary = {"return": 0.0, "failed": 0, "finished": 0}
+        self._summary = dict(_NO_SUMMARY)
 
     def _episode_seed(self, seed: int | None) -> int | None:
         """This episode's seed: from the env's own stream when the run gave one, else RLlib's."""
@@ -82,7 +86,7 @@ class FleetMultiAgentEnv(ParallelPettingZooEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         obs, infos = super().reset(seed=self._episode_seed(seed), options=options)
         self.agents = list(self.par_env.agents)
-        self._summary = {"return": 0.0, "failed": 0, "finished": 0}
+        self._summary = dict(_NO_SUMMARY)
         return obs, infos
 
     def step(self, action_dict: dict) -> tuple[dict, dict, dict, dict, dict]:

@@ -23,6 +23,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from ..evaluation.runner import info_metrics, run_episode
 
 
+#: target.csv's columns: the steps (exact, a checkpoint's name), the check's figures (6 digits), whether it
+#: checked the final policy (``policy.zip``) rather than a checkpoint
+COLUMNS = ("timesteps", "wall_s", "rms_mm", "baseline_rms_mm", "rms_ratio", "coverage", "baseline_coverage",
+           "crashes", "final")
+
 class TargetCallback(BaseCallback):
     """Periodically compare the policy's bead RMS deviation with the zero residual's on fixed seeds."""
 
@@ -72,8 +77,7 @@ class TargetCallback(BaseCallback):
         self._next = self.freq
         self.csv_path.parent.mkdir(parents=True, exist_ok=True)
         with self.csv_path.open("w", newline="") as fh:
-            csv.writer(fh).writerow(["timesteps", "wall_s", "rms_mm", "baseline_rms_mm", "rms_ratio",
-                                     "coverage", "baseline_coverage", "crashes", "final"])
+            csv.writer(fh).writerow(COLUMNS)
 
     def evaluate_now(self, final: bool = False) -> dict[str, float]:
         """Evaluate the current policy and log the comparison; ``final``: the policy the run saves as
@@ -86,9 +90,7 @@ class TargetCallback(BaseCallback):
                "crashes": cur["crashes"], "final": float(final)}
         self.history.append(row)
         with self.csv_path.open("a", newline="") as fh:  # steps exact (a checkpoint's name), the rest to 6 digits
-            csv.writer(fh).writerow([str(self.num_timesteps)]
-                                    + [f"{row[k]:.6g}" for k in ("wall_s", "rms_mm", "baseline_rms_mm", "rms_ratio",
-                                                                 "coverage", "baseline_coverage", "crashes")]
+            csv.writer(fh).writerow([str(self.num_timesteps)] + [f"{row[k]:.6g}" for k in COLUMNS[1:-1]]
                                     + [str(int(final))])
         self.logger.record("target/rms_mm", cur["rms_mm"])
         self.logger.record("target/rms_ratio", ratio)

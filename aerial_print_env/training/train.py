@@ -202,8 +202,10 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, eval_env: Any | None, n_envs: in
     limit = WallClockLimit(cfg.time_limit_s)
     cbs: list[Any] = [TqdmCallback(cfg.total_timesteps, disable=not progress), limit]
     if cfg.checkpoint_freq > 0:
+        from ..evaluation.policy import CHECKPOINT_PREFIX
+
         cbs.append(CheckpointCallback(max(cfg.checkpoint_freq // n_envs, 1), str(run_dir / "checkpoints"),
-                                      name_prefix="policy", save_vecnormalize=True))
+                                      name_prefix=CHECKPOINT_PREFIX, save_vecnormalize=True))
     if eval_env is not None:
         on_best = SaveStatsOnBest(str(run_dir / "best" / "best_model.vecnormalize.pkl"))
         cbs.append(EvalCallback(eval_env, n_eval_episodes=cfg.n_eval_episodes,

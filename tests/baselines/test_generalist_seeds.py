@@ -14,10 +14,15 @@ def script():
     return load_script("generalist_seeds")
 
 
-def _run(tmp_path, checks: list[tuple[int, float]], saved: list[int], final: bool = True):
-    run = tmp_path / "run"
+def _run(tmp_path, checks: list[tuple], saved: list[int], final: bool = True, name: str = "run"):
+    """A run folder: its target.csv from ``checks`` (steps, ratio) or, marked, (steps, ratio, final),
+    empty checkpoints of the ``saved`` steps and, if ``final``, policy.zip."""
+    run = tmp_path / name
     (run / "checkpoints").mkdir(parents=True)
-    (run / "target.csv").write_text("timesteps,rms_mm,rms_ratio\n" + "".join(f"{s},{r},{r}\n" for s, r in checks))
+    marked = len(checks[0]) == 3
+    head = "timesteps,rms_mm,rms_ratio" + (",final" if marked else "")
+    (run / "target.csv").write_text(head + "\n" + "".join(f"{c[0]},{c[1]},{c[1]}" + (f",{c[2]}" if marked else "")
+                                                           + "\n" for c in checks))
     for s in saved:
         (run / "checkpoints" / f"policy_{s}_steps.zip").write_bytes(b"")
     if final:
@@ -45,30 +50,19 @@ def test_no_checkpoint_is_refused(script, tmp_path) -> None:
         script.chosen(run, script.read_checks(run))
 
 
-def _marked_run(tmp_path, rows: list[tuple[int, float, int]], saved: list[int]):
-    run = tmp_path / "marked"
-    (run / "checkpoints").mkdir(parents=True)
-    (run / "target.csv").write_text("timesteps,rms_mm,rms_ratio,final\n"
-                                    + "".join(f"{s},{r},{r},{f}\n" for s, r, f in rows))
-    for s in saved:
-        (run / "checkpoints" / f"policy_{s}_steps.zip").write_bytes(b"")
-    (run / "policy.zip").write_bytes(b"")
-    return run
-
-
 def test_the_final_row_is_the_saved_policy_and_the_last_check_its_checkpoint(script, tmp_path) -> None:
     """The last check flew the weights before PPO's last update (its checkpoint); the final row
     flew policy.zip itself: each row is the policy it flew."""
-    run = _marked_run(tmp_path, [(100, 0.99, 0), (200, 0.90, 0), (200, 0.95, 1)], saved=[100, 200])
+    run = _run(tmp_path, [(100, 0.99, 0), (200, 0.90, 0), (200, 0.95, 1)], saved=[100, 200], name="marked")
     best, path = script.chosen(run, script.read_checks(run))
     assert best["final"] == 0 and path.name == "policy_200_steps.zip"
-    run = _marked_run(tmp_path / "b", [(100, 0.99, 0), (200, 0.97, 0), (200, 0.90, 1)], saved=[100])
+    run = _run(tmp_path / "b", [(100, 0.99, 0), (200, 0.97, 0), (200, 0.90, 1)], saved=[100], name="marked")
     best, path = script.chosen(run, script.read_checks(run))
     assert best["final"] == 1 and path == run / "policy.zip"
 
 
 def test_a_nan_check_is_never_chosen(script, tmp_path) -> None:
-    run = _marked_run(tmp_path, [(100, float("nan"), 0), (200, 1.0, 0), (300, 0.9, 0)], saved=[100, 200, 300])
+    run = _run(tmp_path, [(100, float("nan"), 0), (200, 1.0, 0), (300, 0.9, 0)], saved=[100, 200, 300], name="marked")
     best, path = script.chosen(run, script.read_checks(run))
     assert path.name == "policy_300_steps.zip"
 
