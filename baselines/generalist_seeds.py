@@ -64,6 +64,13 @@ def chosen(run: Path, rows: list[dict[str, float]]) -> tuple[dict[str, float], P
                      " should equal target_freq, both multiples of the number of envs)")
 
 
+def check_of(rows: list[dict[str, float]], picked: dict[str, float], default: dict[str, float]) -> dict[str, float]:
+    """The training check of a protocol pick: the row of its steps and kind (``final``: ``policy.zip``,
+    whose steps a last checkpoint may share); an older target.csv without ``final`` matches by steps."""
+    same = [r for r in rows if int(r["timesteps"]) == int(picked["timesteps"])]
+    return next((r for r in same if r.get("final", picked["final"]) == picked["final"]), same[0] if same else default)
+
+
 def stats_of(zip_path: Path) -> Path:
     """The normalisation statistics saved with a checkpoint or a final policy."""
     from aerial_print_env.evaluation.policy import CHECKPOINT_PREFIX, checkpoint_steps
@@ -243,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
         if select_seeds:  # the pick on the evaluation protocol; the table's held-out RMS stays its check's
             picked, path = select_on_protocol(run, int(result["timesteps"]), select_seeds,
                                               args.out / f"select_{run.name}.csv", classical_runs)
-            best = next((r for r in rows if int(r["timesteps"]) == int(picked["timesteps"])), best)
+            best = check_of(rows, picked, best)
             worst.append(picked["rms_ratio"])
         seed = int(cfg.seed)
         ratios.append(best["rms_ratio"])

@@ -74,3 +74,16 @@ def test_the_protocol_pick_is_the_lowest_worst_ratio_that_keeps_coverage(script)
     rows = [row(1, 0.90, False), row(2, 0.95, True), row(3, 0.95, True), row(4, 1.10, True)]
     assert script.pick_by_worst(rows)[1] == Path("p2")  # 0.90 loses coverage; of the equals the earliest
     assert script.pick_by_worst([row(1, 1.2, False), row(2, 1.1, False)])[1] == Path("p2")  # none keeps it
+
+
+def test_a_protocol_pick_takes_the_training_check_of_its_own_policy(script, tmp_path) -> None:
+    """When the run's budget is a multiple of the check period, the last checkpoint and policy.zip
+    share their steps: the table's check is the picked one's (a pick of policy.zip: the final row)."""
+    run = _run(tmp_path, [(100, 0.99, 0), (200, 0.95, 0), (200, 0.90, 1)], saved=[100, 200], name="marked")
+    rows = script.read_checks(run)
+    final = {"timesteps": 200.0, "final": 1.0}
+    assert script.check_of(rows, final, rows[0])["rms_ratio"] == 0.90
+    assert script.check_of(rows, {"timesteps": 200.0, "final": 0.0}, rows[0])["rms_ratio"] == 0.95
+    old = _run(tmp_path, [(100, 0.99), (200, 0.95)], saved=[100], name="old")  # no final column: by steps
+    assert script.check_of(script.read_checks(old), final, rows[0])["rms_ratio"] == 0.95
+    assert script.check_of(rows, {"timesteps": 300.0, "final": 1.0}, rows[0]) is rows[0]  # none: the default
